@@ -1,0 +1,437 @@
+"""Base state of the uniformly driven layer (paper section 3): solver, continuation, result.
+
+The weak form is forms.basestate.residual (mass coordinate, see its docstring). Here we
+choose the unknowns, compile the form once, and drive dolfinx's NewtonSolver along paths in
+parameter space.
+
+Unknowns. We solve for a = logit(v / v_m) and theta = log T*, so that *every* Newton
+iterate, whatever its step, has 0 < v < v_m and T* > 0: the closures (g0 diverges at v_m,
+T*^(1/2) needs T* > 0) are never evaluated outside their domain. The log/logit variables
+also vary more evenly than v and T* across a bed whose temperature spans orders of
+magnitude. A step limiter caps each Newton update at MAX_STEP in these variables.
+
+Parameters (M_t, Q_t, e_p, e_w, phi', alpha, v_m) are fem.Constant: a sweep changes
+`.value` and reuses one compiled kernel; a path reuses the previous solution as initial
+guess and halves its step where Newton fails.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import ufl
+from dolfinx import fem, log
+from dolfinx.fem.petsc import NonlinearProblem
+from dolfinx.nls.petsc import NewtonSolver
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from forms import basestate as base_forms
+from forms import coefficients as cf
+
+from .errors import SolverError
+from .meshes import interval_mesh
+from .parameters import Material, check_dissipative, check_operating_point
+from .petsc_build import require_complex
+from .profile import IntervalEvaluator, MassCoordinateMap
+
+# Newton updates larger than this (in logit v / log T*) are scaled down: a guard against
+# overshooting into saturation, not a tuning knob (converged solves never reach it).
+MAX_STEP = 2.0
+MAX_HALVINGS = 14
+# Root-mean-square Newton increment (in logit v and log T*) at which a solve has converged;
+# Newton is quadratic, so the remaining error is far smaller.
+INCREMENT_TOL = 1e-10
+# Defaults: P2 on 64 cells gives H and the profiles to better than 1e-5 relative at the
+# paper's points (README, "validated").
+DEFAULT_CELLS = 64
+DEFAULT_DEGREE = 2
+# Base-state parameters that a continuation path may vary: every fem.Constant of the form.
+PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
+CLOSE_PACKING_WARN = 1.0 - 1e-6
+
+
+def solids_fraction(a, v_m):
+    """v = v_m / (1 + exp(-a)) (UFL or numpy)."""
+    exp = ufl.exp if isinstance(a, ufl.core.expr.Expr) else np.exp
+    return v_m / (1 + exp(-a))
+
+
+def temperature(theta):
+    exp = ufl.exp if isinstance(theta, ufl.core.expr.Expr) else np.exp
+    return exp(theta)
+
+
+def quadrature_degree(degree: int) -> int:
+    """Fixed quadrature for the non-polynomial integrands: exact for polynomials of degree
+    3p + 2, enough to keep the O(h^(p+1)) rate of degree-p elements (tests check it)."""
+    return 3 * degree + 2
+
+
+@dataclasses.dataclass
+class BaseState:
+    """A converged base state with its post-processing. Profiles are functions of Y."""
+
+    Mt: float
+    Qt: float
+    material: Material
+    cells: int
+    degree: int
+    grading: float
+    function: fem.Function           # (a, theta) on the mass-coordinate mesh
+    evaluator: IntervalEvaluator
+    newton_iterations: int
+    continuation_steps: int
+    runtime_s: float
+
+    def __post_init__(self):
+        self.map = MassCoordinateMap(self.evaluator, self.v_of_s, self.Mt)
+
+    # ---- fields in the mass coordinate -------------------------------------------------
+    def _at(self, s):
+        return self.evaluator.eval(self.function, s)
+
+    def v_of_s(self, s):
+        return solids_fraction(self._at(s)[:, 0], self.material.v_m)
+
+    def T_of_s(self, s):
+        return temperature(self._at(s)[:, 1])
+
+    # ---- geometry ------------------------------------------------------------------------
+    @property
+    def H_over_dp(self) -> float:
+        return float(self.map.h)
+
+    @property
+    def H(self) -> float:
+        return self.H_over_dp * self.material.d_p
+
+    @property
+    def C(self) -> float:
+        return 1.0 / self.H_over_dp
+
+    def node_Y(self) -> np.ndarray:
+        return self.map.y_nodes / self.map.h
+
+    # ---- profiles in Y ---------------------------------------------------------------------
+    def profiles(self, Y) -> tuple[np.ndarray, np.ndarray]:
+        """Solids fraction and T* at heights Y in [0, 1]."""
+        s = self.map.s_of_Y(Y)
+        vals = self._at(s)
+        return solids_fraction(vals[:, 0], self.material.v_m), temperature(vals[:, 1])
+
+    def v_max(self) -> tuple[float, float]:
+        """(Y_c, v_max): height and value of the densest point (the line of v maxima, fig 3)."""
+        from scipy.optimize import minimize_scalar
+
+        s = np.linspace(0.0, 1.0, 8 * self.cells * self.degree + 1)
+        v = self.v_of_s(s)
+        k = int(np.argmax(v))
+        if k in (0, len(s) - 1):
+            s_star = s[k]
+        else:
+            res = minimize_scalar(lambda x: -self.v_of_s(np.array([x]))[0],
+                                  bounds=(s[k - 1], s[k + 1]), method="bounded",
+                                  options={"xatol": 1e-12})
+            s_star = res.x
+        return float(self.map.Y(np.array([s_star]))[0]), float(self.v_of_s(np.array([s_star]))[0])
+
+    # ---- balances ------------------------------------------------------------------------------
+    def _params(self):
+        m = self.material
+        return SimpleNamespace(e_p=m.e_p, e_w=m.e_w, phi=m.phi, alpha=m.alpha, v_m=m.v_m)
+
+    def energy_balance(self) -> dict:
+        """Plate input = wall loss + collisional dissipation (units of Q_t), by Gauss
+        quadrature of the discrete solution independent of the form's own quadrature."""
+        p = self._params()
+        s0 = np.array([0.0])
+        v0, T0 = self.v_of_s(s0)[0], self.T_of_s(s0)[0]
+        loss = float(cf.wall_loss_group(v0, p) * T0**1.5)
+        pts, wts = self.evaluator.gauss()
+        v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
+        diss = float(np.sum(wts.ravel() * self.Mt * cf.f5(v, p) * T**1.5 / v))
+        return {"input_flux": self.Qt, "wall_loss": loss, "dissipation": diss,
+                "relative_imbalance": (self.Qt - loss - diss) / self.Qt}
+
+    def upward_flux(self, Y) -> np.ndarray:
+        """Upward flux of pseudo-thermal energy at heights Y (units of Q_t), from the
+        integrated balance: plate input, minus wall loss, minus dissipation below Y. At
+        Y = 0 this is the flux just above the plate; the input itself is Q_t."""
+        p = self._params()
+        s_targets = self.map.s_of_Y(Y)
+        bal = self.energy_balance()
+        xi, wt = np.polynomial.legendre.leggauss(16)
+        out = np.empty_like(s_targets)
+        ev = self.evaluator
+        # cumulative dissipation per cell, then a partial cell
+        pts, wts = ev.gauss()
+        v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
+        dens = (self.Mt * cf.f5(v, p) * T**1.5 / v).reshape(pts.shape)
+        cum = np.concatenate([[0.0], np.cumsum(np.sum(wts * dens, axis=1))])
+        for i, s in enumerate(s_targets):
+            k = int(ev.locate(np.array([s]))[0])
+            a = ev.left[k]
+            q = a + 0.5 * (s - a) * (xi + 1)
+            vq, Tq = self.v_of_s(q), self.T_of_s(q)
+            part = 0.5 * (s - a) * np.sum(wt * self.Mt * cf.f5(vq, p) * Tq**1.5 / vq)
+            out[i] = self.Qt - bal["wall_loss"] - (cum[k] + part)
+        return out
+
+    def mass_residual(self) -> float:
+        """|M_t - (H/d_p) int_0^1 v dY| / M_t with the integral taken in Y (eq 18): Gauss
+        points in Y on the image of every cell, mapped back through s(Y). In the mass
+        coordinate the constraint holds by construction; this checks the map Y <-> s and
+        the evaluation of profiles in Y that every output goes through."""
+        Yn = self.node_Y()
+        xi, wt = np.polynomial.legendre.leggauss(16)
+        a, b = Yn[:-1, None], Yn[1:, None]
+        Yq = 0.5 * (a + b) + 0.5 * (b - a) * xi[None, :]
+        v, _ = self.profiles(Yq.ravel())
+        integral = float(np.sum(0.5 * (b - a) * wt[None, :] * v.reshape(Yq.shape)))
+        return abs(self.Mt - self.H_over_dp * integral) / self.Mt
+
+    def as_dict(self, at=None) -> dict:
+        """The JSON record of `fem-granular base --json`."""
+        Y = self.node_Y() if at is None else np.asarray(at, dtype=float)
+        v, T = self.profiles(Y)
+        Yc, vmax = self.v_max()
+        m = self.material
+        out = {
+            "Mt": self.Mt, "Qt": self.Qt,
+            "parameters": m.as_dict(),
+            "H_over_dp": self.H_over_dp,
+            "H": self.H,
+            "C": self.C,
+            "m_p_kg_per_m2": self.Mt * m.rho_p * m.d_p,
+            "Q0_W_per_m2": self.Qt * m.rho_p * (m.d_p * m.g) ** 1.5,
+            "Y": Y.tolist(), "v": v.tolist(), "T": T.tolist(),
+            "v_max": {"Y": Yc, "v": vmax},
+            "top_pressure": float(cf.top_pressure(v[-1] if Y[-1] == 1.0 else self.profiles([1.0])[0][0],
+                                                  self._params())),
+            "mass_residual": self.mass_residual(),
+            "energy_balance": self.energy_balance(),
+            "solver": {"cells": self.cells, "degree": self.degree, "grading": self.grading,
+                       "newton_iterations": self.newton_iterations,
+                       "continuation_steps": self.continuation_steps,
+                       "runtime_s": self.runtime_s},
+        }
+        _assert_finite(out)
+        return out
+
+
+def _assert_finite(obj, path="result"):
+    """No NaN or infinity ever leaves as a result."""
+    if isinstance(obj, dict):
+        for k, x in obj.items():
+            _assert_finite(x, f"{path}.{k}")
+    elif isinstance(obj, (list, tuple)):
+        for i, x in enumerate(obj):
+            _assert_finite(x, f"{path}[{i}]")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        raise SolverError(f"non-finite value in {path}: the solution is not trustworthy")
+
+
+class BaseStateSolver:
+    """Compiles the base-state form once on a mesh of `cells` Lagrange elements of
+    `degree`, then solves for any (M_t, Q_t, material) by continuation."""
+
+    def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
+                 material: Material = Material(), grading: float = 0.0, comm=MPI.COMM_SELF):
+        require_complex()
+        # Failed Newton attempts are part of step halving; dolfinx's own warning about
+        # each would only be noise.
+        log.set_log_level(log.LogLevel.ERROR)
+        if not isinstance(degree, (int, np.integer)) or not 1 <= degree <= 6:
+            from .errors import InputError
+            raise InputError(f"degree must be an integer from 1 to 6, got {degree!r}")
+        self.cells, self.degree, self.grading = int(cells), int(degree), float(grading)
+        self.material = material
+        self.imesh = interval_mesh(cells, grading, comm)
+        msh = self.imesh.mesh
+        element = ufl.VectorElement("Lagrange", msh.ufl_cell(), self.degree, dim=2)
+        self.space = fem.FunctionSpace(msh, element)
+        self.u = fem.Function(self.space, name="a_theta")
+        self.evaluator = IntervalEvaluator(msh)
+
+        def constant(x):
+            return fem.Constant(msh, PETSc.ScalarType(x))
+
+        self.const = {"Mt": constant(1.0), "Qt": constant(1.0), "e_p": constant(material.e_p),
+                      "e_w": constant(material.e_w), "phi": constant(material.phi),
+                      "alpha": constant(material.alpha), "v_m": constant(material.v_m)}
+        c = self.const
+        params = SimpleNamespace(e_p=c["e_p"], e_w=c["e_w"], phi=c["phi"], alpha=c["alpha"],
+                                 v_m=c["v_m"])
+        a, theta = ufl.split(self.u)
+        z, w = ufl.TestFunctions(self.space)
+        dx, ds_plate, ds_top = self.imesh.measures(quadrature_degree(self.degree))
+        F = base_forms.residual(solids_fraction(a, c["v_m"]), temperature(theta), z, w,
+                                c["Mt"], c["Qt"], params, dx, ds_plate, ds_top)
+        self.problem = NonlinearProblem(F, self.u)
+        self.newton = NewtonSolver(comm, self.problem)
+        # Convergence is judged on the Newton increment in (logit v, log T*), which are
+        # O(1) and scale-free; residual norms are not (stiff dense beds have residual
+        # round-off far above any fixed tolerance while the iterate is converged).
+        self.newton.convergence_criterion = "incremental"
+        self.newton.rtol = 1e-14
+        self.newton.atol = INCREMENT_TOL * math.sqrt(self.space.dofmap.index_map.size_global * 2)
+        self.newton.max_it = 30
+        # Failures are handled here (step halving), not as exceptions from C++.
+        self.newton.error_on_nonconvergence = False
+        self.newton.report = False
+        self.newton.set_update(self._limited_update)
+        ksp = self.newton.krylov_solver
+        # The Jacobian is small and banded: a direct solve is exact and cheapest.
+        ksp.setType("preonly")
+        ksp.getPC().setType("lu")
+        self._state = None  # parameters of the solution held in self.u, if converged
+
+    # ---- Newton details ----------------------------------------------------------------
+    @staticmethod
+    def _limited_update(solver, dx, x):
+        step = dx.norm(PETSc.NormType.NORM_INFINITY)
+        scale = 1.0 if not np.isfinite(step) or step <= MAX_STEP else MAX_STEP / step
+        x.axpy(-scale, dx)
+
+    def _set(self, state: dict):
+        for key, value in state.items():
+            self.const[key].value = value
+
+    def _newton(self) -> tuple[int, bool]:
+        try:
+            n, ok = self.newton.solve(self.u)
+        except RuntimeError:
+            return self.newton.max_it, False
+        arr = self.u.x.array
+        if not np.all(np.isfinite(arr)):
+            return n, False
+        return n, bool(ok)
+
+    def _initial_guess(self, state: dict):
+        """Uniform v = 0.3 with T* from the hydrostatic balance P = P_top + M_t (1 - s)."""
+        v_m = state["v_m"]
+        vg = min(0.3, 0.5 * v_m)
+        p = SimpleNamespace(e_p=state["e_p"], e_w=state["e_w"], phi=0.0, alpha=0.0, v_m=v_m)
+        a0 = math.log(vg / (v_m - vg))
+        top = cf.top_pressure(vg, p)
+        f1 = cf.f1(vg, p)
+
+        def guess(x):
+            P = top + state["Mt"] * (1 - x[0])
+            return np.vstack([np.full_like(x[0], a0), np.log(P / f1)])
+
+        self.u.interpolate(guess)
+
+    # ---- public --------------------------------------------------------------------------
+    def solve(self, Mt: float, Qt: float, material: Material | None = None) -> BaseState:
+        """Base state at (M_t, Q_t) for `material` (default: the solver's). Continues from
+        the last converged solution when there is one."""
+        check_operating_point(Mt, Qt)
+        material = material or self.material
+        check_dissipative(material)
+        self.material = material
+        self.const["phi"].value = material.phi
+        self.const["alpha"].value = material.alpha
+        target = {"Mt": float(Mt), "Qt": float(Qt), "e_p": material.e_p, "e_w": material.e_w,
+                  "v_m": material.v_m}
+        t0 = time.perf_counter()
+        iterations, steps = self._continue_to(target)
+        runtime = time.perf_counter() - t0
+        self._check_physical(target)
+        result = fem.Function(self.space)
+        result.x.array[:] = self.u.x.array
+        return BaseState(Mt=float(Mt), Qt=float(Qt), material=material, cells=self.cells,
+                         degree=self.degree, grading=self.grading, function=result,
+                         evaluator=self.evaluator, newton_iterations=iterations,
+                         continuation_steps=steps, runtime_s=runtime)
+
+    def solve_path(self, points, material: Material | None = None, progress=None):
+        """Solve along a list of (M_t, Q_t) or (M_t, Q_t, Material), each step starting from
+        the previous solution. Returns the list of BaseState."""
+        out = []
+        for point in points:
+            mat = point[2] if len(point) > 2 else material
+            out.append(self.solve(point[0], point[1], mat))
+            if progress is not None:
+                progress.update(1)
+        return out
+
+    def _continue_to(self, target: dict) -> tuple[int, int]:
+        if self._state is None:
+            self._set(target)
+            self._initial_guess(target)
+            n, ok = self._newton()
+            if ok:
+                self._state = dict(target)
+                return n, 1
+            # Cold start failed: start from the paper's point A with table 1's material,
+            # which the crude guess is known to reach, and continue from there.
+            start = {"Mt": 3.0, "Qt": 20.0, "e_p": 0.9, "e_w": 0.5, "v_m": 0.65}
+            self._set(start)
+            self._initial_guess(start)
+            n0, ok = self._newton()
+            if not ok:
+                raise SolverError("Newton did not converge from the initial guess, even at the "
+                                  "reference point (M_t, Q_t) = (3, 20) with table 1's material")
+            self._state = start
+            n, steps = self._path(start, target)
+            return n0 + n, steps + 1
+        return self._path(self._state, target)
+
+    def _path(self, start: dict, target: dict) -> tuple[int, int]:
+        """Straight path start -> target in (M_t, Q_t, e_p, e_w, v_m); the step halves
+        wherever Newton fails, and doubles again after successes."""
+        backup = self.u.x.array.copy()
+        t, dt, iterations, steps, halvings = 0.0, 1.0, 0, 0, 0
+        while t < 1.0:
+            dt = min(dt, 1.0 - t)
+            trial = {k: start[k] + (t + dt) * (target[k] - start[k]) for k in PATH_KEYS}
+            self._set(trial)
+            n, ok = self._newton()
+            iterations += n
+            if ok:
+                t += dt
+                steps += 1
+                backup[:] = self.u.x.array
+                self._state = trial
+                dt *= 2.0
+                halvings = max(0, halvings - 1)
+                continue
+            self.u.x.array[:] = backup
+            dt *= 0.5
+            halvings += 1
+            if halvings > MAX_HALVINGS:
+                self._set(self._state)
+                raise SolverError(self._failure_message(self._state, trial, target))
+        return iterations, steps
+
+    def _failure_message(self, last: dict, trial: dict, target: dict) -> str:
+        def fmt(st):
+            return ", ".join(f"{k} = {st[k]:.6g}" for k in PATH_KEYS)
+
+        v = solids_fraction(self.u.x.array.real[0::2], last["v_m"])
+        cause = ""
+        if np.max(v) / last["v_m"] > 0.999:
+            cause = (f"; the bed approaches close packing (v/v_m = {np.max(v) / last['v_m']:.6f}) "
+                     "along the path")
+        return (f"Newton did not converge continuing toward ({fmt(target)}): the step "
+                f"shrank below 2^-{MAX_HALVINGS} near ({fmt(trial)}), last converged at "
+                f"({fmt(last)}){cause}")
+
+    def _check_physical(self, target: dict):
+        arr = self.u.x.array
+        v = solids_fraction(arr.real[0::2], target["v_m"])
+        ratio = float(np.max(v) / target["v_m"])
+        if ratio > CLOSE_PACKING_WARN:
+            s = self.space.sub(0).collapse()[0].tabulate_dof_coordinates()[:, 0]
+            k = int(np.argmax(v))
+            self._state = None
+            raise SolverError(
+                f"the bed reaches close packing (v/v_m = {ratio:.8f}) near mass fraction "
+                f"s = {s[k]:.3f}: the kinetic-theory base state does not exist for "
+                f"(M_t, Q_t) = ({target['Mt']:g}, {target['Qt']:g}); raise Q_t or lower M_t")

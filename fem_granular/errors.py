@@ -1,0 +1,14 @@
+"""Exceptions with a user-facing message. The CLI turns them into one `error:` line."""
+
+
+class InputError(ValueError):
+    """Bad user input (exit status 2)."""
+
+
+class SolverError(RuntimeError):
+    """A numerical failure or a state that does not exist (exit status 1). The message
+    names the cause: which step diverged, close packing reached, no steady state, ..."""
+
+
+class NoBaseStateError(SolverError):
+    """The physics admits no steady base state for these parameters."""

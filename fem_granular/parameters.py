@@ -1,0 +1,73 @@
+"""Material parameters (table 1 of the paper) and their validation."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .errors import InputError, NoBaseStateError
+
+
+@dataclasses.dataclass(frozen=True)
+class Material:
+    """Table 1 of the paper, plus v_m and g. Defaults are the paper's values."""
+
+    d_p: float = 5e-4       # particle diameter, m
+    rho_p: float = 2500.0   # particle density, kg/m^3
+    e_p: float = 0.9        # particle-particle restitution
+    e_w: float = 0.5        # particle-wall restitution
+    phi: float = 0.6        # specularity coefficient phi'
+    alpha: float = 1.6      # alpha of eq (4)
+    v_m: float = 0.65       # solids fraction at close packing
+    g: float = 9.81         # gravity, m/s^2
+
+    def __post_init__(self):
+        for name, lo, hi, lo_open, hi_open in _RANGES:
+            x = getattr(self, name)
+            if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+                raise InputError(f"{name} must be a finite number, got {x!r}")
+            if (x < lo or (lo_open and x == lo)) or (x > hi or (hi_open and x == hi)):
+                raise InputError(f"{name} = {x:g} is outside {_interval(lo, hi, lo_open, hi_open)}")
+
+    @property
+    def eta(self) -> float:
+        return (1 + self.e_p) / 2
+
+    def replace(self, **changes) -> "Material":
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+# name, lower, upper, lower open, upper open
+_RANGES = [
+    ("d_p", 0.0, math.inf, True, True),
+    ("rho_p", 0.0, math.inf, True, True),
+    ("e_p", 0.0, 1.0, True, False),
+    ("e_w", 0.0, 1.0, False, False),
+    ("phi", 0.0, 1.0, False, False),
+    ("alpha", 0.0, math.inf, False, True),
+    ("v_m", 0.0, 0.74048, True, False),   # cannot exceed FCC packing
+    ("g", 0.0, math.inf, True, True),
+]
+
+
+def _interval(lo, hi, lo_open, hi_open):
+    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def check_operating_point(Mt: float, Qt: float) -> None:
+    """M_t > 0 and Q_t > 0, finite."""
+    for name, x in (("M_t", Mt), ("Q_t", Qt)):
+        if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+            raise InputError(f"{name} must be a finite number, got {x!r}")
+        if x <= 0:
+            raise InputError(f"{name} must be positive, got {x:g}")
+
+
+def check_dissipative(material: Material) -> None:
+    """A steady base state needs somewhere for the energy input to go."""
+    if material.e_p == 1.0 and material.e_w == 1.0:
+        raise NoBaseStateError("no steady base state exists with e_p = e_w = 1: nothing dissipates "
+                         "the energy input (collisions with particles and plate are elastic)")

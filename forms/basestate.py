@@ -1,0 +1,60 @@
+r"""Weak form of the base state (paper section 2, eqs 13-18) in the mass coordinate.
+
+The base state is steady and depends on the height only. We write it in the *mass
+coordinate* s, the fraction of the holdup lying below a point,
+
+    ds/dy = v / M_t,    y = height / d_p,    s = 0 at the plate, s = 1 at the surface,
+
+so that the unknown bed height H (C = d_p/H) disappears from the problem: the mass
+constraint (eq 18) is satisfied by construction, the domain is the fixed interval [0, 1],
+and H/d_p = M_t \int_0^1 ds / v is a quadrature afterwards (fem_granular.profile). This is
+why we need neither an outer iteration on C nor a global (Real) unknown, which dolfinx 0.5
+does not have. In these variables
+
+* vertical momentum dP/dY = -v/C becomes dP/ds = -M_t, with P = f1(v) T* and the free
+  surface force balance P(1) = (pi/6) (v(1)/v_m)^(2/3);
+* the energy balance d Phi/dY = f5 T*^(3/2) / C^2 becomes d phi/ds = M_t f5 T*^(3/2) / v with
+  phi = (v/M_t) [f3 T*^(1/2) dT*/ds + f4 T*^(3/2) dv/ds] (= C Phi); the plate condition (15)
+  reads phi(0) = (1 - e_w^2) f3 f6 T*^(3/2) - Q_t and the surface condition (16) phi(1) = 0.
+
+Weak statement, for test functions z (momentum) and w (energy) in the same Lagrange space:
+
+    \int (dP/ds + M_t) dz/ds ds + [P - (pi/6)(v/v_m)^(2/3)] z |_{s=1} = 0,
+    -\int phi dw/ds ds - \int M_t f5 T*^(3/2)/v w ds - [wall loss - Q_t] w |_{s=0} = 0.
+
+The momentum equation is imposed in the "H1" sense: its interior part makes dP/ds + M_t
+orthogonal to all derivatives of the test space (a discontinuous space of one degree less),
+and the constant test function leaves only the free-surface force balance, which enters as
+a natural boundary term. Unlike the plain Galerkin form of a first-order equation, this is
+free of odd-even modes. The plate energy condition and the zero surface flux are natural
+boundary terms of the energy equation; the constant test function w = 1 gives the global
+balance Q_t = wall loss + collisional dissipation exactly, to solver tolerance.
+"""
+
+import ufl
+
+from . import constitutive as law
+
+
+def residual(v, T, z, w, Mt, Qt, p, dx, ds_plate, ds_top):
+    """Base-state residual in the mass coordinate s (mesh coordinate x[0]).
+
+    v, T: UFL expressions of the solids fraction and T* (any parametrisation of the
+    unknowns); z, w: test functions; Mt, Qt: holdup and energy input; p: parameters
+    (e_p, e_w, phi, alpha, v_m); dx, ds_plate, ds_top: measures.
+    """
+    P = law.pressure(v, T, p)
+    momentum = (ufl.inner(P.dx(0) + Mt, z.dx(0)) * dx
+                + ufl.inner(P - law.top_pressure(v, p), z) * ds_top)
+    phi = energy_flux(v, T, v.dx(0), T.dx(0), Mt, p)
+    energy = (-ufl.inner(phi, w.dx(0)) * dx
+              - ufl.inner(Mt * law.dissipation(v, T, p) / v, w) * dx
+              - ufl.inner(law.wall_loss(v, T, p) - Qt, w) * ds_plate)
+    return momentum + energy
+
+
+def energy_flux(v, T, dv_ds, dT_ds, Mt, p):
+    """phi = C Phi: the flux group of eq (14) per unit height in particle diameters,
+    written with derivatives in the mass coordinate (dy = M_t ds / v). The upward flux of
+    pseudo-thermal energy, in the units of Q_t, is -phi."""
+    return law.heat_flux(v, T, v / Mt * dv_ds, v / Mt * dT_ds, p)

@@ -1,0 +1,65 @@
+"""Constitutive relations of Lun et al. (1984) and the wall/free-surface terms, dimensionless.
+
+Units: stress in rho_p g d_p, T* in g d_p, lengths in H, velocities in sqrt(gH) and
+C = d_p / H. Gradients are 3-vectors (d/dX, d/dY, d/dZ) built by a frame (forms.frames), so
+the same relations serve the 1D Fourier-reduced forms and the 2D mesh. Scalars work too:
+``heat_flux`` accepts the scalar derivatives of the base state.
+
+These functions are where a researcher changes the physics: every weak form of the package
+(base state, linearised operator, nonlinear residual) is assembled from them.
+"""
+
+import ufl
+
+from . import coefficients as cf
+
+
+def pressure(v, T, p):
+    """Kinetic + collisional pressure P = f1(v) T*."""
+    return cf.f1(v, p) * T
+
+
+def heat_flux(v, T, grad_v, grad_T, p):
+    """The flux group Phi = f3 T*^(1/2) grad T* + f4 T*^(3/2) grad v, i.e. minus the
+    pseudo-thermal heat flux q (eq 5) in units of rho_p (g d_p)^(3/2) C."""
+    return cf.f3(v, p) * T**0.5 * grad_T + cf.f4(v, p) * T**1.5 * grad_v
+
+
+def dissipation(v, T, p):
+    """Collisional dissipation J (eq 6) times C^2: f5(v) T*^(3/2)."""
+    return cf.f5(v, p) * T**1.5
+
+
+def stress(v, T, grad_u, C, p):
+    """Stress tensor (eq 4), compressive positive:
+    sigma = [f1 T - C^(1/2) f9 T^(1/2) div u] I - 2 C^(1/2) f2 T^(1/2) S(u)."""
+    identity = ufl.Identity(3)
+    div_u = ufl.tr(grad_u)
+    deviator = ufl.sym(grad_u) - div_u / 3 * identity
+    sqrtT = T**0.5
+    return ((pressure(v, T, p) - C**0.5 * cf.f9(v, p) * sqrtT * div_u) * identity
+            - 2 * C**0.5 * cf.f2(v, p) * sqrtT * deviator)
+
+
+def wall_loss(v, T, p):
+    """Energy lost in particle-plate collisions (eq 8): (1 - e_w^2) f3 f6 T*^(3/2), in the
+    units of Q_t (that is, rho_p (g d_p)^(3/2))."""
+    return cf.wall_loss_group(v, p) * T**1.5
+
+
+def slip_friction(v, T, C, p):
+    """Coefficient k of the plate's partial-slip condition (eq 7), t.sigma.n = -k u_sl:
+    k = pi sqrt(3) phi' v g0 T*^(1/2) / (6 v_m C^(1/2)) in units of rho_p g d_p / sqrt(gH)."""
+    return cf.slip_friction_group(v, p) * T**0.5 / C**0.5
+
+
+def slip_heating(v, T, u_slip_sq, C, p):
+    """Energy produced by slip at the plate (eq 8, first term), in the units of Q_t:
+    pi sqrt(3) phi' v g0 T*^(1/2) |u_sl|^2 / (6 v_m C). Quadratic: absent from the linear
+    operator, present in the nonlinear residual."""
+    return cf.slip_friction_group(v, p) * T**0.5 * u_slip_sq / C
+
+
+def top_pressure(v_top, p):
+    """Normal stress required at the flat free surface (force balance, eq 9)."""
+    return cf.top_pressure(v_top, p)

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Idempotent set-up used by `make demo` and `make test`: installs what is missing and is
+# quick (well under a second) when everything is already there.
+#
+#  1. Debian's FEniCSx stack (dolfinx 0.5 real + complex, petsc4py, slepc4py, dolfinx_mpc).
+#  2. .venv/ from Debian's /usr/bin/python3 with --system-site-packages, so it sees (1).
+#  3. A start-up hook (.pth) in .venv that selects the complex PETSc/SLEPc build before any
+#     module is imported; FEM_GRANULAR_SCALAR=real selects the real build instead (used only
+#     by the dolfinx_mpc check, which Debian builds against real PETSc).
+#  4. The project installed editable, numpy pinned to Debian's version.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+APT_PACKAGES=(python3-dolfinx python3-dolfinx-real python3-dolfinx-complex python3-petsc4py
+              python3-slepc4py python3-dolfinx-mpc python3-scipy python3-matplotlib
+              python3-venv python3-pip)
+
+missing=()
+for p in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+if [ ! -x .venv/bin/python ]; then
+  echo "setup: creating .venv from /usr/bin/python3 (system site packages)"
+  /usr/bin/python3 -m venv --system-site-packages .venv
+fi
+
+purelib=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+petsc_base=$(ls -d /usr/lib/petscdir/petsc3.*/ 2>/dev/null | sort -V | tail -n 1)
+slepc_base=$(ls -d /usr/lib/slepcdir/slepc3.*/ 2>/dev/null | sort -V | tail -n 1)
+arch=$(ls "$petsc_base" | grep -- '-complex$' | sed 's/-complex$//')
+if [ -z "$petsc_base" ] || [ -z "$slepc_base" ] || [ -z "$arch" ]; then
+  echo "error: no complex PETSc/SLEPc build under /usr/lib/petscdir, /usr/lib/slepcdir" >&2
+  exit 1
+fi
+pth="$purelib/00-fem-granular-petsc.pth"
+line="import os; _s = 'real' if os.environ.get('FEM_GRANULAR_SCALAR') == 'real' else 'complex'; os.environ['PETSC_DIR'] = '${petsc_base%/}/${arch}-' + _s; os.environ['SLEPC_DIR'] = '${slepc_base%/}/${arch}-' + _s"
+if [ ! -f "$pth" ] || [ "$(cat "$pth")" != "$line" ]; then
+  echo "$line" > "$pth"
+fi
+
+stamp=.venv/.fem-granular-installed
+if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/setup.sh -nt "$stamp" ]; then
+  echo "setup: installing fem-granular (editable) into .venv"
+  numpy_version=$(/usr/bin/python3 -c 'import numpy; print(numpy.__version__)')
+  constraints=$(mktemp)
+  echo "numpy==${numpy_version}" > "$constraints"
+  .venv/bin/python -m pip install -q --disable-pip-version-check -c "$constraints" -e ".[test]"
+  rm -f "$constraints"
+  .venv/bin/python -c 'from petsc4py import PETSc; import numpy; assert PETSc.ScalarType == numpy.complex128' \
+    || { echo "error: .venv does not start with the complex PETSc build" >&2; exit 1; }
+  touch "$stamp"
+fi
