@@ -46,10 +46,11 @@ MAX_HALVINGS = 14
 # Root-mean-square Newton increment (in logit v and log T*) at which a solve has converged;
 # Newton is quadratic, so the remaining error is far smaller.
 INCREMENT_TOL = 1e-10
-# Defaults: P2 on 64 cells gives H and the profiles to better than 1e-5 relative at the
-# paper's points (README, "validated").
-DEFAULT_CELLS = 64
-DEFAULT_DEGREE = 2
+# Defaults: P3 on 48 uniform cells gives H to ~1e-10 and the profiles (max over 401
+# heights) to ~1e-6 relative at the paper's points A and B, ~4e-6 at (2.75, 150); dilute
+# corners such as (2, 140) need grading toward the surface (README, "validated").
+DEFAULT_CELLS = 48
+DEFAULT_DEGREE = 3
 # Base-state parameters that a continuation path may vary: every fem.Constant of the form.
 PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
 CLOSE_PACKING_WARN = 1.0 - 1e-6
@@ -188,7 +189,8 @@ class BaseState:
         coordinate the constraint holds by construction; this checks the map Y <-> s and
         the evaluation of profiles in Y that every output goes through."""
         Yn = self.node_Y()
-        xi, wt = np.polynomial.legendre.leggauss(16)
+        # v(Y) can change by orders of magnitude inside one cell of a dilute bed.
+        xi, wt = np.polynomial.legendre.leggauss(40)
         a, b = Yn[:-1, None], Yn[1:, None]
         Yq = 0.5 * (a + b) + 0.5 * (b - a) * xi[None, :]
         v, _ = self.profiles(Yq.ravel())
@@ -306,11 +308,13 @@ class BaseStateSolver:
         try:
             n, ok = self.newton.solve(self.u)
         except RuntimeError:
-            return self.newton.max_it, False
-        arr = self.u.x.array
-        if not np.all(np.isfinite(arr)):
-            return n, False
-        return n, bool(ok)
+            n, ok = self.newton.max_it, False
+        ok = bool(ok) and bool(np.all(np.isfinite(self.u.x.array)))
+        if not ok:
+            # A failed LU factorisation (NaN or zero pivot in a diverging iterate) leaves the
+            # PC marked as failed for every later solve unless it is reset.
+            self.newton.krylov_solver.getPC().reset()
+        return n, ok
 
     def _initial_guess(self, state: dict):
         """Uniform v = 0.3 with T* from the hydrostatic balance P = P_top + M_t (1 - s)."""

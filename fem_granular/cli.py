@@ -96,7 +96,7 @@ def add_resolution_args(p, cells_default, degree_default):
     g.add_argument("--degree", type=positive_int, default=degree_default,
                    help=f"Lagrange degree, 1-6 ({degree_default})")
     g.add_argument("--grading", type=finite_float, default=0.0,
-                   help="node clustering toward the plate, 0 = uniform (0)")
+                   help="node clustering toward the free surface, 0 = uniform (0)")
 
 
 def add_point_args(p):

@@ -33,16 +33,18 @@ class IntervalMesh:
 
 
 def graded_nodes(xi: np.ndarray, grading: float) -> np.ndarray:
-    """Map uniform xi in [0, 1] to s in [0, 1], clustering nodes at the plate for grading > 0.
+    """Map uniform xi in [0, 1] to s in [0, 1], clustering nodes at the free surface (s = 1)
+    for grading > 0.
 
-    s = (exp(grading xi) - 1) / (exp(grading) - 1) is smooth, so the convergence rate of the
-    elements is kept; the ratio of the last to the first cell is about exp(grading). The
-    plate is where a dilute bed has little mass, so the mass coordinate crowds its steep
-    temperature profile into a few cells: grading spreads them out again.
+    s = 1 - (exp(grading (1 - xi)) - 1) / (exp(grading) - 1) is smooth, so the convergence
+    rate of the elements is kept; the first cell is about exp(grading) times the last. The
+    free surface is where the profiles are steepest in the mass coordinate: the bed expands
+    from its densest layer to the top, and a dilute bed ends in a thin atmosphere holding
+    little mass but much of the height.
     """
     if grading == 0.0:
         return xi
-    return np.expm1(grading * xi) / np.expm1(grading)
+    return 1.0 - np.expm1(grading * (1.0 - xi)) / np.expm1(grading)
 
 
 def interval_mesh(cells: int, grading: float = 0.0, comm=MPI.COMM_SELF) -> IntervalMesh:

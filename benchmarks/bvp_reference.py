@@ -1,0 +1,130 @@
+"""The base state as a first-order boundary-value problem for scipy.integrate.solve_bvp.
+
+An independent discretisation of the same equations as forms.basestate (collocation instead
+of finite elements, strong form instead of weak), used by benchmarks/bench_basestate.py for
+speed and by tests/test_bvp_crosscheck.py to verify the weak form. Only the coefficient
+functions of forms.coefficients are shared.
+
+In the mass coordinate s in [0, 1] (s = 0 plate, s = 1 top), with y = height / d_p, the
+unknowns are [v, T*, phi, y]:
+
+    d(f1 T)/ds = -M_t,                       i.e. f1'(v) T v_s + f1 T_s = -M_t
+    phi = (v/M_t) (f3 T^(1/2) T_s + f4 T^(3/2) v_s)
+    dphi/ds = M_t f5 T^(3/2) / v
+    dy/ds = M_t / v
+
+The first two lines form a 2x2 linear system for (v_s, T_s). Boundary conditions:
+s = 1: f1(v) T = (pi/6) (v/v_m)^(2/3), phi = 0; s = 0: phi = (1 - e_w^2) f3 f6 T^(3/2) - Q_t,
+y = 0. Then H/d_p = y(1), and Y(s) = y(s) / y(1). The upward energy flux is -phi.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from types import SimpleNamespace
+
+import numpy as np
+from scipy.integrate import solve_bvp
+
+from forms import coefficients as cf
+
+
+def params(material) -> SimpleNamespace:
+    """The coefficient-function parameters of a fem_granular Material (or any object with
+    e_p, e_w, phi, alpha, v_m)."""
+    return SimpleNamespace(e_p=material.e_p, e_w=material.e_w, phi=material.phi,
+                           alpha=material.alpha, v_m=material.v_m)
+
+
+def df1_dv(v, p):
+    """d/dv [v (1 + 4 eta v g0)] = 1 + 8 eta v g0 + 4 eta v^2 g0'."""
+    n = cf.eta(p)
+    return 1 + 8 * n * v * cf.g0(v, p) + 4 * n * v**2 * cf.dg0_dv(v, p)
+
+
+def rhs(s, y, Mt, p):
+    v, T, phi = y[0], y[1], y[2]
+    f1, f1p, f3, f4 = cf.f1(v, p), df1_dv(v, p), cf.f3(v, p), cf.f4(v, p)
+    sqT = np.sqrt(T)
+    # [[f1' T, f1], [f4 T^(3/2), f3 T^(1/2)]] (v_s, T_s) = (-M_t, M_t phi / v)
+    a11, a12, a21, a22 = f1p * T, f1, f4 * T * sqT, f3 * sqT
+    b1, b2 = -Mt, Mt * phi / v
+    det = a11 * a22 - a12 * a21
+    v_s = (b1 * a22 - a12 * b2) / det
+    T_s = (a11 * b2 - a21 * b1) / det
+    return np.vstack([v_s, T_s, Mt * cf.f5(v, p) * T * sqT / v, Mt / v])
+
+
+def boundary(ya, yb, Qt, p):
+    v0, T0 = ya[0], ya[1]
+    v1, T1 = yb[0], yb[1]
+    return np.array([
+        cf.f1(v1, p) * T1 - cf.top_pressure(v1, p),
+        yb[2],
+        ya[2] - (cf.wall_loss_group(v0, p) * T0**1.5 - Qt),
+        ya[3],
+    ])
+
+
+def initial_guess(Mt, material, nodes=41):
+    """Uniform v = 0.3 with T* from the hydrostatic balance and a linear flux: the same
+    crude start as the FEM solver's."""
+    p = params(material)
+    s = np.linspace(0.0, 1.0, nodes)
+    vg = min(0.3, 0.5 * p.v_m)
+    P = cf.top_pressure(vg, p) + Mt * (1 - s)
+    y = np.vstack([np.full_like(s, vg), P / cf.f1(vg, p), np.zeros_like(s), Mt * s / vg])
+    return s, y
+
+
+@dataclasses.dataclass
+class BVPState:
+    """A converged solve_bvp base state, with profiles in Y like fem_granular's BaseState."""
+
+    Mt: float
+    Qt: float
+    solution: object      # scipy's OdeSolution-carrying result
+    runtime_s: float
+
+    @property
+    def H_over_dp(self) -> float:
+        return float(self.solution.y[3, -1])
+
+    def s_of_Y(self, Y, tol=1e-15, max_it=50):
+        """Invert Y(s) = y(s)/y(1) by Newton's method on the collocation interpolant."""
+        target = np.clip(np.asarray(Y, dtype=float), 0.0, 1.0) * self.H_over_dp
+        sol = self.solution
+        s = np.interp(target, sol.y[3], sol.x)
+        for _ in range(max_it):
+            vals = sol.sol(s)
+            step = (vals[3] - target) * vals[0] / self.Mt
+            s = np.clip(s - step, 0.0, 1.0)
+            if np.max(np.abs(step), initial=0.0) < tol:
+                break
+        return s
+
+    def profiles(self, Y):
+        vals = self.solution.sol(self.s_of_Y(Y))
+        return vals[0], vals[1]
+
+    def upward_flux(self, Y):
+        return -self.solution.sol(self.s_of_Y(Y))[2]
+
+
+def solve(Mt, Qt, material, tol=1e-8, guess=None, max_nodes=200000):
+    """Base state at (M_t, Q_t) by solve_bvp with relative residual tolerance `tol`.
+    `guess` is a previous BVPState (its mesh and values start the collocation: a warm
+    start) or None for the crude initial guess."""
+    p = params(material)
+    if guess is None:
+        s, y = initial_guess(Mt, material)
+    else:
+        s, y = guess.solution.x, guess.solution.y
+    t0 = time.perf_counter()
+    res = solve_bvp(lambda x, u: rhs(x, u, Mt, p), lambda a, b: boundary(a, b, Qt, p),
+                    s, y, tol=tol, bc_tol=tol, max_nodes=max_nodes)
+    runtime = time.perf_counter() - t0
+    if not res.success:
+        raise RuntimeError(f"solve_bvp failed at (M_t, Q_t) = ({Mt:g}, {Qt:g}): {res.message}")
+    return BVPState(Mt=float(Mt), Qt=float(Qt), solution=res, runtime_s=runtime)

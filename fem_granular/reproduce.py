@@ -1,0 +1,106 @@
+"""`fem-granular reproduce`: run every scene (one demo script per paper figure or table)
+with one shared Session and assemble results/report.md.
+
+A scene is a module in demos/ with `scene(out: Path, session, quick: bool) -> str` that
+writes its PNG/CSV files into `out` and returns its section of the report (Markdown). A
+scene that fails is reported as failed in the report, the others still run, and the
+command exits with status 1.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import platform
+import sys
+import time
+from pathlib import Path
+
+from .errors import InputError, SolverError
+from .io import write_text
+from .session import Session
+
+DEMOS = Path(__file__).resolve().parents[1] / "demos"
+
+# Order matters only for the report; each scene asks the session for what it needs.
+SCENES = [
+    "fig02_bed_height",
+    "fig03_04_profiles",
+    "fig05_energy_flux",
+    "fig06_source_sink",
+    "table03_04_base_resolution",
+]
+
+
+def load_demo(name: str):
+    path = DEMOS / f"{name}.py"
+    if not path.exists():
+        raise InputError(f"no demo {name!r} in {DEMOS} (the project must be installed "
+                         "editable from its checkout: make demo)")
+    spec = importlib.util.spec_from_file_location(f"fem_granular_demos.{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def select(only: str | None) -> list[str]:
+    if not only:
+        return list(SCENES)
+    wanted = [w.strip() for w in only.split(",") if w.strip()]
+    chosen = []
+    for w in wanted:
+        hits = [s for s in SCENES if s == w or s.startswith(w + "_") or s.startswith(w)]
+        if not hits:
+            raise InputError(f"unknown scene {w!r}; scenes: {', '.join(SCENES)}")
+        chosen += [h for h in hits if h not in chosen]
+    return chosen
+
+
+def _versions() -> str:
+    import dolfinx
+    import petsc4py
+    import slepc4py
+
+    return (f"dolfinx {dolfinx.__version__}, petsc4py {petsc4py.__version__}, "
+            f"slepc4py {slepc4py.__version__}, Python {platform.python_version()}")
+
+
+def reproduce(out, only=None, quick=False) -> None:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = select(only)
+    session = Session()
+    sections, failures = [], []
+    t_all = time.perf_counter()
+    for name in names:
+        t0 = time.perf_counter()
+        print(f"reproduce: {name} ...", file=sys.stderr, flush=True)
+        try:
+            text = load_demo(name).scene(out, session, quick)
+            status = "ok"
+        except (SolverError, InputError) as exc:
+            text = f"## {name}\n\n**FAILED**: {exc}\n"
+            status = "FAILED"
+            failures.append(f"{name}: {exc}")
+        dt = time.perf_counter() - t0
+        print(f"reproduce: {name} {status} in {dt:.1f} s", file=sys.stderr, flush=True)
+        sections.append(text.rstrip() + f"\n\n*Scene run time: {dt:.1f} s.*\n")
+    total = time.perf_counter() - t_all
+    header = [
+        "# fem-granular: reproduction report",
+        "",
+        "Paper: *Instabilities of granular material undergoing vertical vibrations: a uniformly "
+        "driven layer* (copy in `shared/paper/`). Every number below was computed by this run "
+        f"({time.strftime('%Y-%m-%d %H:%M:%S')}, {_versions()}); total run time {total:.1f} s"
+        + (" with `--quick` (coarse sweeps, not the validated numbers)." if quick else "."),
+        "",
+        f"Scenes: {', '.join(names)}. Base states solved: {session.stats['base_solves']} "
+        f"(reused {session.stats['base_hits']} times across scenes).",
+        "",
+    ]
+    if failures:
+        header += ["**Failed scenes:**", ""] + [f"- {f}" for f in failures] + [""]
+    write_text(out / "report.md", "\n".join(header) + "\n" + "\n".join(sections))
+    print(f"reproduce: wrote {out / 'report.md'}", file=sys.stderr)
+    if failures:
+        raise SolverError(f"{len(failures)} scene(s) failed: " + "; ".join(failures))

@@ -1,0 +1,57 @@
+"""Known identities of the coefficient functions (table 2) and the purity of `forms`."""
+
+import math
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from forms import coefficients as cf
+
+P = SimpleNamespace(e_p=0.9, e_w=0.5, phi=0.6, alpha=1.6, v_m=0.65)
+V = np.linspace(0.01, 0.64, 50)
+
+
+def test_f3_f6_identity():
+    lhs = cf.f3(V, P) * cf.f6(V, P)
+    rhs = math.pi * math.sqrt(3) * V * cf.g0(V, P) / (4 * P.v_m)
+    np.testing.assert_allclose(lhs, rhs, rtol=1e-13)
+
+
+@pytest.mark.parametrize("e_p", [0.1, 0.5, 0.9, 0.999])
+def test_f4_negative_below_elastic(e_p):
+    p = SimpleNamespace(**{**vars(P), "e_p": e_p})
+    assert np.all(cf.f4(V, p) < 0)
+
+
+def test_elastic_limit_has_no_dissipation_and_no_f4():
+    p = SimpleNamespace(**{**vars(P), "e_p": 1.0})
+    assert np.all(cf.f5(V, p) == 0)
+    assert np.all(cf.f4(V, p) == 0)
+
+
+def test_g0_derivatives_against_finite_differences():
+    h = 1e-6
+    fd = (cf.g0(V + h, P) - cf.g0(V - h, P)) / (2 * h)
+    np.testing.assert_allclose(cf.dg0_dv(V, P), fd, rtol=1e-7)
+    fd2 = ((V + h) ** 2 * cf.g0(V + h, P) - (V - h) ** 2 * cf.g0(V - h, P)) / (2 * h)
+    np.testing.assert_allclose(cf.d_v2g0_dv(V, P), fd2, rtol=1e-7)
+
+
+def test_dilute_limits():
+    # v -> 0: pressure -> ideal gas v T, conductivity and viscosity to their Chapman-Enskog
+    # dilute values (table 2 with g0 -> 1 and v -> 0).
+    v = np.array([1e-18])  # g0 - 1 ~ (v/v_m)^(1/3): slow
+    eta = (1 + P.e_p) / 2
+    assert cf.f1(v, P)[0] == pytest.approx(1e-18, rel=1e-8)
+    assert cf.f3(v, P)[0] == pytest.approx(25 * math.sqrt(math.pi) / (16 * eta * (41 - 33 * eta)), rel=1e-4)
+    assert cf.f2(v, P)[0] == pytest.approx((2 + P.alpha) * 5 * math.sqrt(math.pi) / (288 * eta * (2 - eta)), rel=1e-4)
+
+
+def test_forms_never_imports_dolfinx():
+    code = ("import sys, forms.coefficients, forms.constitutive, forms.basestate; "
+            "print('dolfinx' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
