@@ -46,11 +46,13 @@ MAX_HALVINGS = 14
 # Root-mean-square Newton increment (in logit v and log T*) at which a solve has converged;
 # Newton is quadratic, so the remaining error is far smaller.
 INCREMENT_TOL = 1e-10
-# Defaults: P3 on 48 uniform cells gives H to ~1e-10 and the profiles (max over 401
-# heights) to ~1e-6 relative at the paper's points A and B, ~4e-6 at (2.75, 150); dilute
-# corners such as (2, 140) need grading toward the surface (README, "validated").
+# Defaults: P3 on 48 cells clustered at both ends (grading 2, meshes.graded_nodes) gives H
+# to ~1e-11 and the profiles (max over 401 heights) to ~1e-7 relative at the paper's points
+# A and B and ~1e-6 at (2.75, 150); the dilute corner (2, 140) is at ~4e-4 and needs
+# grading 3 (README, "validated").
 DEFAULT_CELLS = 48
 DEFAULT_DEGREE = 3
+DEFAULT_GRADING = 2.0
 # Base-state parameters that a continuation path may vary: every fem.Constant of the form.
 PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
 CLOSE_PACKING_WARN = 1.0 - 1e-6
@@ -243,7 +245,8 @@ class BaseStateSolver:
     `degree`, then solves for any (M_t, Q_t, material) by continuation."""
 
     def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
-                 material: Material = Material(), grading: float = 0.0, comm=MPI.COMM_SELF):
+                 material: Material = Material(), grading: float = DEFAULT_GRADING,
+                 comm=MPI.COMM_SELF):
         require_complex()
         # Failed Newton attempts are part of step halving; dolfinx's own warning about
         # each would only be noise.

@@ -89,14 +89,14 @@ def material_from(args):
     return Material().replace(**changes)
 
 
-def add_resolution_args(p, cells_default, degree_default):
+def add_resolution_args(p, cells_default, degree_default, grading_default=2.0):
     g = p.add_argument_group("resolution")
     g.add_argument("--cells", type=positive_int, default=cells_default,
                    help=f"cells of the 1D mesh ({cells_default})")
     g.add_argument("--degree", type=positive_int, default=degree_default,
                    help=f"Lagrange degree, 1-6 ({degree_default})")
-    g.add_argument("--grading", type=finite_float, default=0.0,
-                   help="node clustering toward the free surface, 0 = uniform (0)")
+    g.add_argument("--grading", type=finite_float, default=grading_default,
+                   help=f"node clustering at plate and surface, 0 = uniform ({grading_default:g})")
 
 
 def add_point_args(p):
@@ -133,6 +133,102 @@ def cmd_base(args):
     return 0
 
 
+def add_eigen_args(p):
+    g = p.add_argument_group("eigenproblem")
+    g.add_argument("--nev", type=positive_int, default=6, help="eigenvalues to compute (6)")
+    g.add_argument("--target", type=finite_float, default=1.0,
+                   help="shift-and-invert target, right of the wanted eigenvalues (1.0)")
+    g.add_argument("--linearisation", choices=("automatic", "appendix"), default="automatic",
+                   help="ufl.derivative of the nonlinear residual, or appendix A written out")
+    g.add_argument("--atol", type=finite_float, default=None,
+                   help="converged if error estimate < atol + rtol |Omega| (1e-5)")
+    g.add_argument("--rtol", type=finite_float, default=None, help="see --atol (1e-4)")
+
+
+def spectrum_from(args, three_d=False):
+    from .spectrum import DEFAULT_ATOL, DEFAULT_RTOL, Spectrum
+
+    material = material_from(args)
+    for name in ("atol", "rtol"):
+        x = getattr(args, name)
+        if x is not None and x <= 0:
+            raise InputError(f"--{name} must be positive, got {x:g}")
+    spectrum = Spectrum(args.cells, args.degree, material, args.grading, three_d=three_d,
+                        linearisation=args.linearisation,
+                        atol=args.atol if args.atol is not None else DEFAULT_ATOL,
+                        rtol=args.rtol if args.rtol is not None else DEFAULT_RTOL)
+    state = spectrum.set_point(args.Mt, args.Qt, material)
+    return spectrum, state
+
+
+def _point_record(args, state):
+    return {"Mt": args.Mt, "Qt": args.Qt, "parameters": state.material.as_dict(),
+            "H_over_dp": state.H_over_dp}
+
+
+def cmd_eig(args):
+    if args.K < 0 or args.Kz < 0:
+        raise InputError("wavenumbers --K and --Kz must be >= 0")
+    t0 = time.perf_counter()
+    spectrum, state = spectrum_from(args, three_d=args.Kz > 0)
+    t1 = time.perf_counter()
+    vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=args.target)
+    good = [e for e in vals if e.converged]
+    record = {"K": args.K, "Kz": args.Kz, **_point_record(args, state),
+              "eigenvalues": [e.as_dict() for e in vals],
+              "leading": ({"re": good[0].re, "im": good[0].im,
+                           "error_estimate": good[0].error_estimate} if good else None),
+              "runtime_s": time.perf_counter() - t1,
+              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
+                         "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
+                         "setup_s": t1 - t0}}
+    if args.json:
+        emit_json(record)
+    else:
+        print(f"eigenvalues at M_t = {args.Mt:g}, Q_t = {args.Qt:g}, K = {args.K:g}"
+              + (f", K_z = {args.Kz:g}" if args.Kz else "")
+              + f" ({args.cells} cells, degree {args.degree}):")
+        print("        Re Omega        Im Omega   error est.  converged")
+        for e in vals:
+            print(f"  {e.re:14.8f}  {e.im:14.8f}   {e.error_estimate:9.1e}  {'yes' if e.converged else 'NO'}")
+        if good:
+            print(f"  leading: {good[0].re:.8f} {good[0].im:+.8f}i "
+                  f"({'unstable' if good[0].re > 0 else 'stable'})")
+    if not good:
+        raise SolverError(f"no converged eigenvalue among {len(vals)} at K = {args.K:g}: "
+                          "raise --cells or --nev")
+    return 0
+
+
+def cmd_dispersion(args):
+    from .dispersion import dispersion, k_grid
+
+    Ks = k_grid(args.K)
+    t0 = time.perf_counter()
+    spectrum, state = spectrum_from(args)
+    result = dispersion(spectrum, Ks, nev=args.nev, target=args.target)
+    record = {**_point_record(args, state), **result.as_dict(),
+              "runtime_s": time.perf_counter() - t0,
+              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading}}
+    if args.png:
+        from .plotting import plot_dispersion
+
+        plot_dispersion(result, args.png, title=f"$M_t$ = {args.Mt:g}, $Q_t$ = {args.Qt:g}")
+    if args.json:
+        emit_json(record)
+    else:
+        dom = result.dominant
+        print(f"dispersion at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {len(Ks)} wavenumbers")
+        for c in result.chiefs:
+            print(f"  chief ({c.set}, {c.kind}) at K = {c.K:.6f}: Omega = {c.eigenvalue.re:.8f} "
+                  f"{c.eigenvalue.im:+.8f}i")
+        if dom:
+            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.eigenvalue.re:.8f}")
+        for note in result.notes:
+            print(f"  note: {note}")
+    return 0
+
+
 def cmd_reproduce(args):
     from .reproduce import reproduce
 
@@ -166,6 +262,28 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_base)
 
+    from .stability import DEFAULT_CELLS as EIG_CELLS, DEFAULT_DEGREE as EIG_DEGREE
+
+    p = sub.add_parser("eig", help="leading eigenvalues at one wavenumber")
+    add_point_args(p)
+    p.add_argument("--K", type=finite_float, required=True, help="wavenumber K_x >= 0")
+    p.add_argument("--Kz", type=finite_float, default=0.0, help="wavenumber K_z >= 0 (0)")
+    add_material_args(p)
+    add_resolution_args(p, EIG_CELLS, EIG_DEGREE)
+    add_eigen_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_eig)
+
+    p = sub.add_parser("dispersion", help="Omega(K_x), chief and dominant eigenvalues")
+    add_point_args(p)
+    p.add_argument("--K", default="0:4:0.05", help="K grid start:stop:step or list (0:4:0.05)")
+    add_material_args(p)
+    add_resolution_args(p, EIG_CELLS, EIG_DEGREE)
+    add_eigen_args(p)
+    p.add_argument("--png", default=None, help="also plot the dispersion relation to FILE")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_dispersion)
+
     p = sub.add_parser("reproduce", help="regenerate every figure and table, write report.md")
     p.add_argument("--out", default="results", help="output directory (results/)")
     p.add_argument("--only", default=None,
@@ -177,6 +295,8 @@ def build_parser():
 
 
 def main(argv=None):
+    # PETSc's own signal handler turns a closed pipe (| head) into an MPI_ABORT banner.
+    os.environ.setdefault("PETSC_OPTIONS", "-no_signal_handler")
     # Form compilation logs through the root logger; keep stdout/stderr for results.
     logging.basicConfig(level=logging.WARNING)
     logging.getLogger().setLevel(logging.WARNING)
@@ -189,6 +309,8 @@ def main(argv=None):
     except SolverError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_NUMERICAL
+    except BrokenPipeError:
+        return 0
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130

@@ -33,18 +33,20 @@ class IntervalMesh:
 
 
 def graded_nodes(xi: np.ndarray, grading: float) -> np.ndarray:
-    """Map uniform xi in [0, 1] to s in [0, 1], clustering nodes at the free surface (s = 1)
-    for grading > 0.
+    """Map uniform xi in [0, 1] to s in [0, 1], clustering nodes at both ends for grading > 0:
 
-    s = 1 - (exp(grading (1 - xi)) - 1) / (exp(grading) - 1) is smooth, so the convergence
-    rate of the elements is kept; the first cell is about exp(grading) times the last. The
-    free surface is where the profiles are steepest in the mass coordinate: the bed expands
-    from its densest layer to the top, and a dilute bed ends in a thin atmosphere holding
-    little mass but much of the height.
+        s = (1 - tanh(grading (1 - 2 xi)) / tanh(grading)) / 2.
+
+    The map is smooth, so the elements keep their convergence rate; the end cells are about
+    cosh(grading)^-2 times the middle ones. Both ends carry boundary layers in the mass
+    coordinate: at the plate the dilute, hot bottom of the bed holds little mass (its steep
+    temperature profile is crowded into a few cells of s), and at the free surface the bed
+    thins from its densest layer to the top (a dilute bed ends in a thin atmosphere holding
+    little mass but much of the height).
     """
     if grading == 0.0:
         return xi
-    return 1.0 - np.expm1(grading * (1.0 - xi)) / np.expm1(grading)
+    return 0.5 * (1.0 - np.tanh(grading * (1.0 - 2.0 * xi)) / np.tanh(grading))
 
 
 def interval_mesh(cells: int, grading: float = 0.0, comm=MPI.COMM_SELF) -> IntervalMesh:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from .basestate import DEFAULT_CELLS, DEFAULT_DEGREE, BaseState, BaseStateSolver
+from .basestate import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_GRADING, BaseState, BaseStateSolver
 from .parameters import Material
 
 
@@ -19,7 +19,7 @@ class Session:
         self._states: dict = {}
         self.stats = {"base_solves": 0, "base_hits": 0}
 
-    def base_solver(self, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, grading=0.0,
+    def base_solver(self, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, grading=DEFAULT_GRADING,
                     material: Material = Material()) -> BaseStateSolver:
         key = (int(cells), int(degree), float(grading))
         if key not in self._solvers:
@@ -27,7 +27,7 @@ class Session:
         return self._solvers[key]
 
     def base(self, Mt, Qt, material: Material = Material(), cells=DEFAULT_CELLS,
-             degree=DEFAULT_DEGREE, grading=0.0) -> BaseState:
+             degree=DEFAULT_DEGREE, grading=DEFAULT_GRADING) -> BaseState:
         """The base state at (M_t, Q_t), solved once per session (continuing from the
         solver's previous solution)."""
         key = (float(Mt), float(Qt), dataclasses.astuple(material), int(cells), int(degree),

@@ -1,0 +1,117 @@
+"""Eigenvalues with error estimates: every eigenvalue is computed on two meshes.
+
+Like eigentools for spectral codes, an eigenvalue of the discrete problem counts as an
+eigenvalue of the continuum problem only if it does not move when the resolution changes.
+We solve on `cells` and on `cells // 2` (same degree, same compiled kernels), match each
+fine eigenvalue to the nearest coarse one, and call their distance the drift. The drift
+is the error of the coarse value; the fine value's error is estimated as
+drift / (2^p - 1), p the element degree (the observed order of the leading eigenvalues,
+tests/test_stability.py). An eigenvalue is converged when that estimate is below
+atol + rtol |Omega|; unconverged ones are reported with the flag and never chosen as
+leading.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from .errors import InputError, SolverError
+from .parameters import Material
+from .basestate import DEFAULT_GRADING
+from .stability import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_TARGET, Mode, StabilityProblem
+
+DEFAULT_ATOL = 1e-5
+DEFAULT_RTOL = 1e-4
+
+
+@dataclasses.dataclass
+class Eigenvalue:
+    omega: complex
+    drift: float
+    error_estimate: float
+    converged: bool
+    residual: float
+    mode: Mode | None = None
+
+    @property
+    def re(self):
+        return self.omega.real
+
+    @property
+    def im(self):
+        return self.omega.imag
+
+    def as_dict(self) -> dict:
+        return {"re": self.re, "im": self.im, "error_estimate": self.error_estimate,
+                "drift": self.drift, "converged": self.converged, "residual": self.residual}
+
+
+class Spectrum:
+    """Eigenvalues of one operating point at any wavenumber, each with its error estimate."""
+
+    def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
+                 material: Material = Material(), grading: float = DEFAULT_GRADING, three_d: bool = False,
+                 linearisation: str = "automatic", atol: float = DEFAULT_ATOL,
+                 rtol: float = DEFAULT_RTOL, density_degree: int | None = None):
+        if cells < 4:
+            raise InputError(f"the eigenproblem needs at least 4 cells (it also solves on "
+                             f"cells/2 for the error estimate), got {cells}")
+        kw = dict(material=material, grading=grading, three_d=three_d,
+                  linearisation=linearisation, density_degree=density_degree)
+        self.fine = StabilityProblem(cells, degree, **kw)
+        self.coarse = StabilityProblem(cells // 2, degree, **kw)
+        self.degree = degree
+        self.atol, self.rtol = atol, rtol
+        self.material = material
+        self.point = None
+
+    @property
+    def state(self):
+        return self.fine.state
+
+    def set_point(self, Mt: float, Qt: float, material: Material | None = None):
+        """Base states on both meshes (continuation from the previous point)."""
+        material = material or self.material
+        self.material = material
+        self.fine.base(Mt, Qt, material)
+        self.coarse.base(Mt, Qt, material)
+        self.point = (float(Mt), float(Qt), material)
+        return self.fine.state
+
+    def eigenvalues(self, K: float, Kz: float = 0.0, nev: int = 6,
+                    target: float = DEFAULT_TARGET, vectors: bool = False) -> list[Eigenvalue]:
+        if self.point is None:
+            raise SolverError("no operating point set: call set_point(Mt, Qt) first")
+        if not np.isfinite(K) or K < 0 or not np.isfinite(Kz) or Kz < 0:
+            raise InputError(f"wavenumbers must be finite and non-negative, got K = {K}, Kz = {Kz}")
+        fine = self.fine.solve(K, Kz, nev=nev, target=target, vectors=vectors)
+        coarse = np.array([m.omega for m in self.coarse.solve(K, Kz, nev=nev + 4, target=target)])
+        out = []
+        factor = 2.0**self.degree - 1.0
+        for m in fine:
+            drift = float(np.min(np.abs(coarse - m.omega)))
+            est = drift / factor
+            ok = est <= self.atol + self.rtol * abs(m.omega)
+            out.append(Eigenvalue(omega=m.omega, drift=drift, error_estimate=est, converged=bool(ok),
+                                  residual=m.residual, mode=m))
+        return out
+
+    def leading(self, K: float, Kz: float = 0.0, nev: int = 6, target: float = DEFAULT_TARGET,
+                vectors: bool = False) -> Eigenvalue:
+        """The converged eigenvalue of largest real part."""
+        vals = self.eigenvalues(K, Kz, nev=nev, target=target, vectors=vectors)
+        good = [e for e in vals if e.converged]
+        if not good:
+            raise SolverError(f"no converged eigenvalue among the {len(vals)} computed at K = {K:g}"
+                              f" (smallest error estimate {min(e.error_estimate for e in vals):.1e}):"
+                              " raise --cells or --nev")
+        return good[0]
+
+
+def timed(fn, *args, **kw):
+    t0 = time.perf_counter()
+    out = fn(*args, **kw)
+    return out, time.perf_counter() - t0

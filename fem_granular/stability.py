@@ -1,0 +1,227 @@
+"""Linear stability of the base state (paper section 2, eq 19-20, appendix A).
+
+Perturbations (U, V, W, v', T')(Y) exp(Omega tau + i K_x X + i K_z Z) satisfy the
+generalised eigenproblem A q = Omega B q assembled from forms.perturbation on the base
+state's mesh (mass coordinate; forms.frames.FourierFrame maps d/dY). SLEPc solves it by
+shift-and-invert for the few eigenvalues of largest real part.
+
+Discretisation. Velocities and temperature are Lagrange of degree p, the solids fraction
+of degree p - 1. At Omega -> 0 the continuity equation, which has no diffusion, turns into
+a constraint on the velocity with v' as its multiplier, like pressure in Stokes flow; with
+equal-order elements this saddle structure is unstable and a family of spurious
+eigenvalues appears that creeps toward Omega = 0 as the mesh is refined (we saw them
+converge to 0 like h^p, well above the true leading eigenvalue). One degree less for v'
+(the compressible analogue of Taylor-Hood) removes them; `density_degree=p` brings them
+back, which the tests use to check that unconverged eigenvalues are flagged.
+
+Boundary rows. V = 0 at the plate is imposed by replacing its rows with the identity in A
+and zero in B, which moves those eigenvalues to infinity, far from any target.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
+from ufl.algorithms.apply_derivatives import apply_derivatives
+
+from forms import perturbation as pert_forms
+from forms.frames import FourierFrame
+
+from .basestate import (DEFAULT_GRADING, BaseState, BaseStateSolver, quadrature_degree,
+                        solids_fraction, temperature)
+from .eigensolver import GeneralisedEigenSolver
+from .errors import InputError, SolverError
+from .meshes import PLATE
+from .parameters import Material
+
+IN_PLANE = ("U", "V", "nu", "T")
+THREE_D = ("U", "V", "W", "nu", "T")
+DEFAULT_CELLS = 48
+DEFAULT_DEGREE = 3
+DEFAULT_TARGET = 1.0
+# Eigenvalues whose imaginary part is below this (relative to max(|Omega|, 1e-3)) are real:
+# SLEPc returns real eigenvalues of the complex problem with round-off imaginary parts.
+REAL_TOL = 1e-7
+
+
+@dataclasses.dataclass
+class Mode:
+    """One eigenpair: Omega and the eigenvector (a dolfinx Function in the mixed space)."""
+
+    omega: complex
+    residual: float
+    vector: fem.Function | None = None
+
+    @property
+    def re(self):
+        return self.omega.real
+
+    @property
+    def im(self):
+        return self.omega.imag
+
+
+class StabilityProblem:
+    """The eigenproblem on one mesh: compiled once; `solve` changes Constants only."""
+
+    def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
+                 material: Material = Material(), grading: float = DEFAULT_GRADING,
+                 three_d: bool = False, linearisation: str = "automatic",
+                 density_degree: int | None = None, comm=MPI.COMM_SELF):
+        if linearisation not in ("automatic", "appendix"):
+            raise InputError(f"linearisation must be 'automatic' or 'appendix', got {linearisation!r}")
+        if not isinstance(degree, (int, np.integer)) or not 2 <= degree <= 6:
+            raise InputError(f"the eigenproblem needs degree 2-6 (the solids fraction uses "
+                             f"degree - 1), got {degree!r}")
+        density_degree = degree - 1 if density_degree is None else int(density_degree)
+        self.cells, self.degree, self.grading = int(cells), int(degree), float(grading)
+        self.density_degree = density_degree
+        self.fields = THREE_D if three_d else IN_PLANE
+        self.linearisation = linearisation
+        self.base_solver = BaseStateSolver(cells, degree, material, grading, comm)
+        imesh = self.base_solver.imesh
+        msh = imesh.mesh
+        cell = msh.ufl_cell()
+        P = ufl.FiniteElement("Lagrange", cell, degree)
+        Pv = ufl.FiniteElement("Lagrange", cell, density_degree)
+        self.space = fem.FunctionSpace(
+            msh, ufl.MixedElement([Pv if f == "nu" else P for f in self.fields]))
+        self.evaluator = self.base_solver.evaluator
+
+        def constant(x):
+            return fem.Constant(msh, PETSc.ScalarType(x))
+
+        self.K, self.Kz = constant(0.0), constant(0.0)
+        self.h, self.Mt, self.Qt = constant(1.0), constant(1.0), constant(1.0)
+        self.params = {k: constant(getattr(material, k)) for k in ("e_p", "e_w", "phi", "alpha", "v_m")}
+        p = SimpleNamespace(**self.params)
+        self.base_fn = fem.Function(self.base_solver.space, name="base")
+        a0, theta0 = ufl.split(self.base_fn)
+        v0, T0 = solids_fraction(a0, p.v_m), temperature(theta0)
+        self._v0_expr = v0
+        C = 1 / self.h
+        dx, ds_plate, ds_top = imesh.measures(quadrature_degree(degree))
+        frame = FourierFrame(self.K, self.Kz, J=self.h * v0 / self.Mt, dx=dx,
+                             ds_plate=ds_plate, ds_top=ds_top)
+        trial, test = ufl.TrialFunction(self.space), ufl.TestFunction(self.space)
+        tests = self._split(test)
+
+        if linearisation == "appendix":
+            A_form = -pert_forms.linear_operator(frame, p, C, (v0, T0), self._split(trial), tests)
+            B_form = pert_forms.mass_operator(frame, C, (v0, T0), self._split(trial), tests)
+        else:
+            A_form, B_form = self.automatic_forms(frame, p, C, v0, T0, trial, tests)
+        self.A_form, self.B_form = A_form, B_form
+        self.a = fem.form(A_form)
+        self.b = fem.form(B_form)
+
+        plate = imesh.facet_tags.find(PLATE)
+        iV = self.fields.index("V")
+        dofs = fem.locate_dofs_topological(self.space.sub(iV), 0, plate)
+        self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), dofs, self.space.sub(iV))]
+        self.eig = GeneralisedEigenSolver(self.a, self.b, self.bcs, comm)
+        self.state: BaseState | None = None
+
+    # ---- forms ---------------------------------------------------------------------------
+    def _split(self, q):
+        """(u 3-vector, v', T') from a mixed argument or function."""
+        comps = {f: q[i] for i, f in enumerate(self.fields)}
+        u = ufl.as_vector([comps["U"], comps["V"], comps.get("W", ufl.zero())])
+        return u, comps["nu"], comps["T"]
+
+    def automatic_forms(self, frame, p, C, v0, T0, trial, tests):
+        """A = -dR/dq and B = dR/dq_t of the nonlinear residual at (base, q = 0, q_t = 0),
+        by ufl.derivative; the perturbation functions are then replaced by zero so the
+        kernels do not carry them."""
+        q, q_t = fem.Function(self.space), fem.Function(self.space)
+        u, v1, T1 = self._split(q)
+        u_t, v_t, T_t = self._split(q_t)
+        R = pert_forms.nonlinear_residual(frame, p, C, self.Qt, (u, v0, v1, T0, T1),
+                                          (u_t, v_t, T_t), tests)
+        zero = ufl.as_vector([0.0] * len(self.fields))
+
+        def linearise(f):
+            form = apply_derivatives(apply_algebra_lowering(ufl.derivative(R, f, trial)))
+            return ufl.replace(form, {q: zero, q_t: zero})
+
+        return -linearise(q), linearise(q_t)
+
+    # ---- solver --------------------------------------------------------------------------
+    def set_base(self, state: BaseState):
+        """Use `state` (solved on this problem's mesh) as the base state."""
+        if state.cells != self.cells or state.degree != self.degree or state.grading != self.grading:
+            raise SolverError("base state and eigenproblem live on different meshes")
+        self.base_fn.x.array[:] = state.function.x.array
+        self.h.value = state.H_over_dp
+        self.Mt.value = state.Mt
+        self.Qt.value = state.Qt
+        for k in self.params:
+            self.params[k].value = getattr(state.material, k)
+        self.state = state
+
+    def base(self, Mt: float, Qt: float, material: Material | None = None) -> BaseState:
+        """Solve the base state on this mesh (continuing from the last) and use it."""
+        state = self.base_solver.solve(Mt, Qt, material)
+        self.set_base(state)
+        return state
+
+    def solve(self, K: float, Kz: float = 0.0, nev: int = 6, target: float = DEFAULT_TARGET,
+              vectors: bool = False) -> list[Mode]:
+        """The `nev` eigenvalues of largest real part at wavenumber (K, Kz), sorted by real
+        part, descending."""
+        if self.state is None:
+            raise SolverError("no base state set: call base() or set_base() first")
+        self.K.value, self.Kz.value = K, Kz
+        modes = []
+        for omega, residual, vec in self.eig.solve(nev, target, vectors):
+            mode = Mode(omega=_clean(omega), residual=residual)
+            if vectors:
+                fn = fem.Function(self.space)
+                fn.vector.array[:] = vec.array
+                normalise(fn, self)
+                mode.vector = fn
+            modes.append(mode)
+        return modes
+
+    # ---- eigenvector evaluation ---------------------------------------------------------
+    def fields_at(self, fn: fem.Function, Y) -> dict:
+        """Complex values of each field of eigenvector `fn` at heights Y."""
+        s = self.state.map.s_of_Y(np.asarray(Y, dtype=float))
+        pts = np.zeros((s.size, 3))
+        pts[:, 0] = s
+        cells = self.evaluator.order[self.evaluator.locate(s)].astype(np.int32)
+        vals = fn.eval(pts, cells).reshape(s.size, -1)
+        return {f: vals[:, i] for i, f in enumerate(self.fields)}
+
+
+def _clean(omega: complex) -> complex:
+    scale = max(abs(omega), 1e-3)
+    if abs(omega.imag) < REAL_TOL * scale:
+        return complex(omega.real, 0.0)
+    return omega
+
+
+def normalise(fn: fem.Function, problem: StabilityProblem):
+    """Reproducible normalisation and phase: unit L2 norm over the layer (all fields, dY),
+    and the solids fraction real and positive where its modulus is largest (the field of
+    the patterns); if v' vanishes (e.g. pure shear modes), T' then U is used."""
+    Y = np.linspace(0.0, 1.0, 8 * problem.cells * problem.degree + 1)
+    vals = problem.fields_at(fn, Y)
+    total = sum(np.abs(vals[f]) ** 2 for f in problem.fields)
+    norm = math.sqrt(np.trapz(total, Y))
+    phase = 1.0
+    for f in ("nu", "T", "U", "V", "W"):
+        if f in vals and np.max(np.abs(vals[f])) > 1e-8 * max(norm, 1e-300):
+            k = int(np.argmax(np.abs(vals[f])))
+            phase = vals[f][k] / abs(vals[f][k])
+            break
+    if norm > 0:
+        fn.x.array[:] /= norm * phase
