@@ -1,4 +1,4 @@
-"""Command line: `fem-granular base|reproduce ...`.
+"""Command line: `fem-granular COMMAND ...` (commands in fem_granular/commands/).
 
 Contracts: bad input prints one line starting with `error:` on stderr and exits with
 status 2; a numerical failure prints one `error:` line naming its cause and exits with 1;
@@ -14,7 +14,6 @@ import logging
 import math
 import os
 import sys
-import time
 
 from .errors import InputError, SolverError
 
@@ -105,34 +104,6 @@ def add_point_args(p):
 
 
 # ---- commands -----------------------------------------------------------------------------
-def cmd_base(args):
-    from .basestate import BaseStateSolver
-
-    material = material_from(args)
-    t0 = time.perf_counter()
-    solver = BaseStateSolver(args.cells, args.degree, material, args.grading)
-    state = solver.solve(args.Mt, args.Qt, material)
-    record = state.as_dict(at=args.at)
-    record["solver"]["setup_s"] = time.perf_counter() - t0 - state.runtime_s
-    if args.json:
-        emit_json(record)
-    else:
-        eb = record["energy_balance"]
-        print(f"base state at M_t = {args.Mt:g}, Q_t = {args.Qt:g} "
-              f"({args.cells} cells, degree {args.degree})")
-        print(f"  H = {record['H']:.6g} m  (H/d_p = {record['H_over_dp']:.8g}, C = {record['C']:.6g})")
-        print(f"  densest at Y = {record['v_max']['Y']:.4f}: v = {record['v_max']['v']:.6f}")
-        print("        Y          v         T*")
-        for Y, v, T in zip(record["Y"], record["v"], record["T"]):
-            print(f"  {Y:8.4f} {v:10.6f} {T:10.6g}")
-        print(f"  energy: input {eb['input_flux']:.6g} = wall loss {eb['wall_loss']:.6g} + "
-              f"dissipation {eb['dissipation']:.6g} (imbalance {eb['relative_imbalance']:.1e})")
-        print(f"  mass residual {record['mass_residual']:.1e}; "
-              f"{record['solver']['newton_iterations']} Newton iterations, "
-              f"{record['solver']['runtime_s'] * 1e3:.1f} ms")
-    return 0
-
-
 def add_eigen_args(p):
     g = p.add_argument_group("eigenproblem")
     g.add_argument("--nev", type=positive_int, default=6, help="eigenvalues to compute (6)")
@@ -161,79 +132,9 @@ def spectrum_from(args, three_d=False):
     return spectrum, state
 
 
-def _point_record(args, state):
+def point_record(args, state):
     return {"Mt": args.Mt, "Qt": args.Qt, "parameters": state.material.as_dict(),
             "H_over_dp": state.H_over_dp}
-
-
-def cmd_eig(args):
-    if args.K < 0 or args.Kz < 0:
-        raise InputError("wavenumbers --K and --Kz must be >= 0")
-    t0 = time.perf_counter()
-    spectrum, state = spectrum_from(args, three_d=args.Kz > 0)
-    t1 = time.perf_counter()
-    vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=args.target)
-    good = [e for e in vals if e.converged]
-    record = {"K": args.K, "Kz": args.Kz, **_point_record(args, state),
-              "eigenvalues": [e.as_dict() for e in vals],
-              "leading": ({"re": good[0].re, "im": good[0].im,
-                           "error_estimate": good[0].error_estimate} if good else None),
-              "runtime_s": time.perf_counter() - t1,
-              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
-                         "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
-                         "setup_s": t1 - t0}}
-    if args.json:
-        emit_json(record)
-    else:
-        print(f"eigenvalues at M_t = {args.Mt:g}, Q_t = {args.Qt:g}, K = {args.K:g}"
-              + (f", K_z = {args.Kz:g}" if args.Kz else "")
-              + f" ({args.cells} cells, degree {args.degree}):")
-        print("        Re Omega        Im Omega   error est.  converged")
-        for e in vals:
-            print(f"  {e.re:14.8f}  {e.im:14.8f}   {e.error_estimate:9.1e}  {'yes' if e.converged else 'NO'}")
-        if good:
-            print(f"  leading: {good[0].re:.8f} {good[0].im:+.8f}i "
-                  f"({'unstable' if good[0].re > 0 else 'stable'})")
-    if not good:
-        raise SolverError(f"no converged eigenvalue among {len(vals)} at K = {args.K:g}: "
-                          "raise --cells or --nev")
-    return 0
-
-
-def cmd_dispersion(args):
-    from .dispersion import dispersion, k_grid
-
-    Ks = k_grid(args.K)
-    t0 = time.perf_counter()
-    spectrum, state = spectrum_from(args)
-    result = dispersion(spectrum, Ks, nev=args.nev, target=args.target)
-    record = {**_point_record(args, state), **result.as_dict(),
-              "runtime_s": time.perf_counter() - t0,
-              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading}}
-    if args.png:
-        from .plotting import plot_dispersion
-
-        plot_dispersion(result, args.png, title=f"$M_t$ = {args.Mt:g}, $Q_t$ = {args.Qt:g}")
-    if args.json:
-        emit_json(record)
-    else:
-        dom = result.dominant
-        print(f"dispersion at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {len(Ks)} wavenumbers")
-        for c in result.chiefs:
-            print(f"  chief ({c.set}, {c.kind}) at K = {c.K:.6f}: Omega = {c.eigenvalue.re:.8f} "
-                  f"{c.eigenvalue.im:+.8f}i")
-        if dom:
-            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.eigenvalue.re:.8f}")
-        for note in result.notes:
-            print(f"  note: {note}")
-    return 0
-
-
-def cmd_reproduce(args):
-    from .reproduce import reproduce
-
-    reproduce(args.out, only=args.only, quick=args.quick)
-    return 0
 
 
 def emit_json(record):
@@ -245,52 +146,17 @@ def emit_json(record):
 
 
 def build_parser():
-    from .basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+    import importlib
+
+    from .commands import COMMANDS
 
     parser = ArgumentParser(prog="fem-granular",
                             description="Kinetic-theory base state and linear stability of a "
                                         "uniformly driven granular layer (FEniCSx).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-
-    p = sub.add_parser("base", help="solve the base state at (M_t, Q_t)")
-    add_point_args(p)
-    add_material_args(p)
-    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
-    p.add_argument("--at", type=unit_list, default=None,
-                   help="comma-separated heights Y for the profiles (default: mesh nodes)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=cmd_base)
-
-    from .stability import DEFAULT_CELLS as EIG_CELLS, DEFAULT_DEGREE as EIG_DEGREE
-
-    p = sub.add_parser("eig", help="leading eigenvalues at one wavenumber")
-    add_point_args(p)
-    p.add_argument("--K", type=finite_float, required=True, help="wavenumber K_x >= 0")
-    p.add_argument("--Kz", type=finite_float, default=0.0, help="wavenumber K_z >= 0 (0)")
-    add_material_args(p)
-    add_resolution_args(p, EIG_CELLS, EIG_DEGREE)
-    add_eigen_args(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=cmd_eig)
-
-    p = sub.add_parser("dispersion", help="Omega(K_x), chief and dominant eigenvalues")
-    add_point_args(p)
-    p.add_argument("--K", default="0:4:0.05", help="K grid start:stop:step or list (0:4:0.05)")
-    add_material_args(p)
-    add_resolution_args(p, EIG_CELLS, EIG_DEGREE)
-    add_eigen_args(p)
-    p.add_argument("--png", default=None, help="also plot the dispersion relation to FILE")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=cmd_dispersion)
-
-    p = sub.add_parser("reproduce", help="regenerate every figure and table, write report.md")
-    p.add_argument("--out", default="results", help="output directory (results/)")
-    p.add_argument("--only", default=None,
-                   help="comma-separated scene names (e.g. fig02,table03); default all")
-    p.add_argument("--quick", action="store_true",
-                   help="coarse sweeps for a fast look (not the validated numbers)")
-    p.set_defaults(func=cmd_reproduce)
+    for name in COMMANDS:
+        importlib.import_module(f".commands.{name}", __package__).register(sub)
     return parser
 
 

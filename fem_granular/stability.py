@@ -198,8 +198,9 @@ class StabilityProblem:
         pts = np.zeros((s.size, 3))
         pts[:, 0] = s
         cells = self.evaluator.order[self.evaluator.locate(s)].astype(np.int32)
-        vals = fn.eval(pts, cells).reshape(s.size, -1)
-        return {f: vals[:, i] for i, f in enumerate(self.fields)}
+        # dolfinx evaluates only non-mixed functions: collapse each field first.
+        return {f: fn.sub(i).collapse().eval(pts, cells).ravel()
+                for i, f in enumerate(self.fields)}
 
 
 def _clean(omega: complex) -> complex:

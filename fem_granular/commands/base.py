@@ -1,0 +1,47 @@
+"""`fem-granular base`: the base state at one operating point."""
+
+import time
+
+from ..cli import (add_material_args, add_point_args, add_resolution_args, emit_json,
+                   material_from, unit_list)
+
+
+def register(sub):
+    from ..basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+
+    p = sub.add_parser("base", help="solve the base state at (M_t, Q_t)")
+    add_point_args(p)
+    add_material_args(p)
+    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    p.add_argument("--at", type=unit_list, default=None,
+                   help="comma-separated heights Y for the profiles (default: mesh nodes)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_base)
+
+
+def cmd_base(args):
+    from ..basestate import BaseStateSolver
+
+    material = material_from(args)
+    t0 = time.perf_counter()
+    solver = BaseStateSolver(args.cells, args.degree, material, args.grading)
+    state = solver.solve(args.Mt, args.Qt, material)
+    record = state.as_dict(at=args.at)
+    record["solver"]["setup_s"] = time.perf_counter() - t0 - state.runtime_s
+    if args.json:
+        emit_json(record)
+    else:
+        eb = record["energy_balance"]
+        print(f"base state at M_t = {args.Mt:g}, Q_t = {args.Qt:g} "
+              f"({args.cells} cells, degree {args.degree})")
+        print(f"  H = {record['H']:.6g} m  (H/d_p = {record['H_over_dp']:.8g}, C = {record['C']:.6g})")
+        print(f"  densest at Y = {record['v_max']['Y']:.4f}: v = {record['v_max']['v']:.6f}")
+        print("        Y          v         T*")
+        for Y, v, T in zip(record["Y"], record["v"], record["T"]):
+            print(f"  {Y:8.4f} {v:10.6f} {T:10.6g}")
+        print(f"  energy: input {eb['input_flux']:.6g} = wall loss {eb['wall_loss']:.6g} + "
+              f"dissipation {eb['dissipation']:.6g} (imbalance {eb['relative_imbalance']:.1e})")
+        print(f"  mass residual {record['mass_residual']:.1e}; "
+              f"{record['solver']['newton_iterations']} Newton iterations, "
+              f"{record['solver']['runtime_s'] * 1e3:.1f} ms")
+    return 0

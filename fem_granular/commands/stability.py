@@ -1,0 +1,94 @@
+"""`fem-granular eig` and `fem-granular dispersion`: linear stability at one point."""
+
+import time
+
+from ..cli import (add_eigen_args, add_material_args, add_point_args, add_resolution_args,
+                   emit_json, finite_float, point_record, spectrum_from)
+from ..errors import InputError, SolverError
+
+
+def register(sub):
+    from ..stability import DEFAULT_CELLS, DEFAULT_DEGREE
+
+    p = sub.add_parser("eig", help="leading eigenvalues at one wavenumber")
+    add_point_args(p)
+    p.add_argument("--K", type=finite_float, required=True, help="wavenumber K_x >= 0")
+    p.add_argument("--Kz", type=finite_float, default=0.0, help="wavenumber K_z >= 0 (0)")
+    add_material_args(p)
+    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_eigen_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_eig)
+
+    p = sub.add_parser("dispersion", help="Omega(K_x), chief and dominant eigenvalues")
+    add_point_args(p)
+    p.add_argument("--K", default="0:4:0.05", help="K grid start:stop:step or list (0:4:0.05)")
+    add_material_args(p)
+    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_eigen_args(p)
+    p.add_argument("--png", default=None, help="also plot the dispersion relation to FILE")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_dispersion)
+
+
+def cmd_eig(args):
+    if args.K < 0 or args.Kz < 0:
+        raise InputError("wavenumbers --K and --Kz must be >= 0")
+    t0 = time.perf_counter()
+    spectrum, state = spectrum_from(args, three_d=args.Kz > 0)
+    t1 = time.perf_counter()
+    vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=args.target)
+    good = [e for e in vals if e.converged]
+    record = {"K": args.K, "Kz": args.Kz, **point_record(args, state),
+              "eigenvalues": [e.as_dict() for e in vals],
+              "leading": ({"re": good[0].re, "im": good[0].im,
+                           "error_estimate": good[0].error_estimate} if good else None),
+              "runtime_s": time.perf_counter() - t1,
+              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
+                         "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
+                         "setup_s": t1 - t0}}
+    if args.json:
+        emit_json(record)
+    else:
+        print(f"eigenvalues at M_t = {args.Mt:g}, Q_t = {args.Qt:g}, K = {args.K:g}"
+              + (f", K_z = {args.Kz:g}" if args.Kz else "")
+              + f" ({args.cells} cells, degree {args.degree}):")
+        print("        Re Omega        Im Omega   error est.  converged")
+        for e in vals:
+            print(f"  {e.re:14.8f}  {e.im:14.8f}   {e.error_estimate:9.1e}  {'yes' if e.converged else 'NO'}")
+        if good:
+            print(f"  leading: {good[0].re:.8f} {good[0].im:+.8f}i "
+                  f"({'unstable' if good[0].re > 0 else 'stable'})")
+    if not good:
+        raise SolverError(f"no converged eigenvalue among {len(vals)} at K = {args.K:g}: "
+                          "raise --cells or --nev")
+    return 0
+
+
+def cmd_dispersion(args):
+    from ..dispersion import dispersion, k_grid
+
+    Ks = k_grid(args.K)
+    t0 = time.perf_counter()
+    spectrum, state = spectrum_from(args)
+    result = dispersion(spectrum, Ks, nev=args.nev, target=args.target)
+    record = {**point_record(args, state), **result.as_dict(),
+              "runtime_s": time.perf_counter() - t0,
+              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading}}
+    if args.png:
+        from ..plotting import plot_dispersion
+
+        plot_dispersion(result, args.png, title=f"$M_t$ = {args.Mt:g}, $Q_t$ = {args.Qt:g}")
+    if args.json:
+        emit_json(record)
+    else:
+        dom = result.dominant
+        print(f"dispersion at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {len(Ks)} wavenumbers")
+        for c in result.chiefs:
+            print(f"  chief ({c.set}, {c.kind}) at K = {c.K:.6f}: Omega = {c.eigenvalue.re:.8f} "
+                  f"{c.eigenvalue.im:+.8f}i")
+        if dom:
+            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.eigenvalue.re:.8f}")
+        for note in result.notes:
+            print(f"  note: {note}")
+    return 0

@@ -1,0 +1,77 @@
+"""Contracts of `fem-granular eig` and `fem-granular dispersion`."""
+
+import json
+
+import pytest
+
+from fem_granular.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_eig_json_contract(capsys):
+    code, out, _ = run(capsys, "eig", "--Mt", "3.0", "--Qt", "19.83", "--K", "0.5", "--nev", "6",
+                       "--json")
+    assert code == 0
+    rec = json.loads(out)
+    assert rec["K"] == 0.5
+    vals = rec["eigenvalues"]
+    assert len(vals) == 6
+    for e in vals:
+        assert set(("re", "im", "error_estimate", "converged")) <= set(e)
+    res = [e["re"] for e in vals]
+    assert res == sorted(res, reverse=True)
+    best = next(e for e in vals if e["converged"])
+    assert rec["leading"]["re"] == best["re"] and rec["leading"]["im"] == best["im"]
+    assert rec["runtime_s"] > 0
+    assert rec["leading"]["re"] == pytest.approx(-0.12386, rel=1e-2)
+
+
+def test_eig_three_dimensional(capsys):
+    code, out, _ = run(capsys, "eig", "--Mt", "3.0", "--Qt", "19.83", "--K", "0.3", "--Kz", "0.4",
+                       "--cells", "24", "--json")
+    rec = json.loads(out)
+    code2, out2, _ = run(capsys, "eig", "--Mt", "3.0", "--Qt", "19.83", "--K", "0.5",
+                         "--cells", "24", "--json")
+    # |K| = 0.5 either way: isotropy
+    assert rec["leading"]["re"] == pytest.approx(json.loads(out2)["leading"]["re"], abs=1e-9)
+
+
+def test_dispersion_json_and_png(capsys, tmp_path):
+    png = tmp_path / "disp.png"
+    code, out, _ = run(capsys, "dispersion", "--Mt", "4.75", "--Qt", "51.31", "--K", "0:3:0.25",
+                       "--cells", "24", "--json", "--png", str(png))
+    assert code == 0
+    rec = json.loads(out)
+    assert len(rec["K"]) == len(rec["leading"]) == 13
+    for c in rec["chiefs"]:
+        assert set(("K", "re", "im", "set", "kind")) <= set(c)
+    dom = rec["dominant"]
+    assert dom["set"] == "S" and dom["kind"] == "standing" and 2.0 < dom["K"] < 2.4
+    assert png.stat().st_size > 10000
+
+
+@pytest.mark.parametrize("argv", [
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "-1"],
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "inf"],
+    ["eig", "--Mt", "3", "--Qt", "19.83"],
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "1", "--degree", "1"],
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "1", "--cells", "2"],
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "1", "--nev", "0"],
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "1", "--linearisation", "magic"],
+    ["eig", "--Mt", "3", "--Qt", "19.83", "--K", "1", "--atol", "-1"],
+    ["dispersion", "--Mt", "3", "--Qt", "19.83", "--K", "0:4:-1"],
+    ["dispersion", "--Mt", "3", "--Qt", "19.83", "--K", "a:b:c"],
+    ["dispersion", "--Mt", "3", "--Qt", "19.83", "--K", "-1,2"],
+    ["dispersion", "--Mt", "-3", "--Qt", "19.83"],
+    ["dispersion", "--Mt", "3", "--Qt", "19.83", "--ep", "2"],
+])
+def test_bad_input_contract(capsys, argv):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")

@@ -1,0 +1,162 @@
+"""Linear stability: the operator two ways, known answers, table 5, convergence, flagging."""
+
+import math
+
+import numpy as np
+import pytest
+import ufl
+from dolfinx import fem
+from petsc4py import PETSc
+
+from fem_granular.eigensolver import GeneralisedEigenSolver
+from fem_granular.meshes import PLATE, interval_mesh
+from fem_granular.spectrum import Spectrum
+from fem_granular.stability import StabilityProblem
+from forms.frames import FourierFrame
+
+from conftest import POINT_A, POINT_B
+
+
+@pytest.fixture(scope="module")
+def spectrum_A():
+    s = Spectrum()
+    s.set_point(*POINT_A)
+    return s
+
+
+def _dense(M):
+    return M.convert("dense").getDenseArray()
+
+
+@pytest.mark.parametrize("K, three_d, Kz", [(0.7, False, 0.0), (0.0, False, 0.0), (1.3, True, 0.9)])
+def test_appendix_operator_equals_automatic_linearisation(K, three_d, Kz):
+    """The hand-written (A1)-(A10) and ufl.derivative of the nonlinear residual give the
+    same matrices to round-off (same quadrature, same base state)."""
+    mats = {}
+    for lin in ("appendix", "automatic"):
+        P = StabilityProblem(16, 3, linearisation=lin, three_d=three_d)
+        P.base(*POINT_A)
+        P.K.value, P.Kz.value = K, Kz
+        P.eig.assemble()
+        mats[lin] = (_dense(P.eig.A), _dense(P.eig.B))
+    for i in range(2):
+        a, b = mats["appendix"][i], mats["automatic"][i]
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a))
+
+
+def test_table5_point_A_K05(spectrum_A):
+    """Paper table 5, K_x = 0.5, n = 300: -0.12386 +- 0.07488i (not converged itself; the
+    paper's sequence drifts by 5e-4 from n = 50 to 300)."""
+    lead = spectrum_A.leading(0.5)
+    assert lead.converged
+    assert lead.re == pytest.approx(-0.12386, rel=1e-2)
+    assert abs(lead.im) == pytest.approx(0.07488, rel=1e-2)
+
+
+def test_point_A_layer_mode_is_weakly_unstable(spectrum_A):
+    """Paper: at A the dominant eigenvalue is at K_x = 0 and Omega_r > 0 (table 5 gives
+    0.00265 and still rising; ours converges to 0.00129)."""
+    lead = spectrum_A.leading(0.0)
+    assert lead.im == 0.0 and 0.0 < lead.re < 0.003
+    assert lead.error_estimate < 1e-6
+
+
+def test_point_B_stationary_mode_near_K22():
+    from fem_granular.dispersion import dispersion
+
+    s = Spectrum()
+    s.set_point(*POINT_B)
+    d = dispersion(s, np.arange(0.0, 4.01, 0.2))
+    dom = d.dominant
+    assert dom.set == "S" and dom.kind == "standing"
+    assert 2.0 < dom.K < 2.4            # paper: K_x near 2.2
+    assert abs(dom.eigenvalue.re) < 5e-3  # paper: Omega_r about 0 (B is on the neutral curve)
+    assert d.chief("L").eigenvalue.re < dom.eigenvalue.re
+
+
+def test_eigenvalue_convergence_rate():
+    """The leading eigenvalue at A, K_x = 0.5, converges like h^p for elements (p, p - 1):
+    P2/P1 at rate 2 (clean), P3/P2 at rate >= 3 (measured 3-5, not yet smooth)."""
+    ref = -0.1243953886 + 0.0752641888j  # P4 on 96 graded cells (drift < 1e-9)
+
+    def errors(degree, cells):
+        out = []
+        for n in cells:
+            P = StabilityProblem(n, degree)
+            P.base(*POINT_A)
+            m = P.solve(0.5)[0]
+            out.append(abs(complex(m.re, abs(m.im)) - ref))
+        return np.array(out)
+
+    e2 = errors(2, (24, 48, 96))
+    r2 = np.log2(e2[:-1] / e2[1:])
+    assert np.all((r2 > 1.8) & (r2 < 2.7)), r2
+    e3 = errors(3, (12, 48))
+    assert np.log2(e3[0] / e3[1]) / 2 > 3.0, e3
+
+
+def test_known_answer_heat_equation_through_the_same_path():
+    """Omega T = d2T/dY2 - K^2 T on a mapped coordinate, T(0) = 0, T'(1) = 0, assembled with
+    the Fourier frame (d/dX -> iK, d/dY = J d/ds, dY = ds/J) and solved by the same
+    GeneralisedEigenSolver with a Dirichlet row: Omega_n = -((n - 1/2) pi / L)^2 - K^2 with
+    L = int ds / J = ln 2 for J = 1 + s."""
+    im = interval_mesh(64, grading=0.0)
+    msh = im.mesh
+    V = fem.FunctionSpace(msh, ("Lagrange", 3))
+    s = ufl.SpatialCoordinate(msh)[0]
+    K = fem.Constant(msh, PETSc.ScalarType(0.8))
+    dx, ds_plate, ds_top = im.measures(11)
+    frame = FourierFrame(K, fem.Constant(msh, PETSc.ScalarType(0.0)), 1 + s, dx, ds_plate, ds_top)
+    T, w = ufl.TrialFunction(V), ufl.TestFunction(V)
+    a = frame.volume(-ufl.inner(frame.grad(0, T), frame.grad(0, w)))
+    b = frame.volume(ufl.inner(T, w))
+    dofs = fem.locate_dofs_topological(V, 0, im.facet_tags.find(PLATE))
+    bc = fem.dirichletbc(PETSc.ScalarType(0), dofs, V)
+    solver = GeneralisedEigenSolver(fem.form(a), fem.form(b), [bc])
+    got = np.array([w for w, _, _ in solver.solve(nev=5, target=1.0)])
+    L = math.log(2.0)
+    exact = np.array([-((n - 0.5) * math.pi / L) ** 2 - 0.8**2 for n in range(1, 6)])
+    np.testing.assert_allclose(got.real, exact, rtol=1e-7)
+    assert np.max(np.abs(got.imag)) < 1e-8
+
+
+def test_unconverged_eigenvalues_are_flagged_and_never_leading():
+    """Equal-order elements (v' of degree p) produce spurious eigenvalues creeping toward 0:
+    they drift between resolutions, get flagged, and the leading converged eigenvalue is
+    still the physical one of the stable (p, p-1) discretisation."""
+    good = Spectrum(atol=1e-6)
+    good.set_point(*POINT_A)
+    bad = Spectrum(density_degree=3, atol=1e-6)
+    bad.set_point(*POINT_A)
+    vals = bad.eigenvalues(0.5, nev=8)
+    true = good.leading(0.5)
+    spurious = [e for e in vals if e.re > true.re + 1e-3]
+    assert len(spurious) >= 2 and not any(e.converged for e in spurious)
+    lead = bad.leading(0.5, nev=8)
+    assert abs(lead.omega.real - true.omega.real) < 1e-5
+
+
+def test_dirichlet_rows_do_not_enter_the_spectrum(spectrum_A):
+    """No finite eigenvalue of the BC rows: the dense spectrum of the same matrices has as
+    many finite eigenvalues as unconstrained dofs, and SLEPc's set is its right end."""
+    P = spectrum_A.fine
+    P.K.value = 0.5
+    dense = P.eig.dense()
+    n_bc = sum(len(bc.dof_indices()[0]) for bc in P.bcs)
+    assert len(dense) == P.eig.A.getSize()[0] - n_bc
+    slepc = np.array([m.omega for m in P.solve(0.5, nev=4)])
+    np.testing.assert_allclose(np.sort(slepc.real), np.sort(dense[:4].real), rtol=1e-8)
+
+
+def test_eigenvector_normalisation_is_reproducible(spectrum_A):
+    P = spectrum_A.fine
+    Y = np.linspace(0, 1, 101)
+    f1 = P.fields_at(P.solve(0.0, vectors=True)[0].vector, Y)
+    f2 = P.fields_at(P.solve(0.0, vectors=True)[0].vector, Y)
+    for f in P.fields:
+        np.testing.assert_allclose(f1[f], f2[f], atol=1e-10)
+    k = np.argmax(np.abs(f1["nu"]))
+    assert abs(f1["nu"][k].imag) < 1e-12 and f1["nu"][k].real > 0
+    norm = np.trapz(sum(np.abs(f1[f]) ** 2 for f in P.fields), Y)
+    assert norm == pytest.approx(1.0, rel=1e-3)
+    assert np.max(np.abs(f1["V"][0])) < 1e-12  # V = 0 at the plate (A6)
