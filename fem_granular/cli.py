@@ -146,17 +146,15 @@ def emit_json(record):
 
 
 def build_parser():
-    import importlib
-
-    from .commands import COMMANDS
+    from . import commands
 
     parser = ArgumentParser(prog="fem-granular",
                             description="Kinetic-theory base state and linear stability of a "
                                         "uniformly driven granular layer (FEniCSx).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
-        importlib.import_module(f".commands.{name}", __package__).register(sub)
+    for module in commands.modules():
+        module.register(sub)
     return parser
 
 

@@ -1,7 +1,7 @@
 """`fem-granular reproduce`: run every scene (one demo script per paper figure or table)
 with one shared Session and assemble results/report.md.
 
-A scene is a module in demos/ with `scene(out: Path, session, quick: bool) -> str` that
+A scene is a module demos/fig*.py or demos/table*.py with `scene(out: Path, session, quick: bool) -> str` that
 writes its PNG/CSV files into `out` and returns its section of the report (Markdown). A
 scene that fails is reported as failed in the report, the others still run, and the
 command exits with status 1.
@@ -21,14 +21,12 @@ from .session import Session
 
 DEMOS = Path(__file__).resolve().parents[1] / "demos"
 
-# Order matters only for the report; each scene asks the session for what it needs.
-SCENES = [
-    "fig02_bed_height",
-    "fig03_04_profiles",
-    "fig05_energy_flux",
-    "fig06_source_sink",
-    "table03_04_base_resolution",
-]
+
+
+def scenes() -> list[str]:
+    """Every demo that reproduces a figure or table (demos/fig*.py, demos/table*.py), in the
+    order of their names: figures by number, then tables."""
+    return sorted(p.stem for p in DEMOS.glob("*.py") if p.stem.startswith(("fig", "table")))
 
 
 def load_demo(name: str):
@@ -44,14 +42,15 @@ def load_demo(name: str):
 
 
 def select(only: str | None) -> list[str]:
+    known = scenes()
     if not only:
-        return list(SCENES)
+        return known
     wanted = [w.strip() for w in only.split(",") if w.strip()]
     chosen = []
     for w in wanted:
-        hits = [s for s in SCENES if s == w or s.startswith(w + "_") or s.startswith(w)]
+        hits = [s for s in known if s == w or s.startswith(w)]
         if not hits:
-            raise InputError(f"unknown scene {w!r}; scenes: {', '.join(SCENES)}")
+            raise InputError(f"unknown scene {w!r}; scenes: {', '.join(known)}")
         chosen += [h for h in hits if h not in chosen]
     return chosen
 

@@ -6,6 +6,8 @@ from ..cli import (add_material_args, add_point_args, add_resolution_args, emit_
                    material_from, unit_list)
 
 
+ORDER = 10
+
 def register(sub):
     from ..basestate import DEFAULT_CELLS, DEFAULT_DEGREE
 

@@ -1,6 +1,8 @@
 """`fem-granular reproduce`: every figure and table, and results/report.md."""
 
 
+ORDER = 90
+
 def register(sub):
     p = sub.add_parser("reproduce", help="regenerate every figure and table, write report.md")
     p.add_argument("--out", default="results", help="output directory (results/)")

@@ -7,6 +7,8 @@ from ..cli import (add_eigen_args, add_material_args, add_point_args, add_resolu
 from ..errors import InputError, SolverError
 
 
+ORDER = 20
+
 def register(sub):
     from ..stability import DEFAULT_CELLS, DEFAULT_DEGREE
 
