@@ -67,14 +67,15 @@ def boundary(ya, yb, Qt, p):
     ])
 
 
-def initial_guess(Mt, material, nodes=41):
-    """Uniform v = 0.3 with T* from the hydrostatic balance and a linear flux: the same
-    crude start as the FEM solver's."""
-    p = params(material)
+def seed_from(state, nodes=41):
+    """(s, y) sampled from a base state with the BaseState interface (v_of_s, T_of_s,
+    map.Y, upward_flux, H_over_dp): a starting guess for `solve`. solve_bvp does not
+    converge from a crude guess (uniform v, hydrostatic T*: its collocation Jacobian is
+    singular at the first iterate), so a cold solve starts from a coarse FEM solution."""
     s = np.linspace(0.0, 1.0, nodes)
-    vg = min(0.3, 0.5 * p.v_m)
-    P = cf.top_pressure(vg, p) + Mt * (1 - s)
-    y = np.vstack([np.full_like(s, vg), P / cf.f1(vg, p), np.zeros_like(s), Mt * s / vg])
+    Y = state.map.Y(s)
+    y = np.vstack([state.v_of_s(s), state.T_of_s(s), -state.upward_flux(Y),
+                   Y * state.H_over_dp])
     return s, y
 
 
@@ -112,15 +113,15 @@ class BVPState:
         return -self.solution.sol(self.s_of_Y(Y))[2]
 
 
-def solve(Mt, Qt, material, tol=1e-8, guess=None, max_nodes=200000):
+def solve(Mt, Qt, material, guess, tol=1e-8, max_nodes=200000):
     """Base state at (M_t, Q_t) by solve_bvp with relative residual tolerance `tol`.
     `guess` is a previous BVPState (its mesh and values start the collocation: a warm
-    start) or None for the crude initial guess."""
+    start) or a pair (s, y) such as `seed_from(fem_state)`."""
     p = params(material)
-    if guess is None:
-        s, y = initial_guess(Mt, material)
-    else:
+    if isinstance(guess, BVPState):
         s, y = guess.solution.x, guess.solution.y
+    else:
+        s, y = guess
     t0 = time.perf_counter()
     res = solve_bvp(lambda x, u: rhs(x, u, Mt, p), lambda a, b: boundary(a, b, Qt, p),
                     s, y, tol=tol, bc_tol=tol, max_nodes=max_nodes)

@@ -1,0 +1,206 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: light
+#       format_version: '1.5'
+# ---
+
+# # Figures 3 and 4: solids fraction and temperature profiles
+#
+# The base-state solids fraction $v(Y)$ (paper figure 3) and granular temperature $T^*(Y)$
+# (figure 4), (a) at $M_t = 3.5$ for several energy inputs $Q_t$ and (b) at $Q_t = 34.99$
+# for several holdups $M_t$ (paper, section 3). The solids fraction rises from the plate to
+# a maximum at $Y_c$ and falls towards the free surface; the thin dashed line joins the
+# maxima of each family, as in the paper. The paper reads $Y_c = 0.7$-$0.9$, rising with
+# $Q_t$ and slightly with $M_t$; the report states whether ours does.
+#
+# Run: `.venv/bin/python demos/fig03_04_profiles.py [--out results/]` (about 2 s, most of it
+# loading dolfinx). Part of `fem-granular reproduce`.
+#
+# Each family is one continuation path (in $Q_t$ for (a), in $M_t$ for (b)). Temperature is
+# plotted on a log axis: it falls by two orders of magnitude up the bed, and a linear axis
+# would flatten the top half of every curve onto zero. Self-convergence: the same profiles on
+# half as many cells; the report prints the largest relative change of $v$, $T^*$ and $Y_c$.
+
+# +
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fem_granular import io
+from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+from fem_granular.plotting import close, figure
+from fem_granular.session import Session
+
+MT_FIXED = 3.5
+QT_VALUES = (23.32, 34.99, 46.65, 58.31, 69.97)
+QT_FIXED = 34.99
+MT_VALUES = (2.75, 3.5, 4.25, 4.75, 5.5)
+Y_PLOT = np.linspace(0.0, 1.0, 201)
+# -
+
+
+# ## Computation
+#
+# A family is a list of curves; each curve carries its operating point, profiles and the
+# position and value of its solids-fraction maximum.
+
+def family(points, Y, cells, degree, session):
+    curves = []
+    for state in session.base_path(points, cells=cells, degree=degree):
+        v, T = state.profiles(Y)
+        Yc, vmax = state.v_max()
+        curves.append({"Mt": state.Mt, "Qt": state.Qt, "v": v, "T": T, "Yc": Yc,
+                       "v_max": vmax, "H_over_dp": state.H_over_dp, "grading": state.grading})
+    return curves
+
+
+def compute(Mt_fixed=MT_FIXED, Qt_values=QT_VALUES, Qt_fixed=QT_FIXED, Mt_values=MT_VALUES,
+            Y=Y_PLOT, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, session=None):
+    session = session or Session()
+    t0 = time.perf_counter()
+    a = family([(Mt_fixed, Qt) for Qt in Qt_values], Y, cells, degree, session)
+    b = family([(Mt, Qt_fixed) for Mt in Mt_values], Y, cells, degree, session)
+    return {"Y": np.asarray(Y), "a": a, "b": b, "Mt_fixed": Mt_fixed, "Qt_fixed": Qt_fixed,
+            "cells": cells, "degree": degree, "grading": a[0]["grading"],
+            "runtime_s": time.perf_counter() - t0}
+
+
+def self_convergence(fine, coarse) -> dict:
+    """Largest relative change of v, T* (over all heights and curves) and of Y_c."""
+    pairs = [(f, c) for key in ("a", "b") for f, c in zip(fine[key], coarse[key])]
+    return {
+        "v": max(float(np.max(np.abs(c["v"] / f["v"] - 1))) for f, c in pairs),
+        "T": max(float(np.max(np.abs(c["T"] / f["T"] - 1))) for f, c in pairs),
+        "Yc": max(abs(c["Yc"] - f["Yc"]) for f, c in pairs),
+    }
+
+
+# ## Figures
+#
+# One figure per field, panel (a) the $Q_t$ family and panel (b) the $M_t$ family.
+
+def _label(curve, varying):
+    return f"$Q_t$ = {curve['Qt']:g}" if varying == "Qt" else f"$M_t$ = {curve['Mt']:g}"
+
+
+def _panel(ax, Y, curves, field, varying, title, maxima):
+    for c in curves:
+        ax.plot(Y, c[field], label=_label(c, varying))
+    if maxima:
+        ax.plot([c["Yc"] for c in curves], [c["v_max"] for c in curves], "k--", lw=0.7,
+                marker="o", ms=2.5, label="maxima of $v$")
+    ax.set_xlabel("$Y$")
+    ax.set_title(title)
+    ax.legend()
+
+
+def plot(data, path_v, path_T):
+    Y = data["Y"]
+    a_title = f"$M_t$ = {data['Mt_fixed']:g}"
+    b_title = f"$Q_t$ = {data['Qt_fixed']:g}"
+    fig, axes = figure(ncols=2)
+    _panel(axes[0, 0], Y, data["a"], "v", "Qt", f"(a) {a_title}", maxima=True)
+    _panel(axes[0, 1], Y, data["b"], "v", "Mt", f"(b) {b_title}", maxima=True)
+    axes[0, 0].set_ylabel("solids fraction $v$")
+    fig.suptitle("Figure 3: solids fraction up the bed (dashed: line of the maxima)")
+    io.save_figure(fig, path_v)
+    close(fig)
+    fig, axes = figure(ncols=2)
+    _panel(axes[0, 0], Y, data["a"], "T", "Qt", f"(a) {a_title}", maxima=False)
+    _panel(axes[0, 1], Y, data["b"], "T", "Mt", f"(b) {b_title}", maxima=False)
+    for ax in axes[0]:
+        ax.set_yscale("log")
+    axes[0, 0].set_ylabel("granular temperature $T^*$ (log scale)")
+    fig.suptitle("Figure 4: granular temperature up the bed")
+    io.save_figure(fig, path_T)
+    close(fig)
+
+
+# ## Scene
+#
+# Files, then the report section: the maxima, checked against the paper's description.
+
+def write_csv(data, out):
+    rows = [[panel, c["Mt"], c["Qt"], Y, v, T] for panel in ("a", "b") for c in data[panel]
+            for Y, v, T in zip(data["Y"], c["v"], c["T"])]
+    io.write_csv(out / "fig03_04_profiles.csv", ["panel", "Mt", "Qt", "Y", "v", "T"], rows)
+    rows = [[panel, c["Mt"], c["Qt"], c["Yc"], c["v_max"], c["H_over_dp"]]
+            for panel in ("a", "b") for c in data[panel]]
+    io.write_csv(out / "fig03_maxima.csv", ["panel", "Mt", "Qt", "Y_c", "v_max", "H_over_dp"],
+                 rows)
+
+
+def trend(curves, key="Yc") -> str:
+    """Whether Y_c (or another key) rises, falls or neither along a family, in order."""
+    d = np.diff([c[key] for c in curves])
+    if np.all(d > 0):
+        return "rises monotonically"
+    if np.all(d < 0):
+        return "falls monotonically"
+    return "is not monotonic"
+
+
+def maxima_table(data) -> list[str]:
+    lines = ["| panel | M_t | Q_t | Y_c | v_max | H/d_p |", "|---|---|---|---|---|---|"]
+    for panel in ("a", "b"):
+        for c in data[panel]:
+            lines.append(f"| {panel} | {c['Mt']:g} | {c['Qt']:g} | {c['Yc']:.4f} | "
+                         f"{c['v_max']:.4f} | {c['H_over_dp']:.3f} |")
+    return lines
+
+
+def comparison(data) -> str:
+    Yc = [c["Yc"] for panel in ("a", "b") for c in data[panel]]
+    inside = all(0.7 <= y <= 0.9 for y in Yc)
+    a, b = data["a"], data["b"]
+    rise_b = b[-1]["Yc"] - b[0]["Yc"]
+    rise_a = a[-1]["Yc"] - a[0]["Yc"]
+    return (f"Paper: Y_c = 0.7-0.9, rising with Q_t and slightly with M_t. Ours: Y_c spans "
+            f"{min(Yc):.3f}-{max(Yc):.3f} ({'inside' if inside else 'NOT inside'} 0.7-0.9); "
+            f"along Q_t (a) Y_c {trend(a)} (by {rise_a:+.3f} from Q_t = {a[0]['Qt']:g} to "
+            f"{a[-1]['Qt']:g}); along M_t (b) it {trend(b)} (by {rise_b:+.3f} from M_t = "
+            f"{b[0]['Mt']:g} to {b[-1]['Mt']:g}). The maximum v_max {trend(a, 'v_max')} with Q_t "
+            f"and {trend(b, 'v_max')} with M_t (paper: more energy gives a lower solids "
+            "fraction, more mass a higher one).")
+
+
+def scene(out: Path, session: Session, quick: bool = False) -> str:
+    Y = Y_PLOT[::4] if quick else Y_PLOT
+    data = compute(Y=Y, session=session)
+    coarse = compute(Y=Y, cells=data["cells"] // 2, session=session)
+    conv = self_convergence(data, coarse)
+    plot(data, out / "fig03_solids_fraction.png", out / "fig04_temperature.png")
+    write_csv(data, out)
+    n = len(data["a"]) + len(data["b"])
+    return "\n".join([
+        "## Figures 3 and 4: solids fraction and temperature profiles",
+        "",
+        "![fig03](fig03_solids_fraction.png)",
+        "",
+        "![fig04](fig04_temperature.png)",
+        "",
+        f"Data: `fig03_04_profiles.csv` (profiles at {len(Y)} heights), `fig03_maxima.csv`. "
+        f"{n} base states on two continuation paths, P{data['degree']} on {data['cells']} "
+        f"cells (grading {data['grading']:g}), {data['runtime_s']:.2f} s including "
+        "post-processing. Temperature is on a log axis.",
+        f"Self-convergence against {data['cells'] // 2} cells: largest relative change "
+        f"{conv['v']:.1e} in v, {conv['T']:.1e} in T*, largest change of Y_c {conv['Yc']:.1e}.",
+        "",
+        "Solids-fraction maxima (the dashed lines of figure 3):",
+        "",
+        *maxima_table(data),
+        "",
+        comparison(data),
+    ])
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default="results")
+    args = parser.parse_args()
+    print(scene(Path(args.out), Session()))

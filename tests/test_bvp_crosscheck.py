@@ -1,0 +1,48 @@
+"""Independent verification of the weak form: scipy's solve_bvp on the strong form of the
+same equations (benchmarks/bvp_reference.py: collocation on the first-order system, no
+finite elements, no weak form) agrees with the FEM base state."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fem_granular.basestate import BaseStateSolver
+from fem_granular.parameters import Material
+
+Y = np.linspace(0.0, 1.0, 41)
+
+
+def _load_bvp():
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bvp_reference.py"
+    spec = importlib.util.spec_from_file_location("bvp_reference", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module      # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+bvp = _load_bvp()
+
+
+@pytest.mark.parametrize("Mt, Qt, changes", [
+    (3.0, 19.83, {}),               # point A
+    (4.75, 51.31, {}),              # point B
+    (3.5, 23.32, {"e_w": 0.97}),    # nearly elastic plate (figure 6)
+])
+def test_solve_bvp_agrees_with_fem(Mt, Qt, changes):
+    material = Material(**changes)
+    fem = BaseStateSolver(80, 3, material).solve(Mt, Qt)
+    # solve_bvp needs a rough start: a 1 %-accurate P1 solution on 10 cells.
+    seed = bvp.seed_from(BaseStateSolver(10, 1, material).solve(Mt, Qt))
+    ref = bvp.solve(Mt, Qt, material, seed, tol=1e-8)
+    assert fem.H_over_dp == pytest.approx(ref.H_over_dp, rel=1e-7)
+    v_fem, T_fem = fem.profiles(Y)
+    v_bvp, T_bvp = ref.profiles(Y)
+    np.testing.assert_allclose(v_fem, v_bvp, rtol=1e-6)
+    np.testing.assert_allclose(T_fem, T_bvp, rtol=1e-6)
+    # The FEM flux is post-processed from the integrated balance; solve_bvp carries it as
+    # an unknown.
+    np.testing.assert_allclose(fem.upward_flux(Y), ref.upward_flux(Y), atol=1e-6 * Qt)
