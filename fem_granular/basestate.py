@@ -36,7 +36,6 @@ from forms import coefficients as cf
 from .errors import SolverError
 from .meshes import interval_mesh
 from .parameters import Material, check_dissipative, check_operating_point
-from .petsc_build import require_complex
 from .profile import IntervalEvaluator, MassCoordinateMap
 
 # Newton updates larger than this (in logit v / log T*) are scaled down: a guard against
@@ -247,7 +246,6 @@ class BaseStateSolver:
     def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
                  material: Material = Material(), grading: float = DEFAULT_GRADING,
                  comm=MPI.COMM_SELF):
-        require_complex()
         # Failed Newton attempts are part of step halving; dolfinx's own warning about
         # each would only be noise.
         log.set_log_level(log.LogLevel.ERROR)

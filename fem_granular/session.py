@@ -1,24 +1,43 @@
-"""A session shares compiled solvers and computed states across the scenes of one run.
+"""A session shares compiled solvers and computed results across the scenes of one run.
 
-`fem-granular reproduce` passes one Session to every demo, so a base state (or, later, an
-eigenproblem) needed by two figures is solved once, and a solver compiled for one
-resolution is reused by every figure at that resolution.
+`fem-granular reproduce` passes one Session to every demo, so a base state, a dispersion
+relation or an eigenvector needed by two figures is computed once, and a solver compiled
+for one resolution is reused by every figure at that resolution. Results are memoised by
+every input that determines them (operating point, material, resolution, wavenumbers).
 """
 
 from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from .basestate import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_GRADING, BaseState, BaseStateSolver
 from .parameters import Material
+
+
+def _key(*parts):
+    out = []
+    for p in parts:
+        if isinstance(p, Material):
+            out.append(dataclasses.astuple(p))
+        elif isinstance(p, (list, tuple, np.ndarray)):
+            out.append(tuple(float(x) for x in np.ravel(p)))
+        elif isinstance(p, (float, int, np.floating, np.integer)):
+            out.append(float(p))
+        else:
+            out.append(p)
+    return tuple(out)
 
 
 class Session:
     def __init__(self):
         self._solvers: dict = {}
-        self._states: dict = {}
-        self.stats = {"base_solves": 0, "base_hits": 0}
+        self._spectra: dict = {}
+        self._memo: dict = {}
+        self.stats = {"base_solves": 0, "base_hits": 0, "eigen_solves": 0, "eigen_hits": 0}
 
+    # ---- base states ---------------------------------------------------------------------
     def base_solver(self, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, grading=DEFAULT_GRADING,
                     material: Material = Material()) -> BaseStateSolver:
         key = (int(cells), int(degree), float(grading))
@@ -30,16 +49,76 @@ class Session:
              degree=DEFAULT_DEGREE, grading=DEFAULT_GRADING) -> BaseState:
         """The base state at (M_t, Q_t), solved once per session (continuing from the
         solver's previous solution)."""
-        key = (float(Mt), float(Qt), dataclasses.astuple(material), int(cells), int(degree),
-               float(grading))
-        if key in self._states:
+        key = _key("base", Mt, Qt, material, cells, degree, grading)
+        if key in self._memo:
             self.stats["base_hits"] += 1
-            return self._states[key]
+            return self._memo[key]
         state = self.base_solver(cells, degree, grading, material).solve(Mt, Qt, material)
         self.stats["base_solves"] += 1
-        self._states[key] = state
+        self._memo[key] = state
         return state
 
     def base_path(self, points, material: Material = Material(), **resolution):
         """Base states along a path [(M_t, Q_t), ...], in order, for continuation."""
         return [self.base(Mt, Qt, material, **resolution) for Mt, Qt in points]
+
+    # ---- eigenproblems -------------------------------------------------------------------
+    def spectrum(self, cells=None, degree=None, grading=DEFAULT_GRADING, three_d=False):
+        """A Spectrum (fine + coarse eigenproblems) per resolution, compiled once."""
+        from .spectrum import Spectrum
+        from .stability import DEFAULT_CELLS as EC, DEFAULT_DEGREE as ED
+
+        key = (int(cells or EC), int(degree or ED), float(grading), bool(three_d))
+        if key not in self._spectra:
+            self._spectra[key] = Spectrum(key[0], key[1], grading=key[2], three_d=key[3])
+        return self._spectra[key]
+
+    def _at_point(self, spectrum, Mt, Qt, material):
+        if spectrum.point != (float(Mt), float(Qt), material):
+            spectrum.set_point(Mt, Qt, material)
+
+    def eigenvalues(self, Mt, Qt, K, Kz=0.0, material: Material = Material(), nev=6,
+                    vectors=False, **resolution):
+        """Eigenvalues (with error estimates) at one (M_t, Q_t, K, K_z); with vectors=True
+        each carries its normalised eigenvector (eigenvalue.mode.vector)."""
+        three_d = Kz > 0
+        key = _key("eig", Mt, Qt, K, Kz, material, nev, vectors, three_d,
+                   *sorted(resolution.items()))
+        if key in self._memo:
+            self.stats["eigen_hits"] += 1
+            return self._memo[key]
+        s = self.spectrum(three_d=three_d, **resolution)
+        self._at_point(s, Mt, Qt, material)
+        vals = s.eigenvalues(K, Kz, nev=nev, vectors=vectors)
+        self.stats["eigen_solves"] += 1
+        self._memo[key] = vals
+        return vals
+
+    def leading(self, Mt, Qt, K, Kz=0.0, material: Material = Material(), nev=6,
+                vectors=False, **resolution):
+        vals = self.eigenvalues(Mt, Qt, K, Kz, material, nev, vectors, **resolution)
+        good = [e for e in vals if e.converged]
+        if not good:
+            from .errors import SolverError
+
+            raise SolverError(f"no converged eigenvalue at (M_t, Q_t, K) = ({Mt:g}, {Qt:g}, {K:g})")
+        return good[0]
+
+    def dispersion(self, Mt, Qt, Ks, material: Material = Material(), nev=6, **resolution):
+        """Dispersion relation (leading eigenvalue on the grid Ks, chiefs refined)."""
+        from .dispersion import dispersion
+
+        key = _key("disp", Mt, Qt, Ks, material, nev, *sorted(resolution.items()))
+        if key in self._memo:
+            self.stats["eigen_hits"] += 1
+            return self._memo[key]
+        s = self.spectrum(**resolution)
+        self._at_point(s, Mt, Qt, material)
+        result = dispersion(s, Ks, nev=nev)
+        self.stats["eigen_solves"] += 1
+        self._memo[key] = result
+        return result
+
+    def problem(self, **resolution):
+        """The fine StabilityProblem of a resolution (for evaluating eigenvectors)."""
+        return self.spectrum(**resolution).fine

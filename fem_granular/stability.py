@@ -41,6 +41,7 @@ from .eigensolver import GeneralisedEigenSolver
 from .errors import InputError, SolverError
 from .meshes import PLATE
 from .parameters import Material
+from .petsc_build import require_complex
 
 IN_PLANE = ("U", "V", "nu", "T")
 THREE_D = ("U", "V", "W", "nu", "T")
@@ -54,11 +55,20 @@ REAL_TOL = 1e-7
 
 @dataclasses.dataclass
 class Mode:
-    """One eigenpair: Omega and the eigenvector (a dolfinx Function in the mixed space)."""
+    """One eigenpair: Omega and the eigenvector (a dolfinx Function in the mixed space),
+    with the base state it perturbs (needed to map the mesh coordinate s to Y)."""
 
     omega: complex
     residual: float
     vector: fem.Function | None = None
+    state: BaseState | None = None
+    problem: "StabilityProblem | None" = None
+
+    def fields(self, Y) -> dict:
+        """Complex eigenvector fields (U, V, [W], nu, T) at heights Y."""
+        if self.vector is None:
+            raise SolverError("this eigenpair was computed without its eigenvector")
+        return self.problem.fields_at(self.vector, Y, self.state)
 
     @property
     def re(self):
@@ -76,6 +86,7 @@ class StabilityProblem:
                  material: Material = Material(), grading: float = DEFAULT_GRADING,
                  three_d: bool = False, linearisation: str = "automatic",
                  density_degree: int | None = None, comm=MPI.COMM_SELF):
+        require_complex()
         if linearisation not in ("automatic", "appendix"):
             raise InputError(f"linearisation must be 'automatic' or 'appendix', got {linearisation!r}")
         if not isinstance(degree, (int, np.integer)) or not 2 <= degree <= 6:
@@ -182,7 +193,7 @@ class StabilityProblem:
         self.K.value, self.Kz.value = K, Kz
         modes = []
         for omega, residual, vec in self.eig.solve(nev, target, vectors):
-            mode = Mode(omega=_clean(omega), residual=residual)
+            mode = Mode(omega=_clean(omega), residual=residual, state=self.state, problem=self)
             if vectors:
                 fn = fem.Function(self.space)
                 fn.vector.array[:] = vec.array
@@ -192,9 +203,11 @@ class StabilityProblem:
         return modes
 
     # ---- eigenvector evaluation ---------------------------------------------------------
-    def fields_at(self, fn: fem.Function, Y) -> dict:
-        """Complex values of each field of eigenvector `fn` at heights Y."""
-        s = self.state.map.s_of_Y(np.asarray(Y, dtype=float))
+    def fields_at(self, fn: fem.Function, Y, state: BaseState | None = None) -> dict:
+        """Complex values of each field of eigenvector `fn` at heights Y (the Y <-> s map
+        of `state`, default the current base state)."""
+        state = state or self.state
+        s = state.map.s_of_Y(np.asarray(Y, dtype=float))
         pts = np.zeros((s.size, 3))
         pts[:, 0] = s
         cells = self.evaluator.order[self.evaluator.locate(s)].astype(np.int32)
