@@ -12,7 +12,7 @@ POINT_B = (4.75, 51.31)
 
 @pytest.fixture(scope="session")
 def base_solver():
-    return BaseStateSolver(64, 2, Material())
+    return BaseStateSolver(material=Material())  # the defaults users get
 
 
 @pytest.fixture(scope="session")
