@@ -42,6 +42,7 @@ from .profile import IntervalEvaluator, MassCoordinateMap
 # overshooting into saturation, not a tuning knob (converged solves never reach it).
 MAX_STEP = 2.0
 MAX_HALVINGS = 14
+MAX_ATTEMPTS = 200
 # Root-mean-square Newton increment (in logit v and log T*) at which a solve has converged;
 # Newton is quadratic, so the remaining error is far smaller.
 INCREMENT_TOL = 1e-10
@@ -54,6 +55,8 @@ DEFAULT_DEGREE = 3
 DEFAULT_GRADING = 2.0
 # Base-state parameters that a continuation path may vary: every fem.Constant of the form.
 PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
+# Closer to close packing than this, g0 ~ 3 / (1 - v/v_m) exceeds 3e6: the closures are far
+# outside their range and lose precision, so such a state is refused, with the reason.
 CLOSE_PACKING_WARN = 1.0 - 1e-6
 
 
@@ -89,6 +92,7 @@ class BaseState:
     newton_iterations: int
     continuation_steps: int
     runtime_s: float
+    newton_range: dict | None = None  # extremes of v and T* over every Newton iterate
 
     def __post_init__(self):
         self.map = MassCoordinateMap(self.evaluator, self.v_of_s, self.Mt)
@@ -221,6 +225,7 @@ class BaseState:
             "solver": {"cells": self.cells, "degree": self.degree, "grading": self.grading,
                        "newton_iterations": self.newton_iterations,
                        "continuation_steps": self.continuation_steps,
+                       "newton_range": self.newton_range,
                        "runtime_s": self.runtime_s},
         }
         _assert_finite(out)
@@ -293,13 +298,18 @@ class BaseStateSolver:
         ksp.setType("preonly")
         ksp.getPC().setType("lu")
         self._state = None  # parameters of the solution held in self.u, if converged
+        self._iterate_range = (np.full(2, np.inf), np.full(2, -np.inf))
 
     # ---- Newton details ----------------------------------------------------------------
-    @staticmethod
-    def _limited_update(solver, dx, x):
+    def _limited_update(self, solver, dx, x):
         step = dx.norm(PETSc.NormType.NORM_INFINITY)
         scale = 1.0 if not np.isfinite(step) or step <= MAX_STEP else MAX_STEP / step
         x.axpy(-scale, dx)
+        # Record the range every iterate visits: the evidence that Newton stays physical.
+        arr = x.array_r.real
+        lo, hi = self._iterate_range
+        self._iterate_range = (np.minimum(lo, [arr[0::2].min(), arr[1::2].min()]),
+                               np.maximum(hi, [arr[0::2].max(), arr[1::2].max()]))
 
     def _set(self, state: dict):
         for key, value in state.items():
@@ -344,16 +354,21 @@ class BaseStateSolver:
         self.const["alpha"].value = material.alpha
         target = {"Mt": float(Mt), "Qt": float(Qt), "e_p": material.e_p, "e_w": material.e_w,
                   "v_m": material.v_m}
+        self._iterate_range = (np.full(2, np.inf), np.full(2, -np.inf))
         t0 = time.perf_counter()
         iterations, steps = self._continue_to(target)
         runtime = time.perf_counter() - t0
         self._check_physical(target)
         result = fem.Function(self.space)
         result.x.array[:] = self.u.x.array
+        lo, hi = self._iterate_range
+        visited = {"v_min": float(solids_fraction(lo[0], material.v_m)),
+                   "v_max": float(solids_fraction(hi[0], material.v_m)),
+                   "T_min": float(temperature(lo[1])), "T_max": float(temperature(hi[1]))}
         return BaseState(Mt=float(Mt), Qt=float(Qt), material=material, cells=self.cells,
                          degree=self.degree, grading=self.grading, function=result,
                          evaluator=self.evaluator, newton_iterations=iterations,
-                         continuation_steps=steps, runtime_s=runtime)
+                         continuation_steps=steps, runtime_s=runtime, newton_range=visited)
 
     def solve_path(self, points, material: Material | None = None, progress=None):
         """Solve along a list of (M_t, Q_t) or (M_t, Q_t, Material), each step starting from
@@ -390,53 +405,80 @@ class BaseStateSolver:
 
     def _path(self, start: dict, target: dict) -> tuple[int, int]:
         """Straight path start -> target in (M_t, Q_t, e_p, e_w, v_m); the step halves
-        wherever Newton fails, and doubles again after successes."""
+        wherever Newton fails and doubles after a success. Fails, naming where, when the
+        step falls below 2^-MAX_HALVINGS of the path or after MAX_ATTEMPTS Newton solves
+        (so no input can make it run without end)."""
         backup = self.u.x.array.copy()
-        t, dt, iterations, steps, halvings = 0.0, 1.0, 0, 0, 0
+        t, dt, iterations, steps, attempts = 0.0, 1.0, 0, 0, 0
         while t < 1.0:
             dt = min(dt, 1.0 - t)
             trial = {k: start[k] + (t + dt) * (target[k] - start[k]) for k in PATH_KEYS}
             self._set(trial)
             n, ok = self._newton()
             iterations += n
+            attempts += 1
             if ok:
                 t += dt
                 steps += 1
                 backup[:] = self.u.x.array
                 self._state = trial
                 dt *= 2.0
-                halvings = max(0, halvings - 1)
-                continue
-            self.u.x.array[:] = backup
-            dt *= 0.5
-            halvings += 1
-            if halvings > MAX_HALVINGS:
+            else:
+                self.u.x.array[:] = backup
+                dt *= 0.5
+            if not ok and dt < 2.0**-MAX_HALVINGS or attempts >= MAX_ATTEMPTS and t < 1.0:
                 self._set(self._state)
-                raise SolverError(self._failure_message(self._state, trial, target))
+                raise SolverError(self._failure_message(self._state, trial, target, attempts))
         return iterations, steps
 
-    def _failure_message(self, last: dict, trial: dict, target: dict) -> str:
+    def _failure_message(self, last: dict, trial: dict, target: dict, attempts: int) -> str:
         def fmt(st):
             return ", ".join(f"{k} = {st[k]:.6g}" for k in PATH_KEYS)
 
         v = solids_fraction(self.u.x.array.real[0::2], last["v_m"])
+        gap = 1.0 - float(np.max(v)) / last["v_m"]
         cause = ""
-        if np.max(v) / last["v_m"] > 0.999:
-            cause = (f"; the bed approaches close packing (v/v_m = {np.max(v) / last['v_m']:.6f}) "
-                     "along the path")
-        return (f"Newton did not converge continuing toward ({fmt(target)}): the step "
-                f"shrank below 2^-{MAX_HALVINGS} near ({fmt(trial)}), last converged at "
-                f"({fmt(last)}){cause}")
+        if gap < 1e-3:
+            cause = (f"; the bed approaches close packing along the path (1 - v/v_m = {gap:.1e} "
+                     "at the last converged point), where g0 diverges and the kinetic-theory "
+                     "base state stops being computable")
+        why = (f"the step shrank below 2^-{MAX_HALVINGS}" if attempts < MAX_ATTEMPTS
+               else f"{attempts} Newton solves were not enough")
+        return (f"Newton did not converge continuing toward ({fmt(target)}): {why} near "
+                f"({fmt(trial)}), last converged at ({fmt(last)}){cause}")
 
     def _check_physical(self, target: dict):
         arr = self.u.x.array
         v = solids_fraction(arr.real[0::2], target["v_m"])
-        ratio = float(np.max(v) / target["v_m"])
-        if ratio > CLOSE_PACKING_WARN:
+        gap = 1.0 - float(np.max(v) / target["v_m"])
+        if gap < 1.0 - CLOSE_PACKING_WARN:
             s = self.space.sub(0).collapse()[0].tabulate_dof_coordinates()[:, 0]
             k = int(np.argmax(v))
             self._state = None
             raise SolverError(
-                f"the bed reaches close packing (v/v_m = {ratio:.8f}) near mass fraction "
-                f"s = {s[k]:.3f}: the kinetic-theory base state does not exist for "
-                f"(M_t, Q_t) = ({target['Mt']:g}, {target['Qt']:g}); raise Q_t or lower M_t")
+                f"the bed reaches close packing at (M_t, Q_t) = ({target['Mt']:g}, "
+                f"{target['Qt']:g}): 1 - v/v_m = {gap:.1e} < {1.0 - CLOSE_PACKING_WARN:.0e} at mass "
+                f"fraction s = {s[k]:.3f} (0 plate, 1 surface), where g0 = {3.0 / gap:.0e} is far "
+                "outside the kinetic theory's range (and its double-precision error grows like "
+                "1e-16 / (1 - v/v_m)); no base state is reported: raise Q_t or lower M_t")
+
+def error_estimate(fine: BaseState, coarse: BaseState, heights: int = 201) -> dict:
+    """Self-convergence estimate of `fine` from a solve on fewer cells (same degree): the
+    drift between them divided by 2^r - 1 per halving, r the observed order (2p for H, an
+    integral of the solution; p + 1 for the profiles in the max norm; tests check both)."""
+    if fine.degree != coarse.degree:
+        raise ValueError("error_estimate compares two resolutions of the same degree")
+    halvings = math.log2(fine.cells / coarse.cells)
+    p = fine.degree
+    Y = np.linspace(0.0, 1.0, heights)
+    vf, Tf = fine.profiles(Y)
+    vc, Tc = coarse.profiles(Y)
+    drift_H = abs(fine.H_over_dp - coarse.H_over_dp) / fine.H_over_dp
+    drift_v = float(np.max(np.abs(vf - vc) / vf))
+    drift_T = float(np.max(np.abs(Tf - Tc) / Tf))
+    profile_factor = 2.0 ** ((p + 1) * halvings) - 1.0
+    return {"H_rel": drift_H / (2.0 ** (2 * p * halvings) - 1.0),
+            "v_rel": drift_v / profile_factor, "T_rel": drift_T / profile_factor,
+            "coarse_cells": coarse.cells,
+            "method": "relative drift against coarse_cells / (2^(rate * halvings) - 1), "
+                      "rate 2p for H and p+1 for the profiles"}

@@ -38,14 +38,25 @@ def finite_float(text: str) -> float:
     return x
 
 
-def positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer: {text!r}")
-    return n
+def bounded_int(lo: int, hi: int):
+    """An integer type for argparse within [lo, hi] (upper bounds keep any input finite in
+    time and memory)."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if not lo <= n <= hi:
+            raise argparse.ArgumentTypeError(f"must be an integer from {lo} to {hi}: {text!r}")
+        return n
+
+    parse.__name__ = "integer"
+    return parse
+
+
+positive_int = bounded_int(1, 100_000)
+cells_int = bounded_int(1, 20_000)
 
 
 def unit_list(text: str) -> list[float]:
@@ -90,7 +101,7 @@ def material_from(args):
 
 def add_resolution_args(p, cells_default, degree_default, grading_default=2.0):
     g = p.add_argument_group("resolution")
-    g.add_argument("--cells", type=positive_int, default=cells_default,
+    g.add_argument("--cells", type=cells_int, default=cells_default,
                    help=f"cells of the 1D mesh ({cells_default})")
     g.add_argument("--degree", type=positive_int, default=degree_default,
                    help=f"Lagrange degree, 1-6 ({degree_default})")
@@ -106,7 +117,8 @@ def add_point_args(p):
 # ---- commands -----------------------------------------------------------------------------
 def add_eigen_args(p):
     g = p.add_argument_group("eigenproblem")
-    g.add_argument("--nev", type=positive_int, default=6, help="eigenvalues to compute (6)")
+    g.add_argument("--nev", type=bounded_int(1, 200), default=6,
+                   help="eigenvalues to compute, 1-200 (6)")
     g.add_argument("--target", type=finite_float, default=1.0,
                    help="shift-and-invert target, right of the wanted eigenvalues (1.0)")
     g.add_argument("--linearisation", choices=("automatic", "appendix"), default="automatic",

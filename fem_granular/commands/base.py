@@ -22,13 +22,16 @@ def register(sub):
 
 
 def cmd_base(args):
-    from ..basestate import BaseStateSolver
+    from ..basestate import BaseStateSolver, error_estimate
 
     material = material_from(args)
     t0 = time.perf_counter()
     solver = BaseStateSolver(args.cells, args.degree, material, args.grading)
     state = solver.solve(args.Mt, args.Qt, material)
     record = state.as_dict(at=args.at)
+    if args.cells >= 2:
+        coarse = BaseStateSolver(args.cells // 2, args.degree, material, args.grading)
+        record["error_estimate"] = error_estimate(state, coarse.solve(args.Mt, args.Qt, material))
     record["solver"]["setup_s"] = time.perf_counter() - t0 - state.runtime_s
     if args.json:
         emit_json(record)
