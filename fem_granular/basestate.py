@@ -46,13 +46,13 @@ MAX_ATTEMPTS = 200
 # Root-mean-square Newton increment (in logit v and log T*) at which a solve has converged;
 # Newton is quadratic, so the remaining error is far smaller.
 INCREMENT_TOL = 1e-10
-# Defaults: P3 on 48 cells clustered at both ends (grading 2, meshes.graded_nodes) gives H
-# to ~1e-11 and the profiles (max over 401 heights) to ~1e-7 relative at the paper's points
-# A and B and ~1e-6 at (2.75, 150); the dilute corner (2, 140) is at ~4e-4 and needs
-# grading 3 (README, "validated").
+# Defaults: P3 on 48 cells clustered at both ends (grading 3, meshes.graded_nodes) gives H
+# to ~1e-9 and the profiles (max over 401 heights) to 5e-7-2e-6 relative at the paper's
+# points A and B, 6e-6 at the dilute corners (2.75, 150) and (2, 140) of figure 8, whose
+# thin top layer (width ~ P_top / M_t in s) needs the grading (README, "validated").
 DEFAULT_CELLS = 48
 DEFAULT_DEGREE = 3
-DEFAULT_GRADING = 2.0
+DEFAULT_GRADING = 3.0
 # Base-state parameters that a continuation path may vary: every fem.Constant of the form.
 PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
 # Closer to close packing than this, g0 ~ 3 / (1 - v/v_m) exceeds 3e6: the closures are far

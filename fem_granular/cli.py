@@ -99,7 +99,10 @@ def material_from(args):
     return Material().replace(**changes)
 
 
-def add_resolution_args(p, cells_default, degree_default, grading_default=2.0):
+def add_resolution_args(p, cells_default, degree_default, grading_default=None):
+    from .basestate import DEFAULT_GRADING
+
+    grading_default = DEFAULT_GRADING if grading_default is None else grading_default
     g = p.add_argument_group("resolution")
     g.add_argument("--cells", type=cells_int, default=cells_default,
                    help=f"cells of the 1D mesh ({cells_default})")

@@ -9,6 +9,11 @@ drift / (2^p - 1), p the element degree (the observed order of the leading eigen
 tests/test_stability.py). An eigenvalue is converged when that estimate is below
 atol + rtol |Omega|; unconverged ones are reported with the flag and never chosen as
 leading.
+
+When an unconverged eigenvalue lies above every converged one (a mode the coarse mesh does
+not resolve, e.g. in the thin top layer of a very dilute bed), `leading` repeats the solve
+on twice the cells, up to MAX_REFINEMENTS times. Whatever still lies unconverged above the
+leading eigenvalue then (spurious or unresolved) is counted in `unconverged_above`.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from .stability import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_TARGET, Mode, Stab
 
 DEFAULT_ATOL = 1e-5
 DEFAULT_RTOL = 1e-4
+MAX_REFINEMENTS = 2
 
 
 @dataclasses.dataclass
@@ -35,6 +41,8 @@ class Eigenvalue:
     converged: bool
     residual: float
     mode: Mode | None = None
+    cells: int = 0                 # mesh of the fine solve
+    unconverged_above: int = 0     # set by Spectrum.leading
 
     @property
     def re(self):
@@ -46,7 +54,8 @@ class Eigenvalue:
 
     def as_dict(self) -> dict:
         return {"re": self.re, "im": self.im, "error_estimate": self.error_estimate,
-                "drift": self.drift, "converged": self.converged, "residual": self.residual}
+                "drift": self.drift, "converged": self.converged, "residual": self.residual,
+                "cells": self.cells}
 
 
 class Spectrum:
@@ -55,15 +64,19 @@ class Spectrum:
     def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
                  material: Material = Material(), grading: float = DEFAULT_GRADING, three_d: bool = False,
                  linearisation: str = "automatic", atol: float = DEFAULT_ATOL,
-                 rtol: float = DEFAULT_RTOL, density_degree: int | None = None):
+                 rtol: float = DEFAULT_RTOL, density_degree: int | None = None,
+                 refinements_left: int = MAX_REFINEMENTS):
         if cells < 4:
             raise InputError(f"the eigenproblem needs at least 4 cells (it also solves on "
                              f"cells/2 for the error estimate), got {cells}")
         kw = dict(material=material, grading=grading, three_d=three_d,
                   linearisation=linearisation, density_degree=density_degree)
+        self._kw = dict(kw, atol=atol, rtol=rtol)
         self.fine = StabilityProblem(cells, degree, **kw)
         self.coarse = StabilityProblem(cells // 2, degree, **kw)
-        self.degree = degree
+        self.cells, self.degree = cells, degree
+        self.refinements_left = refinements_left
+        self._refined = None
         self.atol, self.rtol = atol, rtol
         self.material = material
         self.point = None
@@ -95,21 +108,40 @@ class Spectrum:
             drift = float(np.min(np.abs(coarse - m.omega)))
             est = drift / factor
             ok = est <= self.atol + self.rtol * abs(m.omega)
+            if 0.0 < abs(m.omega.imag) <= est:
+                # An imaginary part below the discretisation error cannot be told from zero.
+                m.omega = complex(m.omega.real, 0.0)
             out.append(Eigenvalue(omega=m.omega, drift=drift, error_estimate=est, converged=bool(ok),
-                                  residual=m.residual, mode=m))
+                                  residual=m.residual, mode=m, cells=self.cells))
         return out
 
+    def refined(self) -> "Spectrum":
+        """The same problem on twice the cells (built once), at the same operating point."""
+        if self._refined is None:
+            self._refined = Spectrum(2 * self.cells, self.degree,
+                                     refinements_left=self.refinements_left - 1, **self._kw)
+        if self._refined.point != self.point:
+            self._refined.set_point(*self.point)
+        return self._refined
+
     def leading(self, K: float, Kz: float = 0.0, nev: int = 6, target: float = DEFAULT_TARGET,
-                vectors: bool = False) -> Eigenvalue:
-        """The converged eigenvalue of largest real part."""
-        vals = self.eigenvalues(K, Kz, nev=nev, target=target, vectors=vectors)
+                vectors: bool = False, vals: list[Eigenvalue] | None = None) -> Eigenvalue:
+        """The converged eigenvalue of largest real part (refining the mesh while an
+        unconverged one lies above it, see the module docstring). `vals`: this
+        resolution's eigenvalues if already computed."""
+        if vals is None:
+            vals = self.eigenvalues(K, Kz, nev=nev, target=target, vectors=vectors)
         good = [e for e in vals if e.converged]
+        above = [e for e in vals if not e.converged and (not good or e.re > good[0].re)]
+        if above and self.refinements_left > 0:
+            return self.refined().leading(K, Kz, nev=nev, target=target, vectors=vectors)
         if not good:
             raise SolverError(f"no converged eigenvalue among the {len(vals)} computed at K = {K:g}"
-                              f" (smallest error estimate {min(e.error_estimate for e in vals):.1e}):"
-                              " raise --cells or --nev")
-        return good[0]
-
+                              f" on {self.cells} cells (smallest error estimate "
+                              f"{min(e.error_estimate for e in vals):.1e}): raise --cells or --nev")
+        best = good[0]
+        best.unconverged_above = len(above)
+        return best
 
 def timed(fn, *args, **kw):
     t0 = time.perf_counter()

@@ -97,11 +97,12 @@ def test_continuation_sweep_matches_fresh_solves():
     path = [(3.0, q) for q in (15.0, 20.0, 30.0, 45.0)] + [(4.0, 45.0)]
     solver = BaseStateSolver(32, 2)
     states = solver.solve_path(path)
-    first = states[0].newton_iterations
+    cold = []
     for (Mt, Qt), b in zip(path, states):
         fresh = BaseStateSolver(32, 2).solve(Mt, Qt)
+        cold.append(fresh.newton_iterations)
         assert b.H_over_dp == pytest.approx(fresh.H_over_dp, rel=1e-10)
-    assert max(b.newton_iterations for b in states[1:]) < first
+    assert sum(b.newton_iterations for b in states[1:]) < sum(cold[1:])
 
 
 def test_continuation_in_restitution_coefficients():

@@ -40,7 +40,7 @@ def test_fig05_flux_decays_to_zero_and_elastic_plate_transfers_more(session):
         assert abs(c["flux"][-1]) < 1e-9 * c["Qt"]
         assert 0.0 < c["flux"][0] < c["Qt"]
         assert c["flux"][0] == pytest.approx(c["Qt"] * c["transferred"], rel=1e-10)
-        assert abs(c["imbalance"]) < 1e-10
+        assert abs(c["imbalance"]) < 1e-8  # quadrature of the weak form vs 12-point Gauss
     by_ew = {c["e_w"]: c["transferred"] for c in data["a"]}
     assert by_ew[0.97] > by_ew[0.5]
 

@@ -9,6 +9,7 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from fem_granular.eigensolver import GeneralisedEigenSolver
+from fem_granular.errors import SolverError
 from fem_granular.meshes import PLATE, interval_mesh
 from fem_granular.spectrum import Spectrum
 from fem_granular.stability import StabilityProblem
@@ -75,8 +76,8 @@ def test_point_B_stationary_mode_near_K22():
 
 
 def test_eigenvalue_convergence_rate():
-    """The leading eigenvalue at A, K_x = 0.5, converges like h^p for elements (p, p - 1):
-    P2/P1 at rate 2 (clean), P3/P2 at rate >= 3 (measured 3-5, not yet smooth)."""
+    """The leading eigenvalue at A, K_x = 0.5, converges at least like h^p for elements
+    (p, p - 1): measured P2/P1 3.5-3.8 on the graded default mesh (2.0 uniform), P3/P2 3-5."""
     ref = -0.1243953886 + 0.0752641888j  # P4 on 96 graded cells (drift < 1e-9)
 
     def errors(degree, cells):
@@ -90,7 +91,7 @@ def test_eigenvalue_convergence_rate():
 
     e2 = errors(2, (24, 48, 96))
     r2 = np.log2(e2[:-1] / e2[1:])
-    assert np.all((r2 > 1.8) & (r2 < 2.7)), r2
+    assert np.all(r2 > 1.8), r2
     e3 = errors(3, (12, 48))
     assert np.log2(e3[0] / e3[1]) / 2 > 3.0, e3
 
@@ -126,7 +127,9 @@ def test_unconverged_eigenvalues_are_flagged_and_never_leading():
     still the physical one of the stable (p, p-1) discretisation."""
     good = Spectrum(atol=1e-6)
     good.set_point(*POINT_A)
-    bad = Spectrum(density_degree=3, atol=1e-6)
+    # At fixed resolution (refinement would only add spurious eigenvalues near 0 and push
+    # the physical one out of the computed set; then `leading` raises, see below).
+    bad = Spectrum(density_degree=3, atol=1e-6, refinements_left=0)
     bad.set_point(*POINT_A)
     vals = bad.eigenvalues(0.5, nev=8)
     true = good.leading(0.5)
@@ -134,6 +137,25 @@ def test_unconverged_eigenvalues_are_flagged_and_never_leading():
     assert len(spurious) >= 2 and not any(e.converged for e in spurious)
     lead = bad.leading(0.5, nev=8)
     assert abs(lead.omega.real - true.omega.real) < 1e-5
+
+
+def test_unresolved_top_eigenvalue_triggers_refinement():
+    """A very dilute bed (2, 140) on a coarse, weakly graded mesh: its leading eigenvalue
+    (in the thin top layer) is not resolved on 12 cells, so the leading eigenvalue comes
+    from a refined pair of meshes, not from the largest eigenvalue that happens to agree."""
+    s = Spectrum(24, 3, grading=2.0)
+    s.set_point(2.0, 140.0)
+    assert not s.eigenvalues(0.0)[0].converged
+    lead = s.leading(0.0)
+    assert lead.cells > 24 and lead.converged
+    assert lead.re == pytest.approx(0.085580, abs=2e-4)  # 192 cells, grading 3: 0.0855801
+
+
+def test_leading_raises_when_nothing_converges():
+    bad = Spectrum(density_degree=3, atol=1e-6, refinements_left=1)
+    bad.set_point(*POINT_A)
+    with pytest.raises(SolverError, match="no converged eigenvalue"):
+        bad.leading(0.5, nev=3)
 
 
 def test_dirichlet_rows_do_not_enter_the_spectrum(spectrum_A):

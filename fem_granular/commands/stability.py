@@ -40,11 +40,15 @@ def cmd_eig(args):
     spectrum, state = spectrum_from(args, three_d=args.Kz > 0)
     t1 = time.perf_counter()
     vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=args.target)
-    good = [e for e in vals if e.converged]
+    try:
+        lead = spectrum.leading(args.K, args.Kz, nev=args.nev, target=args.target, vals=vals)
+    except SolverError:
+        lead = None
     record = {"K": args.K, "Kz": args.Kz, **point_record(args, state),
               "eigenvalues": [e.as_dict() for e in vals],
-              "leading": ({"re": good[0].re, "im": good[0].im,
-                           "error_estimate": good[0].error_estimate} if good else None),
+              "leading": ({"re": lead.re, "im": lead.im, "error_estimate": lead.error_estimate,
+                           "cells": lead.cells, "unconverged_above": lead.unconverged_above}
+                          if lead else None),
               "runtime_s": time.perf_counter() - t1,
               "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
                          "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
@@ -58,10 +62,11 @@ def cmd_eig(args):
         print("        Re Omega        Im Omega   error est.  converged")
         for e in vals:
             print(f"  {e.re:14.8f}  {e.im:14.8f}   {e.error_estimate:9.1e}  {'yes' if e.converged else 'NO'}")
-        if good:
-            print(f"  leading: {good[0].re:.8f} {good[0].im:+.8f}i "
-                  f"({'unstable' if good[0].re > 0 else 'stable'})")
-    if not good:
+        if lead:
+            where = "" if lead.cells == args.cells else f", resolved on {lead.cells} cells"
+            print(f"  leading: {lead.re:.8f} {lead.im:+.8f}i "
+                  f"({'unstable' if lead.re > 0 else 'stable'}{where})")
+    if lead is None:
         raise SolverError(f"no converged eigenvalue among {len(vals)} at K = {args.K:g}: "
                           "raise --cells or --nev")
     return 0

@@ -1,0 +1,383 @@
+"""Patterns of the perturbations (paper sections 5 and 6): on a 2D (X, Y) mesh, and at the surface.
+
+Vertical patterns. A mode q'(X, Y) = Re{phi_e(Y) exp(i K_x X)} of one field (v', V', T'
+or U') is carried as a dolfinx Function on a quadrilateral mesh of [0, 2 lambda_x] x [0, 1]
+in (X, physical height Y), lambda_x = 2 pi / K_x, interpolated at the mesh's dof
+coordinates from the 1D eigenvector (Mode.fields at their Y). The eigenvectors are
+normalised reproducibly (unit L2 norm, v' real and positive where its modulus is largest),
+so a standing wave, whose phi_e is real, gives v' = v_e(Y) cos(K_x X): symmetric about
+x / 2 lambda_x = 0.5; a travelling wave's phase varies with Y and is not. For K_x = 0 (the
+layer mode) there is no X dependence and no wavelength: the mesh gets the fixed width
+LAYER_MODE_WIDTH. Patterns are written as XDMF (+ HDF5) for ParaView; this dolfinx build
+has no ADIOS2, so no VTX.
+
+Surface patterns (eq 21). The dominant mode superposed in one, two or three directions,
+p(v') = Re{v_e(1) sum_j exp(i K (X cos theta_j + Z sin theta_j))}, theta_j = 0 (stripes),
+0 and 90 degrees (squares), 0, 60 and 120 degrees (hexagons), seen from above in a round
+container: only the disc of radius `radius` carries values.
+
+Rendering is pyvista off-screen to PNG, written atomically. Dense = dark for v' (grey scale,
+as in the paper); V', T', U' use a diverging map (red positive, blue negative). Every panel
+shows its field divided by its largest modulus, so one colour bar serves every panel: the
+eigenvector's amplitude is arbitrary in linear theory.
+
+VTK and dolfinx both carry std::regex code; once dolfinx is loaded (it makes its symbols
+global) VTK's annotation code would bind to dolfinx's incompatible copy and abort, so VTK is
+imported with RTLD_DEEPBIND (its own symbols first): see `_pyvista`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, SolverError
+from .io import atomic_path
+
+# Pattern field names (CLI) -> eigenvector field names (StabilityProblem).
+FIELDS = {"v": "nu", "V": "V", "T": "T", "U": "U", "W": "W"}
+LABELS = {"v": "v'", "V": "V'", "T": "T'", "U": "U'", "W": "W'"}
+# X-extent of the mesh for K_x = 0, where the mode has no wavelength (any width shows it).
+LAYER_MODE_WIDTH = 2.0
+PATTERNS = {"stripes": (0.0,), "squares": (0.0, 90.0), "hexagons": (0.0, 60.0, 120.0)}
+DEFAULT_NX, DEFAULT_NY = 160, 120
+# Radius of the round container, in wavelengths of the dominant mode.
+DEFAULT_RADIUS_WAVELENGTHS = 4.0
+DENSE_DARK = "Greys"     # 0 -> white, 1 -> black: denser is darker
+DIVERGING = "RdBu_r"
+
+
+def pattern_width(K: float) -> float:
+    """2 lambda_x = 4 pi / K_x, or LAYER_MODE_WIDTH for the layer mode K_x = 0."""
+    if not math.isfinite(K) or K < 0:
+        raise InputError(f"the wavenumber must be finite and >= 0, got {K!r}")
+    return 4.0 * math.pi / K if K > 0 else LAYER_MODE_WIDTH
+
+
+def check_field(field: str) -> str:
+    if field not in FIELDS:
+        raise InputError(f"unknown field {field!r}; choose one of {', '.join(FIELDS)}")
+    return field
+
+
+# ---- vertical patterns on the 2D mesh ----------------------------------------------------
+@dataclasses.dataclass
+class VerticalPattern:
+    """Re{phi_e(Y) exp(i K X)} of one field as a real dolfinx Function on (X, Y)."""
+
+    field: str
+    K: float
+    omega: complex
+    error_estimate: float | None
+    width: float
+    nx: int
+    ny: int
+    function: object          # dolfinx.fem.Function (float64, Q1 on the (X, Y) mesh)
+    Y: np.ndarray             # heights of the mesh rows
+    profile: np.ndarray       # phi_e at Y (complex)
+
+    @property
+    def label(self) -> str:
+        return LABELS[self.field]
+
+    @property
+    def kind(self) -> str:
+        return "standing" if self.omega.imag == 0.0 else "travelling"
+
+    def grid(self):
+        """(x / width, Y, values) on the structured grid of the mesh vertices: values[j, i]
+        at row Y[j] and column x[i]."""
+        V = self.function.function_space
+        xy = V.tabulate_dof_coordinates()
+        ix = np.rint(xy[:, 0] / self.width * self.nx).astype(int)
+        iy = np.rint(xy[:, 1] * self.ny).astype(int)
+        values = np.empty((self.ny + 1, self.nx + 1))
+        values[iy, ix] = self.function.x.array.real
+        return np.linspace(0.0, 1.0, self.nx + 1), np.linspace(0.0, 1.0, self.ny + 1), values
+
+    def asymmetry(self) -> float:
+        """max |f(x) - f(2 lambda_x - x)| / max |f| over the mesh: 0 for a field symmetric
+        about x / 2 lambda_x = 0.5."""
+        _, _, f = self.grid()
+        scale = float(np.max(np.abs(f)))
+        return float(np.max(np.abs(f - f[:, ::-1]))) / scale if scale > 0 else 0.0
+
+    def write_xdmf(self, path) -> Path:
+        """The mesh and the field, for ParaView (XDMF + HDF5 side file, both atomic)."""
+        return write_xdmf(self, path)
+
+
+def vertical_pattern(mode, field: str = "v", nx: int = DEFAULT_NX, ny: int = DEFAULT_NY,
+                     error_estimate: float | None = None) -> VerticalPattern:
+    """The pattern of `field` of `mode` (a stability.Mode with its eigenvector) on a
+    quadrilateral mesh of nx x ny cells over [0, 2 lambda_x] x [0, 1]."""
+    from dolfinx import fem
+    from dolfinx import mesh as dmesh
+    from mpi4py import MPI
+
+    check_field(field)
+    if mode.vector is None:
+        raise SolverError("the pattern needs the eigenvector: compute the mode with vectors=True")
+    name = FIELDS[field]
+    if name not in mode.problem.fields:
+        raise InputError(f"field {field!r} is not part of this (in-plane) eigenproblem")
+    K = float(np.real(mode.problem.K.value))
+    width = pattern_width(K)
+    msh = dmesh.create_rectangle(MPI.COMM_SELF, [np.array([0.0, 0.0]), np.array([width, 1.0])],
+                                 [int(nx), int(ny)], cell_type=dmesh.CellType.quadrilateral)
+    # Degree 1, like the mesh geometry: what XDMF can store and VTK draws without resampling.
+    V = fem.FunctionSpace(msh, ("Lagrange", 1))
+    fn = fem.Function(V, dtype=np.float64, name=f"{field}_pattern")
+    Y = np.linspace(0.0, 1.0, int(ny) + 1)
+    profile = mode.fields(Y)[name]
+
+    def values(x):
+        rows = np.clip(np.rint(x[1] * ny).astype(int), 0, ny)
+        return np.real(profile[rows] * np.exp(1j * K * x[0]))
+
+    fn.interpolate(values)
+    return VerticalPattern(field=field, K=K, omega=complex(mode.omega),
+                           error_estimate=error_estimate, width=width, nx=int(nx), ny=int(ny),
+                           function=fn, Y=Y, profile=profile)
+
+
+def write_xdmf(pattern: VerticalPattern, path) -> Path:
+    """XDMF refers to its HDF5 file by name: both are written under their final names in
+    a temporary directory, then each is moved into place atomically (HDF5 first)."""
+    from dolfinx import io as dio
+    from mpi4py import MPI
+
+    path = Path(path)
+    if path.suffix != ".xdmf":
+        raise InputError(f"the XDMF file name must end in .xdmf, got {str(path)!r}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    h5 = path.with_suffix(".h5")
+    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
+    try:
+        with dio.XDMFFile(MPI.COMM_SELF, str(scratch / path.name), "w") as f:
+            f.write_mesh(pattern.function.function_space.mesh)
+            f.write_function(pattern.function)
+        with atomic_path(h5) as tmp_h5:
+            os.replace(scratch / h5.name, tmp_h5)
+        with atomic_path(path) as tmp:
+            os.replace(scratch / path.name, tmp)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return path
+
+
+def profile_cores(Y, phi, threshold: float = 0.1) -> list[tuple[float, float]]:
+    """Cores of a pattern along Y: local maxima of |phi_e(Y)| (ends included) above
+    `threshold` of the largest, as (Y, signed value of Re phi_e there, rotated so the
+    largest is real)."""
+    Y, phi = np.asarray(Y), np.asarray(phi)
+    mod = np.abs(phi)
+    top = float(np.max(mod))
+    if top == 0:
+        return []
+    phase = phi[int(np.argmax(mod))] / top
+    rotated = np.real(phi / phase)
+    out = []
+    n = len(Y)
+    for k in range(n):
+        left = mod[k - 1] if k > 0 else -np.inf
+        right = mod[k + 1] if k < n - 1 else -np.inf
+        if mod[k] >= left and mod[k] > right and mod[k] >= threshold * top:
+            out.append((float(Y[k]), float(rotated[k])))
+    return out
+
+
+# ---- surface patterns -------------------------------------------------------------------
+def check_pattern(pattern: str) -> str:
+    if pattern not in PATTERNS:
+        raise InputError(f"unknown surface pattern {pattern!r}; choose one of "
+                         f"{', '.join(PATTERNS)}")
+    return pattern
+
+
+def surface_field(amplitude: complex, K: float, pattern: str, X, Z) -> np.ndarray:
+    """Eq 21: Re{v_e(1) sum_j exp(i K (X cos theta_j + Z sin theta_j))}."""
+    check_pattern(pattern)
+    X, Z = np.asarray(X, dtype=float), np.asarray(Z, dtype=float)
+    total = np.zeros(np.broadcast(X, Z).shape, dtype=complex)
+    for theta in np.radians(PATTERNS[pattern]):
+        total += np.exp(1j * K * (X * math.cos(theta) + Z * math.sin(theta)))
+    return np.real(amplitude * total)
+
+
+@dataclasses.dataclass
+class SurfacePattern:
+    pattern: str
+    K: float
+    amplitude: complex        # v_e at the free surface Y = 1
+    omega: complex
+    error_estimate: float | None
+    radius: float
+
+    @property
+    def directions(self) -> tuple[float, ...]:
+        return PATTERNS[self.pattern]
+
+    def values(self, X, Z) -> np.ndarray:
+        """The pattern at (X, Z); NaN outside the container (masked)."""
+        out = surface_field(self.amplitude, self.K, self.pattern, X, Z)
+        return np.where(np.hypot(X, Z) <= self.radius, out, np.nan)
+
+
+def surface_pattern(mode, pattern: str, radius: float | None = None,
+                    error_estimate: float | None = None) -> SurfacePattern:
+    """The dominant `mode` (with eigenvector) at the free surface, superposed as `pattern`
+    in a container of `radius` (default DEFAULT_RADIUS_WAVELENGTHS wavelengths, or
+    LAYER_MODE_WIDTH for K_x = 0)."""
+    check_pattern(pattern)
+    if mode.vector is None:
+        raise SolverError("the surface pattern needs the eigenvector: compute it with vectors=True")
+    K = float(np.real(mode.problem.K.value))
+    if radius is None:
+        radius = DEFAULT_RADIUS_WAVELENGTHS * 2 * math.pi / K if K > 0 else LAYER_MODE_WIDTH
+    if not (math.isfinite(radius) and radius > 0):
+        raise InputError(f"the container radius must be positive, got {radius!r}")
+    amplitude = complex(mode.fields(np.array([1.0]))["nu"][0])
+    return SurfacePattern(pattern=pattern, K=K, amplitude=amplitude, omega=complex(mode.omega),
+                          error_estimate=error_estimate, radius=float(radius))
+
+
+# ---- rendering ------------------------------------------------------------------------------
+def _pyvista():
+    """pyvista, off-screen, with VTK's libraries bound to their own C++ symbols."""
+    flags = sys.getdlopenflags()
+    try:
+        sys.setdlopenflags((flags & ~os.RTLD_GLOBAL) | os.RTLD_DEEPBIND)
+        import pyvista
+        import vtkmodules.all  # noqa: F401  (every VTK library loaded now, under DEEPBIND)
+    finally:
+        sys.setdlopenflags(flags)
+    pyvista.OFF_SCREEN = True
+    return pyvista
+
+
+def colormap(field: str) -> str:
+    return DENSE_DARK if field == "v" else DIVERGING
+
+
+def _check_png(path) -> Path:
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise InputError(f"the image file name must end in .png, got {str(path)!r}")
+    return path
+
+
+def _axes(plotter, xtitle, ytitle, bounds, n_labels=3):
+    plotter.show_bounds(bounds=bounds, xtitle=xtitle, ytitle=ytitle, location="outer",
+                        ticks="outside", n_xlabels=n_labels, n_ylabels=n_labels, fmt="%.1f",
+                        font_size=11, color="black", use_2d=True, show_zaxis=False,
+                        show_zlabels=False)
+
+
+def _scalar_bar(title):
+    return dict(title=title, vertical=False, position_x=0.2, position_y=0.02, width=0.6,
+                height=0.06, n_labels=3, fmt="%.1f", color="black", title_font_size=14,
+                label_font_size=12)
+
+
+def _frame_camera(plotter, bounds, pad=0.32):
+    x0, x1, y0, y1 = bounds[0], bounds[1], bounds[2], bounds[3]
+    plotter.view_xy()
+    plotter.enable_parallel_projection()
+    plotter.camera.focal_point = (0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.08 * (y1 - y0), 0.0)
+    plotter.camera.position = (0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.08 * (y1 - y0), 10.0)
+    plotter.camera.parallel_scale = 0.5 * max(x1 - x0, y1 - y0) * (1 + pad)
+
+
+def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: int = 3,
+                    panel_size=(460, 440), heading: str | None = None) -> Path:
+    """Panels of vertical patterns (x / 2 lambda_x horizontal, Y vertical) to one PNG."""
+    pv = _pyvista()
+    from dolfinx import plot
+
+    path = _check_png(path)
+    if not patterns:
+        raise InputError("nothing to render")
+    n = len(patterns)
+    ncols = min(ncols, n)
+    nrows = math.ceil(n / ncols)
+    top = 40 if heading else 0
+    size = (panel_size[0] * ncols, panel_size[1] * nrows + top)
+    shape = (nrows, ncols)
+    groups = None
+    if heading:
+        # A thin first row carries the heading across all columns.
+        shape = (nrows + 1, ncols)
+        groups = [(0, np.s_[:])]
+    plotter = pv.Plotter(off_screen=True, shape=shape, window_size=size, border=False,
+                         groups=groups,
+                         row_weights=[top / panel_size[1]] + [1] * nrows if heading else None)
+    plotter.set_background("white")
+    if heading:
+        plotter.subplot(0, 0)
+        plotter.add_text(heading, position="upper_edge", font_size=13, color="black")
+    for k, pat in enumerate(patterns):
+        row, col = divmod(k, ncols)
+        plotter.subplot(row + (1 if heading else 0), col)
+        cells, types, x = plot.create_vtk_mesh(pat.function.function_space)
+        x = x.copy()
+        x[:, 0] /= pat.width
+        grid = pv.UnstructuredGrid(cells, types, x)
+        f = pat.function.x.array.real
+        scale = float(np.max(np.abs(f)))
+        grid.point_data["value"] = f / scale if scale > 0 else f
+        plotter.add_mesh(grid, scalars="value", cmap=colormap(pat.field), clim=(-1.0, 1.0),
+                         show_scalar_bar=(k == n - 1 or True),
+                         scalar_bar_args=_scalar_bar(f"{pat.label} / max|{pat.label}|"
+                                                     + " " * k))
+        title = titles[k] if titles else f"K_x = {pat.K:g}"
+        plotter.add_text(title, position="upper_edge", font_size=10, color="black")
+        xtitle = "x / 2 lambda_x" if pat.K > 0 else f"X / {pat.width:g} (no X dependence)"
+        bounds = (0.0, 1.0, 0.0, 1.0, 0.0, 0.0)
+        _axes(plotter, xtitle, "Y", bounds)
+        _frame_camera(plotter, bounds)
+    with atomic_path(path) as tmp:
+        plotter.screenshot(str(tmp))
+    plotter.close()
+    return path
+
+
+def render_surface(surface: SurfacePattern, path, title: str | None = None,
+                   resolution: int = 600, size=(620, 660)) -> Path:
+    """Top view of a surface pattern in its round container to PNG (outside: blank)."""
+    pv = _pyvista()
+    path = _check_png(path)
+    R = surface.radius
+    n = int(resolution)
+    h = 2 * R / (n - 1)
+    grid = pv.ImageData(dimensions=(n, n, 1), spacing=(h, h, 1.0), origin=(-R, -R, 0.0))
+    X, Z = grid.points[:, 0], grid.points[:, 1]
+    values = surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
+    scale = len(surface.directions) * abs(surface.amplitude)
+    grid.point_data["value"] = values / scale if scale > 0 else values
+    grid.point_data["r"] = np.hypot(X, Z)
+    disc = grid.clip_scalar(scalars="r", value=R, invert=True)
+    disc.set_active_scalars("value")
+    plotter = pv.Plotter(off_screen=True, window_size=size, border=False)
+    plotter.set_background("white")
+    plotter.add_mesh(disc, scalars="value", cmap=DENSE_DARK, clim=(-1.0, 1.0),
+                     scalar_bar_args=_scalar_bar(f"p(v') / ({len(surface.directions)} |v_e(1)|)"))
+    t = np.linspace(0, 2 * np.pi, 361)
+    rim = np.column_stack([R * np.cos(t), R * np.sin(t), np.full_like(t, 0.01)])
+    plotter.add_mesh(pv.lines_from_points(rim), color="black", line_width=3)
+    plotter.add_text(title or f"{surface.pattern}, K = {surface.K:g}", position="upper_edge",
+                     font_size=11, color="black")
+    bounds = (-R, R, -R, R, 0.0, 0.0)
+    _axes(plotter, "X", "Z", bounds, n_labels=5)
+    _frame_camera(plotter, bounds, pad=0.3)
+    with atomic_path(path) as tmp:
+        plotter.screenshot(str(tmp))
+    plotter.close()
+    return path
