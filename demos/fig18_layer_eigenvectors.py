@@ -1,0 +1,178 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: light
+#       format_version: '1.5'
+# ---
+
+# # Figure 18: the layer mode's solids fraction for several energy inputs
+#
+# The solids-fraction component $v_e(Y)$ of the eigenvector of the leading eigenvalue at
+# $K_x = 0$ (the layer mode, dominant at $M_t = 3.0$) for $Q_t = 23.32, 29.15, 34.99,
+# 46.65$, curves a' to d' (paper, section 5, figure 18). The paper: at low $Q_t$ (a') $v_e$
+# rises with height and then changes little; with more energy it forms a peak in the middle
+# of the bed (b', c', d'). The report gives, per curve, the eigenvalue with its error
+# estimate, the height of the maximum of $|v_e|$ and how far $|v_e|$ falls from its maximum
+# to the free surface (0 % = levels off, large = a mid-bed peak).
+#
+# Normalisation (fem_granular.stability.normalise): unit L2 norm of all fields together,
+# $v_e$ real and positive at its largest modulus. As $Q_t$ grows, $T_e$ takes a larger share
+# of the norm, so the panel (b) shows $v_e / \max|v_e|$ for the shapes alone.
+#
+# Run: `.venv/bin/python demos/fig18_layer_eigenvectors.py [--out results/]` (about 3 s).
+# Part of `fem-granular reproduce`. Self-convergence: the same curves on half the cells.
+
+# +
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fem_granular import io
+from fem_granular.plotting import close, figure
+from fem_granular.session import Session
+from fem_granular.stability import DEFAULT_CELLS
+
+MT = 3.0
+QT_VALUES = (23.32, 29.15, 34.99, 46.65)
+CURVE_NAMES = ("a'", "b'", "c'", "d'")
+Y_PLOT = np.linspace(0.0, 1.0, 201)
+# -
+
+
+# ## Computation
+
+def leading_vector(session, Mt, Qt, K, cells):
+    """Leading converged eigenvalue with its vector; the default resolution through the
+    Session's memo, another through the session's compiled Spectrum (Session's memo key
+    cannot hold resolution keywords yet)."""
+    if cells is None:
+        return session.leading(Mt, Qt, K, vectors=True)
+    spectrum = session.spectrum(cells=cells)
+    if spectrum.point != (float(Mt), float(Qt), spectrum.material):
+        spectrum.set_point(Mt, Qt)
+    return spectrum.leading(K, vectors=True)
+
+
+def curve(session, Mt, Qt, Y, cells, name):
+    e = leading_vector(session, Mt, Qt, 0.0, cells)
+    v = e.mode.fields(Y)["nu"]
+    mod = np.abs(v)
+    k = int(np.argmax(mod))
+    return {"name": name, "Mt": Mt, "Qt": Qt, "eigenvalue": e, "v": v, "Y_max": float(Y[k]),
+            "v_max": float(mod[k]), "v_top": float(mod[-1]), "v_plate": float(mod[0]),
+            "drop_to_top": float(1.0 - mod[-1] / mod[k])}
+
+
+def compute(Mt=MT, Qt_values=QT_VALUES, Y=Y_PLOT, cells=None, session=None):
+    session = session or Session()
+    Y = np.asarray(Y, dtype=float)
+    t0 = time.perf_counter()
+    names = CURVE_NAMES if len(Qt_values) == len(CURVE_NAMES) else \
+        [f"Q_t = {q:g}" for q in Qt_values]
+    curves = [curve(session, Mt, Qt, Y, cells, name) for Qt, name in zip(Qt_values, names)]
+    return {"Mt": Mt, "Y": Y, "curves": curves, "cells": cells or DEFAULT_CELLS,
+            "runtime_s": time.perf_counter() - t0}
+
+
+def self_convergence(fine, coarse) -> dict:
+    return {
+        "v": max(float(np.max(np.abs(f["v"] - c["v"])) / f["v_max"])
+                 for f, c in zip(fine["curves"], coarse["curves"])),
+        "Y_max": max(abs(f["Y_max"] - c["Y_max"]) for f, c in zip(fine["curves"], coarse["curves"])),
+        "omega": max(abs(f["eigenvalue"].omega - c["eigenvalue"].omega)
+                     for f, c in zip(fine["curves"], coarse["curves"])),
+    }
+
+
+# ## Figure
+
+def plot(data, path):
+    Y = data["Y"]
+    fig, axes = figure(ncols=2, width=5.6, height=4.4)
+    for c in data["curves"]:
+        lab = f"({c['name']}) $Q_t$ = {c['Qt']:g}, $\\Omega$ = {c['eigenvalue'].re:.4f}"
+        axes[0, 0].plot(Y, c["v"].real, label=lab)
+        line, = axes[0, 1].plot(Y, c["v"].real / c["v_max"], label=lab)
+        axes[0, 1].plot([c["Y_max"]], [1.0], "o", color=line.get_color(), ms=4)
+    axes[0, 0].set_ylabel("$v_e$ (unit L2 norm over all fields)")
+    axes[0, 0].set_title("(a) $v_e$ as normalised")
+    axes[0, 1].set_ylabel(r"$v_e / \max|v_e|$")
+    axes[0, 1].set_title(r"(b) scaled to its maximum (dots: $\max|v_e|$)")
+    for ax in axes[0]:
+        ax.set_xlabel("$Y$")
+        ax.legend()
+    fig.suptitle(f"Figure 18: solids-fraction eigenvector of the layer mode ($K_x$ = 0), "
+                 f"$M_t$ = {data['Mt']:g}")
+    fig.tight_layout()
+    io.save_figure(fig, path)
+    close(fig)
+
+
+# ## Scene
+
+def write_csv(data, out):
+    rows = [[c["name"], c["Mt"], c["Qt"], Y, v.real, v.imag]
+            for c in data["curves"] for Y, v in zip(data["Y"], c["v"])]
+    io.write_csv(out / "fig18_layer_eigenvectors.csv", ["curve", "Mt", "Qt", "Y", "Re_nu", "Im_nu"],
+                 rows)
+
+
+def shape(c) -> str:
+    if c["drop_to_top"] < 0.02:
+        return "rises to the top"
+    if c["drop_to_top"] < 0.15:
+        return "rises, then levels off"
+    return "peak inside the bed"
+
+
+def scene(out: Path, session: Session, quick: bool = False) -> str:
+    Y = Y_PLOT[::4] if quick else Y_PLOT
+    data = compute(Y=Y, session=session)
+    coarse = compute(Y=Y, cells=data["cells"] // 2, session=session)
+    conv = self_convergence(data, coarse)
+    plot(data, out / "fig18_layer_eigenvectors.png")
+    write_csv(data, out)
+    lines = [
+        "## Figure 18: layer-mode eigenvector v_e at M_t = 3.0 for several Q_t",
+        "",
+        "![fig18](fig18_layer_eigenvectors.png)",
+        "",
+        (f"Data: `fig18_layer_eigenvectors.csv`. Leading eigenvalue at K_x = 0 and its "
+        f"eigenvector, P3/P2 on {data['cells']} cells, {data['runtime_s']:.2f} s for the four "
+        "points (base states included). Normalisation: unit L2 norm over all fields, v_e "
+        "real and positive at its largest modulus."),
+        (f"Self-convergence against {data['cells'] // 2} cells: eigenvalues change by at most "
+        f"{conv['omega']:.1e}, v_e by at most {conv['v']:.1e} of its maximum, the height of "
+        f"the maximum by {conv['Y_max']:.1e}."),
+        "",
+        ("| curve | Q_t | Omega | error estimate | Y of max \\|v_e\\| | \\|v_e\\| plate / max / top "
+        "| fall from max to top | shape |"),
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in data["curves"]:
+        e = c["eigenvalue"]
+        lines.append(f"| {c['name']} | {c['Qt']:g} | {e.re:+.6f} | {e.error_estimate:.1e} | "
+                     f"{c['Y_max']:.3f} | {c['v_plate']:.4f} / {c['v_max']:.4f} / "
+                     f"{c['v_top']:.4f} | {100 * c['drop_to_top']:.1f} % | {shape(c)} |")
+    curves = data["curves"]
+    where = ", ".join(f"{c['Y_max']:.2f}" for c in curves)
+    drops = ", ".join(f"{100 * c['drop_to_top']:.0f} %" for c in curves)
+    qts = ", ".join(f"{c['Qt']:g}" for c in curves)
+    lines += ["", ("Paper: at low Q_t (a') v_e rises with height and then changes little; at "
+              "higher Q_t (b', c', d') it forms a peak in the middle of the bed. Ours: the "
+              f"maximum of \\|v_e\\| lies at Y = {where}; it falls from its maximum to the free "
+              f"surface by {drops} for Q_t = {qts}. (The shape column is our reading with our "
+              "thresholds: a fall below 2 % 'rises to the top', below 15 % 'levels off', "
+              "otherwise a peak.)")]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default="results")
+    args = parser.parse_args()
+    print(scene(Path(args.out), Session()))
