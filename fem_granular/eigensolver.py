@@ -12,6 +12,7 @@ import numpy as np
 from dolfinx import fem
 from dolfinx.fem.petsc import assemble_matrix
 from mpi4py import MPI
+from petsc4py import PETSc
 from slepc4py import SLEPc
 
 from .errors import SolverError
@@ -71,8 +72,9 @@ class GeneralisedEigenSolver:
         import scipy.linalg
 
         self.assemble()
-        A = self.A.convert("dense").getDenseArray()
-        B = self.B.convert("dense").getDenseArray()
+        # convert() without a target converts in place: every later solve would be dense.
+        A = self.A.convert("dense", PETSc.Mat()).getDenseArray()
+        B = self.B.convert("dense", PETSc.Mat()).getDenseArray()
         w = scipy.linalg.eigvals(A, B)
         w = w[np.isfinite(w)]
         return w[np.argsort(-w.real)]

@@ -21,6 +21,8 @@ def _key(*parts):
     for p in parts:
         if isinstance(p, Material):
             out.append(dataclasses.astuple(p))
+        elif isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str):
+            out.append((p[0], _key(p[1])))    # a keyword argument (name, value)
         elif isinstance(p, (list, tuple, np.ndarray)):
             out.append(tuple(float(x) for x in np.ravel(p)))
         elif isinstance(p, (float, int, np.floating, np.integer)):

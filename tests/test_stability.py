@@ -26,7 +26,7 @@ def spectrum_A():
 
 
 def _dense(M):
-    return M.convert("dense").getDenseArray()
+    return M.convert("dense", PETSc.Mat()).getDenseArray()  # a copy: in place would stay dense
 
 
 @pytest.mark.parametrize("K, three_d, Kz", [(0.7, False, 0.0), (0.0, False, 0.0), (1.3, True, 0.9)])
