@@ -16,10 +16,13 @@ p(v') = Re{v_e(1) sum_j exp(i K (X cos theta_j + Z sin theta_j))}, theta_j = 0 (
 0 and 90 degrees (squares), 0, 60 and 120 degrees (hexagons), seen from above in a round
 container: only the disc of radius `radius` carries values.
 
-Rendering is pyvista off-screen to PNG, written atomically. Dense = dark for v' (grey scale,
-as in the paper); V', T', U' use a diverging map (red positive, blue negative). Every panel
-shows its field divided by its largest modulus, so one colour bar serves every panel: the
-eigenvector's amplitude is arbitrary in linear theory.
+Rendering: pyvista draws each field off-screen from the mesh (the dolfinx Function, or the
+clipped disc of a surface pattern) into an image whose pixels map exactly onto the drawn
+rectangle; matplotlib lays the images out with axes, titles and colour bars, and the PNG is
+written atomically. Dense = dark for v' (grey scale, as in the paper); V', T', U' use a
+diverging map (red positive, blue negative). Every panel shows its field divided by its
+largest modulus, so one colour bar serves every panel: the eigenvector's amplitude is
+arbitrary in linear theory.
 
 VTK and dolfinx both carry std::regex code; once dolfinx is loaded (it makes its symbols
 global) VTK's annotation code would bind to dolfinx's incompatible copy and abort, so VTK is
@@ -114,10 +117,10 @@ class VerticalPattern:
         return write_xdmf(self, path)
 
 
-def vertical_pattern(mode, field: str = "v", nx: int = DEFAULT_NX, ny: int = DEFAULT_NY,
-                     error_estimate: float | None = None) -> VerticalPattern:
-    """The pattern of `field` of `mode` (a stability.Mode with its eigenvector) on a
-    quadrilateral mesh of nx x ny cells over [0, 2 lambda_x] x [0, 1]."""
+def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
+                     ny: int = DEFAULT_NY, error_estimate: float | None = None) -> VerticalPattern:
+    """The pattern of `field` of `mode` (a stability.Mode with its eigenvector, computed at
+    wavenumber K) on a quadrilateral mesh of nx x ny cells over [0, 2 lambda_x] x [0, 1]."""
     from dolfinx import fem
     from dolfinx import mesh as dmesh
     from mpi4py import MPI
@@ -128,7 +131,7 @@ def vertical_pattern(mode, field: str = "v", nx: int = DEFAULT_NX, ny: int = DEF
     name = FIELDS[field]
     if name not in mode.problem.fields:
         raise InputError(f"field {field!r} is not part of this (in-plane) eigenproblem")
-    K = float(np.real(mode.problem.K.value))
+    K = float(K)
     width = pattern_width(K)
     msh = dmesh.create_rectangle(MPI.COMM_SELF, [np.array([0.0, 0.0]), np.array([width, 1.0])],
                                  [int(nx), int(ny)], cell_type=dmesh.CellType.quadrilateral)
@@ -194,6 +197,64 @@ def profile_cores(Y, phi, threshold: float = 0.1) -> list[tuple[float, float]]:
     return out
 
 
+# ---- modes for scenes ------------------------------------------------------------------------
+def leading_with_vector(session, Mt, Qt, K, Kz=0.0, cells=None, degree=None, material=None):
+    """The leading converged eigenvalue at (M_t, Q_t, K) with its eigenvector. At the
+    default resolution through the Session's memo (shared by every scene that asks); at
+    another, the session's compiled Spectrum directly (the memo key cannot hold resolution
+    keywords yet)."""
+    from .parameters import Material
+
+    material = material or Material()
+    if cells is None and degree is None:
+        return session.leading(Mt, Qt, K, Kz, material, vectors=True)
+    spectrum = session.spectrum(cells=cells, degree=degree, three_d=Kz > 0)
+    if spectrum.point != (float(Mt), float(Qt), material):
+        spectrum.set_point(Mt, Qt, material)
+    return spectrum.leading(K, Kz, vectors=True)
+
+
+def vertical_panels(session, Mt, Qt, Ks, field="v", nx=DEFAULT_NX, ny=DEFAULT_NY, cells=None,
+                    degree=None) -> list[dict]:
+    """For each K: the leading eigenvalue (with error estimate) and the pattern of `field`,
+    its kind (standing / travelling), asymmetry about x / 2 lambda_x = 0.5 and cores."""
+    panels = []
+    for K in Ks:
+        e = leading_with_vector(session, Mt, Qt, K, cells=cells, degree=degree)
+        pat = vertical_pattern(e.mode, K, field, nx=nx, ny=ny, error_estimate=e.error_estimate)
+        panels.append({"K": float(K), "eigenvalue": e, "pattern": pat, "kind": pat.kind,
+                       "asymmetry": pat.asymmetry(), "cores": profile_cores(pat.Y, pat.profile)})
+    return panels
+
+
+def cores_text(cores) -> str:
+    return f"{len(cores)}: " + ", ".join(f"Y = {y:.2f} ({'+' if v > 0 else '-'})" for y, v in cores)
+
+
+def panel_title(letter: str, panel: dict) -> str:
+    e = panel["eigenvalue"]
+    return (f"({letter}) $K_x$ = {panel['K']:g}, {panel['kind']}\n"
+            f"$\\Omega$ = {e.re:.4f} {e.im:+.4f}i")
+
+
+def panel_table(panels, letters="abcdef") -> list[str]:
+    """Markdown rows: eigenvalue with its error estimate, kind, symmetry and cores."""
+    lines = ["| panel | K_x | Re Omega | Im Omega | error est. | kind | asymmetry | cores along Y (sign of v_e) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for letter, p in zip(letters, panels):
+        e = p["eigenvalue"]
+        lines.append(f"| ({letter}) | {p['K']:g} | {e.re:.6f} | {e.im:+.6f} | "
+                     f"{e.error_estimate:.1e} | {p['kind']} | {p['asymmetry']:.1e} | "
+                     f"{cores_text(p['cores'])} |")
+    return lines
+
+
+def profiles_rows(panels) -> list[list]:
+    """CSV rows (K, Y, Re phi_e, Im phi_e) of the panels' profiles."""
+    return [[p["K"], float(y), float(z.real), float(z.imag)]
+            for p in panels for y, z in zip(p["pattern"].Y, p["pattern"].profile)]
+
+
 # ---- surface patterns -------------------------------------------------------------------
 def check_pattern(pattern: str) -> str:
     if pattern not in PATTERNS:
@@ -231,15 +292,32 @@ class SurfacePattern:
         return np.where(np.hypot(X, Z) <= self.radius, out, np.nan)
 
 
-def surface_pattern(mode, pattern: str, radius: float | None = None,
+def rotation_asymmetry(surface: SurfacePattern, degrees: float, samples: int = 201) -> float:
+    """max |p(R_theta x) - p(x)| / max |p| over a grid of the inner half of the container
+    (rotated points stay inside): 0 if rotating the pattern by `degrees` about the centre
+    leaves it unchanged."""
+    r = 0.5 * surface.radius
+    X, Z = np.meshgrid(np.linspace(-r, r, samples), np.linspace(-r, r, samples))
+    inside = np.hypot(X, Z) <= r
+    X, Z = X[inside], Z[inside]
+    t = math.radians(degrees)
+    Xr, Zr = math.cos(t) * X - math.sin(t) * Z, math.sin(t) * X + math.cos(t) * Z
+    p = surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
+    q = surface_field(surface.amplitude, surface.K, surface.pattern, Xr, Zr)
+    scale = float(np.max(np.abs(p)))
+    return float(np.max(np.abs(q - p))) / scale if scale > 0 else 0.0
+
+
+def surface_pattern(mode, K: float, pattern: str, radius: float | None = None,
                     error_estimate: float | None = None) -> SurfacePattern:
-    """The dominant `mode` (with eigenvector) at the free surface, superposed as `pattern`
-    in a container of `radius` (default DEFAULT_RADIUS_WAVELENGTHS wavelengths, or
-    LAYER_MODE_WIDTH for K_x = 0)."""
+    """The dominant `mode` (with eigenvector, computed at wavenumber K) at the free surface,
+    superposed as `pattern` in a container of `radius` (default DEFAULT_RADIUS_WAVELENGTHS
+    wavelengths, or LAYER_MODE_WIDTH for K_x = 0)."""
     check_pattern(pattern)
     if mode.vector is None:
         raise SolverError("the surface pattern needs the eigenvector: compute it with vectors=True")
-    K = float(np.real(mode.problem.K.value))
+    pattern_width(K)  # rejects a negative or non-finite K
+    K = float(K)
     if radius is None:
         radius = DEFAULT_RADIUS_WAVELENGTHS * 2 * math.pi / K if K > 0 else LAYER_MODE_WIDTH
     if not (math.isfinite(radius) and radius > 0):
@@ -260,6 +338,9 @@ def _pyvista():
     finally:
         sys.setdlopenflags(flags)
     pyvista.OFF_SCREEN = True
+    # No display here: go straight to EGL (Mesa llvmpipe) instead of trying X first and
+    # printing a warning for every window.
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     return pyvista
 
 
@@ -274,33 +355,63 @@ def _check_png(path) -> Path:
     return path
 
 
-def _axes(plotter, xtitle, ytitle, bounds, n_labels=3):
-    plotter.show_bounds(bounds=bounds, xtitle=xtitle, ytitle=ytitle, location="outer",
-                        ticks="outside", n_xlabels=n_labels, n_ylabels=n_labels, fmt="%.1f",
-                        font_size=11, color="black", use_2d=True, show_zaxis=False,
-                        show_zlabels=False)
-
-
-def _scalar_bar(title):
-    return dict(title=title, vertical=False, position_x=0.2, position_y=0.02, width=0.6,
-                height=0.06, n_labels=3, fmt="%.1f", color="black", title_font_size=14,
-                label_font_size=12)
-
-
-def _frame_camera(plotter, bounds, pad=0.32):
-    x0, x1, y0, y1 = bounds[0], bounds[1], bounds[2], bounds[3]
+def field_image(grid, cmap: str, bounds, pixels=(480, 480)) -> np.ndarray:
+    """pyvista renders `grid` (point data "value" in [-1, 1]) off-screen, the camera framing
+    exactly the rectangle bounds = (x0, x1, y0, y1): an RGB array whose pixels map linearly
+    onto the rectangle (for imshow with extent = bounds)."""
+    pv = _pyvista()
+    x0, x1, y0, y1 = bounds
+    plotter = pv.Plotter(off_screen=True, window_size=pixels, border=False)
+    plotter.set_background("white")
+    plotter.add_mesh(grid, scalars="value", cmap=cmap, clim=(-1.0, 1.0), show_scalar_bar=False,
+                     lighting=False)
     plotter.view_xy()
     plotter.enable_parallel_projection()
-    plotter.camera.focal_point = (0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.08 * (y1 - y0), 0.0)
-    plotter.camera.position = (0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.08 * (y1 - y0), 10.0)
-    plotter.camera.parallel_scale = 0.5 * max(x1 - x0, y1 - y0) * (1 + pad)
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    plotter.camera.focal_point = (cx, cy, 0.0)
+    plotter.camera.position = (cx, cy, 10.0 * max(x1 - x0, y1 - y0))
+    plotter.camera.up = (0.0, 1.0, 0.0)
+    # parallel_scale is half the viewport height in world units; the window has the
+    # rectangle's aspect ratio, so the rectangle fills it.
+    plotter.camera.parallel_scale = 0.5 * (y1 - y0)
+    image = plotter.screenshot(return_img=True)
+    plotter.close()
+    return np.asarray(image)
+
+
+def _pixels(bounds, longest=480):
+    """Window size with the aspect ratio of the rectangle bounds = (x0, x1, y0, y1)."""
+    w, h = bounds[1] - bounds[0], bounds[3] - bounds[2]
+    if w >= h:
+        return (longest, max(2, int(round(longest * h / w))))
+    return (max(2, int(round(longest * w / h))), longest)
+
+
+def pattern_grid(pattern: VerticalPattern):
+    """The pattern's mesh as a pyvista grid in (x / 2 lambda_x, Y), values scaled to
+    [-1, 1] by the largest modulus; returns (grid, scale)."""
+    pv = _pyvista()
+    from dolfinx import plot
+
+    cells, types, x = plot.create_vtk_mesh(pattern.function.function_space)
+    x = np.array(x, dtype=float)
+    x[:, 0] /= pattern.width
+    grid = pv.UnstructuredGrid(cells, types, x)
+    f = pattern.function.x.array.real
+    scale = float(np.max(np.abs(f)))
+    grid.point_data["value"] = f / scale if scale > 0 else f
+    return grid, scale
 
 
 def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: int = 3,
-                    panel_size=(460, 440), heading: str | None = None) -> Path:
-    """Panels of vertical patterns (x / 2 lambda_x horizontal, Y vertical) to one PNG."""
-    pv = _pyvista()
-    from dolfinx import plot
+                    heading: str | None = None, pixels: int = 420) -> Path:
+    """Panels of vertical patterns (x / 2 lambda_x across, Y up) to one PNG: each field
+    rendered by pyvista from the mesh function, laid out with axes and one colour bar."""
+    import matplotlib.colors as mcolors
+    from matplotlib import cm
+
+    from .io import save_figure
+    from .plotting import close, figure
 
     path = _check_png(path)
     if not patterns:
@@ -308,54 +419,59 @@ def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: i
     n = len(patterns)
     ncols = min(ncols, n)
     nrows = math.ceil(n / ncols)
-    top = 40 if heading else 0
-    size = (panel_size[0] * ncols, panel_size[1] * nrows + top)
-    shape = (nrows, ncols)
-    groups = None
+    # A lone panel gets more room: it is a figure of its own (CLI, figures 25-26).
+    width, height = (4.6, 4.2) if n == 1 else (3.0, 3.2)
+    fig, axes = figure(ncols=ncols, nrows=nrows, width=width, height=height, layout="constrained")
+    bounds = (0.0, 1.0, 0.0, 1.0)
+    for k, ax in enumerate(axes.flat):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        pat = patterns[k]
+        grid, _ = pattern_grid(pat)
+        image = field_image(grid, colormap(pat.field), bounds, _pixels(bounds, pixels))
+        ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
+        ax.set_aspect("auto")
+        ax.grid(False)
+        ax.set_xticks([0.0, 0.5, 1.0])
+        ax.set_yticks([0.0, 0.5, 1.0])
+        if k % ncols:
+            ax.set_yticklabels([])
+        ax.set_title(titles[k] if titles else f"$K_x$ = {pat.K:g}", fontsize=9 if n > 1 else 10)
+        if k + ncols >= n:  # nothing below: the bottom of its column
+            ax.set_xlabel(r"$x / 2\lambda_x$" if pat.K > 0 else f"$X$ / {pat.width:g} (no X dependence)")
+        else:
+            ax.set_xticklabels([])
+        if k % ncols == 0:
+            ax.set_ylabel("$Y$")
+    fields = sorted({p.field for p in patterns})
+    for field in fields:
+        label = LABELS[field]
+        mappable = cm.ScalarMappable(norm=mcolors.Normalize(-1.0, 1.0), cmap=colormap(field))
+        bar = fig.colorbar(mappable, ax=[a for a, p in zip(axes.flat, patterns) if p.field == field],
+                           shrink=0.8, aspect=30)
+        bar.set_label(f"{label} / max |{label}|" + ("   (dark = dense)" if field == "v" else ""))
     if heading:
-        # A thin first row carries the heading across all columns.
-        shape = (nrows + 1, ncols)
-        groups = [(0, np.s_[:])]
-    plotter = pv.Plotter(off_screen=True, shape=shape, window_size=size, border=False,
-                         groups=groups,
-                         row_weights=[top / panel_size[1]] + [1] * nrows if heading else None)
-    plotter.set_background("white")
-    if heading:
-        plotter.subplot(0, 0)
-        plotter.add_text(heading, position="upper_edge", font_size=13, color="black")
-    for k, pat in enumerate(patterns):
-        row, col = divmod(k, ncols)
-        plotter.subplot(row + (1 if heading else 0), col)
-        cells, types, x = plot.create_vtk_mesh(pat.function.function_space)
-        x = x.copy()
-        x[:, 0] /= pat.width
-        grid = pv.UnstructuredGrid(cells, types, x)
-        f = pat.function.x.array.real
-        scale = float(np.max(np.abs(f)))
-        grid.point_data["value"] = f / scale if scale > 0 else f
-        plotter.add_mesh(grid, scalars="value", cmap=colormap(pat.field), clim=(-1.0, 1.0),
-                         show_scalar_bar=(k == n - 1 or True),
-                         scalar_bar_args=_scalar_bar(f"{pat.label} / max|{pat.label}|"
-                                                     + " " * k))
-        title = titles[k] if titles else f"K_x = {pat.K:g}"
-        plotter.add_text(title, position="upper_edge", font_size=10, color="black")
-        xtitle = "x / 2 lambda_x" if pat.K > 0 else f"X / {pat.width:g} (no X dependence)"
-        bounds = (0.0, 1.0, 0.0, 1.0, 0.0, 0.0)
-        _axes(plotter, xtitle, "Y", bounds)
-        _frame_camera(plotter, bounds)
-    with atomic_path(path) as tmp:
-        plotter.screenshot(str(tmp))
-    plotter.close()
+        fig.suptitle(heading, fontsize=11)
+    save_figure(fig, path)
+    close(fig)
     return path
 
 
 def render_surface(surface: SurfacePattern, path, title: str | None = None,
-                   resolution: int = 600, size=(620, 660)) -> Path:
-    """Top view of a surface pattern in its round container to PNG (outside: blank)."""
+                   pixels: int = 560) -> Path:
+    """Top view of a surface pattern in its round container to PNG; outside the container
+    nothing is drawn (blank)."""
+    import matplotlib.colors as mcolors
+    from matplotlib import cm
+
+    from .io import save_figure
+    from .plotting import close, figure
+
     pv = _pyvista()
     path = _check_png(path)
     R = surface.radius
-    n = int(resolution)
+    n = int(pixels)
     h = 2 * R / (n - 1)
     grid = pv.ImageData(dimensions=(n, n, 1), spacing=(h, h, 1.0), origin=(-R, -R, 0.0))
     X, Z = grid.points[:, 0], grid.points[:, 1]
@@ -365,19 +481,25 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     grid.point_data["r"] = np.hypot(X, Z)
     disc = grid.clip_scalar(scalars="r", value=R, invert=True)
     disc.set_active_scalars("value")
-    plotter = pv.Plotter(off_screen=True, window_size=size, border=False)
-    plotter.set_background("white")
-    plotter.add_mesh(disc, scalars="value", cmap=DENSE_DARK, clim=(-1.0, 1.0),
-                     scalar_bar_args=_scalar_bar(f"p(v') / ({len(surface.directions)} |v_e(1)|)"))
-    t = np.linspace(0, 2 * np.pi, 361)
-    rim = np.column_stack([R * np.cos(t), R * np.sin(t), np.full_like(t, 0.01)])
-    plotter.add_mesh(pv.lines_from_points(rim), color="black", line_width=3)
-    plotter.add_text(title or f"{surface.pattern}, K = {surface.K:g}", position="upper_edge",
-                     font_size=11, color="black")
-    bounds = (-R, R, -R, R, 0.0, 0.0)
-    _axes(plotter, "X", "Z", bounds, n_labels=5)
-    _frame_camera(plotter, bounds, pad=0.3)
-    with atomic_path(path) as tmp:
-        plotter.screenshot(str(tmp))
-    plotter.close()
+    bounds = (-R, R, -R, R)
+    image = field_image(disc, DENSE_DARK, bounds, (pixels, pixels))
+    fig, axes = figure(width=5.2, height=4.6, layout="constrained")
+    ax = axes[0, 0]
+    ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
+    t = np.linspace(0.0, 2 * np.pi, 361)
+    ax.plot(R * np.cos(t), R * np.sin(t), color="k", lw=1.5)
+    ax.set_aspect("equal")
+    ax.grid(False)
+    ax.set_xlabel("$X$")
+    ax.set_ylabel("$Z$")
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+    mappable = cm.ScalarMappable(norm=mcolors.Normalize(-1.0, 1.0), cmap=DENSE_DARK)
+    bar = fig.colorbar(mappable, ax=ax, shrink=0.8, pad=0.03)
+    n_modes = len(surface.directions)
+    bar.set_label(("p(v') / |v_e(1)|" if n_modes == 1 else f"p(v') / ({n_modes} |v_e(1)|)")
+                  + "   (dark = dense)")
+    ax.set_title(title or f"{surface.pattern}, K = {surface.K:g}", fontsize=10)
+    save_figure(fig, path)
+    close(fig)
     return path

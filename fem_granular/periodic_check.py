@@ -37,11 +37,13 @@ import time
 
 import numpy as np
 
+from .basestate import DEFAULT_GRADING
 from .errors import InputError, SolverError
 from .parameters import Material
 
 DEFAULT_CELLS = 24
 DEFAULT_DEGREE = 3
+STABILITY_CELLS = 48  # the 1D eigenproblem's default (fem_granular.stability)
 DEFAULT_NX = 8
 HARMONICS = 3  # 1D spectra at K = n K_x for n = 0 .. HARMONICS
 
@@ -172,25 +174,33 @@ def _fmt(w: complex) -> str:
 
 
 def check(Mt=4.75, Qt=51.31, K=2.2, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, nx=DEFAULT_NX,
-          grading=2.0, material: Material = Material(), harmonics=HARMONICS,
-          spectrum=None) -> PeriodicCheck:
+          grading=DEFAULT_GRADING, material: Material = Material(), harmonics=HARMONICS,
+          session=None) -> PeriodicCheck:
     """The 2D periodic eigenvalues at nx and 2 nx cells in X against the 1D spectra at
-    K = n K_x (n = 0 .. harmonics) on the same s-mesh. `spectrum`: a 1D Spectrum of
-    (cells, degree, grading) to reuse (e.g. a Session's)."""
-    from .spectrum import Spectrum
+    K = n K_x (n = 0 .. harmonics) on the same s-mesh. With a `session` the 1D eigenvalues
+    come from (and stay in) its memo."""
+    from .session import Session
 
     if not (math.isfinite(K) and K > 0):
         raise InputError(f"the periodic check needs K_x > 0, got {K!r}")
     t0 = time.perf_counter()
     plane = run_plane_subprocess(Mt, Qt, K, [nx, 2 * nx], cells, degree, grading, material)
-    if spectrum is None:
-        spectrum = Spectrum(cells, degree, material, grading)
-    state = spectrum.set_point(Mt, Qt, material)
+    session = session or Session()
+    state = session.base(Mt, Qt, material, cells=cells, degree=degree, grading=grading)
+    default = (cells, degree, grading) == (STABILITY_CELLS, DEFAULT_DEGREE, DEFAULT_GRADING)
+    if not default:
+        # Session's memo key cannot hold resolution keywords: use its compiled Spectrum.
+        spectrum = session.spectrum(cells=cells, degree=degree, grading=grading)
+        if spectrum.point != (float(Mt), float(Qt), material):
+            spectrum.set_point(Mt, Qt, material)
     one_d = {}
     for n in range(harmonics + 1):
         # The largest real part, converged or not: its error estimate is quoted either way
         # (the flag's tolerance is stricter than this comparison needs).
-        e = spectrum.eigenvalues(n * K)[0]
+        if default:
+            e = session.eigenvalues(Mt, Qt, n * K, material=material)[0]
+        else:
+            e = spectrum.eigenvalues(n * K)[0]
         one_d[n] = {"omega": e.omega, "error_estimate": e.error_estimate,
                     "converged": e.converged}
     omega_1d, error_1d = one_d[1]["omega"], one_d[1]["error_estimate"]
@@ -222,7 +232,7 @@ def main(argv=None) -> int:
     p.add_argument("--K", type=finite_float, default=2.2)
     p.add_argument("--cells", type=positive_int, default=DEFAULT_CELLS)
     p.add_argument("--degree", type=positive_int, default=DEFAULT_DEGREE)
-    p.add_argument("--grading", type=finite_float, default=2.0)
+    p.add_argument("--grading", type=finite_float, default=DEFAULT_GRADING)
     p.add_argument("--nx", default=str(DEFAULT_NX),
                    help="cells in X (the check also uses twice as many); with --plane a list")
     p.add_argument("--nev", type=positive_int, default=12)

@@ -1,0 +1,171 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: light
+#       format_version: '1.5'
+# ---
+
+# # Figures 22-24: stripes, squares and hexagons at the free surface
+#
+# Eq (21) of the paper: the surface pattern of the solids fraction when the dominant mode
+# acts in one, two or three horizontal directions,
+# $p(v') = \mathrm{Re}\{v_e(1) \sum_j e^{i K (X\cos\theta_j + Z\sin\theta_j)}\}$, with
+# $\theta_j$ = 0 (stripes, figure 22), 0 and 90 degrees (squares, figure 23), 0, 60 and 120
+# degrees (hexagons, figure 24), at point B, $(M_t, Q_t) = (4.75, 51.31)$, $K = 2.2$, seen
+# from above in a round container (nothing is drawn outside it). Dark is dense, bright dilute,
+# as in the paper. By isotropy (figures 20-21) the mode is the same in every direction, so one
+# eigenvector serves all three patterns: $v_e$ at the free surface $Y = 1$.
+#
+# The report checks the symmetries the superpositions must have (stripes: uniform along Z;
+# squares: four-fold; hexagons: six-fold, and not twelve-fold) on the computed fields.
+#
+# Run: `.venv/bin/python demos/fig22_24_surface.py [--out results/]` (about 4 s; the
+# eigenvector is shared with figures 17 and 25-26 in `fem-granular reproduce`).
+
+# +
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fem_granular import patterns
+from fem_granular.session import Session
+from fem_granular.stability import DEFAULT_CELLS
+
+POINT_B = (4.75, 51.31)
+K_B = 2.2
+FILES = {"stripes": "fig22_stripes.png", "squares": "fig23_squares.png",
+         "hexagons": "fig24_hexagons.png"}
+FIGURE = {"stripes": 22, "squares": 23, "hexagons": 24}
+# A symmetry holds when rotating changes the field by round-off only.
+SYMMETRY_TOL = 1e-9
+# -
+
+
+# ## Computation
+
+def compute(Mt=POINT_B[0], Qt=POINT_B[1], K=K_B, radius_wavelengths=patterns.DEFAULT_RADIUS_WAVELENGTHS,
+            cells=None, degree=None, session=None):
+    session = session or Session()
+    t0 = time.perf_counter()
+    e = patterns.leading_with_vector(session, Mt, Qt, K, cells=cells, degree=degree)
+    radius = radius_wavelengths * 2 * math.pi / K
+    surfaces = {name: patterns.surface_pattern(e.mode, K, name, radius=radius,
+                                               error_estimate=e.error_estimate)
+                for name in patterns.PATTERNS}
+    return {"Mt": Mt, "Qt": Qt, "K": K, "eigenvalue": e, "surfaces": surfaces,
+            "radius": radius, "cells": cells or DEFAULT_CELLS,
+            "runtime_s": time.perf_counter() - t0}
+
+
+def symmetries(surface) -> dict:
+    """Rotation asymmetries (0 = symmetric) for the angles that matter per pattern."""
+    if surface.pattern == "stripes":
+        # Uniform along Z: shift by an arbitrary distance; mirror X -> -X (standing wave).
+        X = np.linspace(-surface.radius / 2, surface.radius / 2, 401)
+        p0 = surface_values(surface, X, 0.0)
+        scale = np.max(np.abs(p0))
+        return {"shift along Z": float(np.max(np.abs(surface_values(surface, X, 1.2345) - p0)) / scale),
+                "rotation by 90 deg": patterns.rotation_asymmetry(surface, 90.0)}
+    if surface.pattern == "squares":
+        return {"rotation by 90 deg": patterns.rotation_asymmetry(surface, 90.0),
+                "rotation by 45 deg": patterns.rotation_asymmetry(surface, 45.0)}
+    return {"rotation by 60 deg": patterns.rotation_asymmetry(surface, 60.0),
+            "rotation by 120 deg": patterns.rotation_asymmetry(surface, 120.0),
+            "rotation by 30 deg": patterns.rotation_asymmetry(surface, 30.0)}
+
+
+def surface_values(surface, X, Z):
+    return patterns.surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
+
+
+EXPECTED = {"shift along Z": True, "rotation by 90 deg": {"stripes": False, "squares": True},
+            "rotation by 45 deg": False, "rotation by 60 deg": True, "rotation by 120 deg": True,
+            "rotation by 30 deg": False}
+
+
+def _expected(name, pattern):
+    x = EXPECTED[name]
+    return x[pattern] if isinstance(x, dict) else x
+
+
+# ## Figures
+
+def plot(data, out: Path):
+    e = data["eigenvalue"]
+    for name, surf in data["surfaces"].items():
+        angles = ", ".join(f"{a:g}" for a in surf.directions)
+        a = surf.amplitude
+        amp = (f"{a.real:.4f}" if abs(a.imag) <= 1e-10 * abs(a) else
+               f"{a.real:.4f} {a.imag:+.4f}i")
+        title = (f"Figure {FIGURE[name]}: {name} ({angles} deg), B, $K$ = {data['K']:g}\n"
+                 f"$\\Omega$ = {e.re:.5f} {e.im:+.5f}i, $v_e(1)$ = {amp}")
+        patterns.render_surface(surf, out / FILES[name], title=title)
+
+
+# ## Scene
+
+def scene(out: Path, session: Session, quick: bool = False) -> str:
+    data = compute(session=session)
+    t0 = time.perf_counter()
+    plot(data, out)
+    t_render = time.perf_counter() - t0
+    e = data["eigenvalue"]
+    amp = data["surfaces"]["stripes"].amplitude
+    lines = []
+    all_ok = True
+    for name, surf in data["surfaces"].items():
+        parts = []
+        for what, value in symmetries(surf).items():
+            holds = value < SYMMETRY_TOL
+            ok = holds == _expected(what, name)
+            all_ok &= ok
+            parts.append(f"{what}: {value:.1e} ({'symmetric' if holds else 'not symmetric'}"
+                         f"{'' if ok else ', UNEXPECTED'})")
+        lines.append(f"- {name} (figure {FIGURE[name]}): " + "; ".join(parts) + ".")
+    lam = 2 * math.pi / data["K"]
+    return "\n".join([
+        "## Figures 22-24: surface patterns at point B",
+        "",
+        "![fig22](fig22_stripes.png) ![fig23](fig23_squares.png) ![fig24](fig24_hexagons.png)",
+        "",
+        f"Eq (21) with the leading mode at (M_t, Q_t) = ({data['Mt']:g}, {data['Qt']:g}), "
+        f"K = {data['K']:g}: Omega = {e.re:.6f} {e.im:+.6f}i (error estimate "
+        f"{e.error_estimate:.1e}, drift against {data['cells'] // 2} cells), "
+        f"{'standing' if e.im == 0.0 else 'travelling'}; v_e at the free surface "
+        + (f"{amp.real:.6f} (imaginary part {abs(amp.imag):.0e}: the standing mode's "
+           "eigenvector has one phase, so every superposition is symmetric)"
+           if abs(amp.imag) <= 1e-10 * abs(amp) else f"{amp.real:.6f} {amp.imag:+.6f}i")
+        + ". Container radius "
+        f"{data['radius']:.3f} = {patterns.DEFAULT_RADIUS_WAVELENGTHS:g} wavelengths "
+        f"(lambda = {lam:.3f}; hexagon lattice spacing 2 lambda / sqrt 3 = "
+        f"{2 * lam / math.sqrt(3):.3f}); values outside it are not drawn. Eigenvector "
+        f"{data['runtime_s']:.2f} s (shared with figures 17 and 25-26 in one session), "
+        f"rendering {t_render:.2f} s.",
+        "",
+        "Symmetries of the computed patterns (relative change of the field under the "
+        "operation, over the inner half of the container):",
+        "",
+        *lines,
+        "",
+        ("All symmetries are as the superpositions require" if all_ok else
+         "Some symmetries are NOT as required (see above)")
+        + ". As in the paper, dark (dense) and bright (dilute) zones alternate at the surface: "
+        "parallel stripes, a checkerboard of squares, and a hexagonal lattice of "
+        + ("dense spots in a dilute network" if amp.real > 0 else "dilute spots in a dense network")
+        + f" (v_e(1) {'> 0' if amp.real > 0 else '< 0'}; the sign of a linear mode is arbitrary, "
+        "its opposite is the same pattern shifted by half a wavelength for stripes and squares, "
+        "while for hexagons it swaps spots and network). As the paper notes, linear theory does "
+        "not select among the patterns: any set of directions superposes with the same growth rate.",
+    ])
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default="results")
+    args = parser.parse_args()
+    print(scene(Path(args.out), Session()))

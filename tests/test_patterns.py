@@ -1,0 +1,279 @@
+"""Patterns (paper sections 5-6): the 2D (X, Y) mesh fields, images, the periodic 2D check of
+the Fourier reduction, isotropy of 3D perturbations, surface patterns, CLI contracts."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from fem_granular import patterns, periodic_check
+from fem_granular.cli import main
+from fem_granular.errors import InputError
+from fem_granular.session import Session
+from fem_granular.spectrum import Spectrum
+
+from conftest import POINT_A, POINT_B
+
+SMALL = 16  # cells of the 1D eigenproblem in these tests
+
+
+@pytest.fixture(scope="module")
+def session():
+    return Session()
+
+
+def mode_at(session, point, K):
+    return patterns.leading_with_vector(session, *point, K, cells=SMALL)
+
+
+def _image(path):
+    import matplotlib.image as mpimg
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return mpimg.imread(str(path))[..., :3]
+
+
+# ---- vertical patterns on the 2D mesh ------------------------------------------------------
+def test_pattern_function_is_the_mode_on_the_mesh(session):
+    """The dolfinx Function holds Re{phi_e(Y) exp(i K X)} at its dof coordinates, over
+    [0, 2 lambda_x] x [0, 1]."""
+    K = 2.2
+    e = mode_at(session, POINT_B, K)
+    pat = patterns.vertical_pattern(e.mode, K, "T", nx=24, ny=20)
+    xy = pat.function.function_space.tabulate_dof_coordinates()
+    assert pat.width == pytest.approx(4 * math.pi / K)
+    assert xy[:, 0].max() == pytest.approx(pat.width) and xy[:, 1].max() == pytest.approx(1.0)
+    exact = np.real(e.mode.fields(xy[:, 1])["T"] * np.exp(1j * K * xy[:, 0]))
+    assert np.max(np.abs(pat.function.x.array - exact)) <= 1e-12 * np.max(np.abs(exact))
+
+
+def test_standing_wave_symmetric_travelling_not(session):
+    """Paper, section 5: standing waves are symmetric about x / 2 lambda_x = 0.5,
+    travelling ones are not (point A: K_x = 0.1 regime I, 0.55 regime II)."""
+    standing = mode_at(session, POINT_A, 0.1)
+    travelling = mode_at(session, POINT_A, 0.55)
+    assert standing.im == 0.0 and travelling.im != 0.0
+    ps = patterns.vertical_pattern(standing.mode, 0.1, "v", nx=40, ny=30)
+    pt = patterns.vertical_pattern(travelling.mode, 0.55, "v", nx=40, ny=30)
+    assert ps.kind == "standing" and pt.kind == "travelling"
+    assert ps.asymmetry() < 1e-10
+    assert pt.asymmetry() > 0.1
+
+
+def test_layer_mode_has_no_x_dependence(session):
+    e = mode_at(session, POINT_A, 0.0)
+    pat = patterns.vertical_pattern(e.mode, 0.0, "v", nx=10, ny=12)
+    assert pat.width == patterns.LAYER_MODE_WIDTH
+    _, _, f = pat.grid()
+    assert np.max(np.abs(f - f[:, :1])) <= 1e-14 * np.max(np.abs(f))
+
+
+def test_images_are_written_and_not_blank(session, tmp_path):
+    e = mode_at(session, POINT_B, 2.2)
+    pats = [patterns.vertical_pattern(e.mode, 2.2, f, nx=40, ny=30) for f in ("v", "V")]
+    png = patterns.render_vertical(pats, tmp_path / "panels.png", titles=["a", "b"], ncols=2)
+    surf = patterns.surface_pattern(e.mode, 2.2, "hexagons")
+    png2 = patterns.render_surface(surf, tmp_path / "hex.png", pixels=200)
+    for path in (png, png2):
+        img = _image(path)
+        assert img.shape[0] > 200 and img.shape[1] > 200
+        assert float(np.var(img)) > 1e-3           # not blank
+        grey = img.mean(axis=2)
+        assert grey.min() < 0.2 and grey.max() > 0.9  # dark dense zones, bright dilute ones
+    assert not list(tmp_path.glob(".*"))            # no temporary files left behind
+
+
+def test_xdmf_pair_written_atomically(session, tmp_path):
+    e = mode_at(session, POINT_B, 2.2)
+    pat = patterns.vertical_pattern(e.mode, 2.2, "v", nx=8, ny=6)
+    path = pat.write_xdmf(tmp_path / "sub" / "v.xdmf")
+    text = path.read_text()
+    assert "v.h5:/Function/v_pattern" in text and "Quadrilateral" in text
+    assert (tmp_path / "sub" / "v.h5").stat().st_size > 1000
+    assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["v.h5", "v.xdmf"]
+    with pytest.raises(InputError):
+        pat.write_xdmf(tmp_path / "v.vtu")
+
+
+# ---- the Fourier reduction --------------------------------------------------------------
+def test_periodic_2d_eigenvalue_equals_1d():
+    """On a 2D (X, s) mesh periodic over one wavelength (dolfinx_mpc, real PETSc in a
+    subprocess), the eigenvalue nearest the 1D one at K_x is it, twice (cos and sin), to the
+    X-discretisation error, which falls at a high rate; the 2D leading eigenvalue is the
+    largest 1D one over K = n K_x."""
+    chk = periodic_check.check(*POINT_B, K=2.2, cells=SMALL, nx=6)
+    assert chk.agrees
+    assert chk.multiplicity == [2, 2]
+    d = chk.difference
+    assert d[1] < d[0] / 16                     # X order > 4 (Q3 in X)
+    assert d[1] < 1e-5 * max(1.0, abs(chk.omega_1d)) + chk.error_1d
+    assert chk.best_n == 1
+    assert chk.leading_difference[-1] < 1e-5
+    assert chk.H_2d == pytest.approx(chk.H_1d, rel=1e-12)  # same base state in both builds
+
+
+# ---- 3D perturbations ---------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def spectra_A():
+    s3 = Spectrum(SMALL, three_d=True)
+    s3.set_point(*POINT_A)
+    s2 = Spectrum(SMALL)
+    s2.set_point(*POINT_A)
+    return s2, s3
+
+
+def _canonical(vals, n=4):
+    """The first n eigenvalues as (re, |im|), sorted: conjugate partners compare equal."""
+    w = sorted((round(e.re, 7), round(abs(e.im), 7)) for e in vals[:n])
+    return np.array(w)
+
+
+@pytest.mark.parametrize("K", [0.4, 0.9, 2.0])
+def test_three_d_eigenvalues_depend_on_modulus_of_K_only(spectra_A, K):
+    _, s3 = spectra_A
+    ref = s3.eigenvalues(K, 0.0)
+    for deg in (20.0, 45.0, 70.0, 90.0):
+        t = math.radians(deg)
+        vals = s3.eigenvalues(K * math.cos(t), K * math.sin(t))
+        assert abs(vals[0].re - ref[0].re) < 1e-9
+        assert abs(abs(vals[0].im) - abs(ref[0].im)) < 1e-9
+        assert np.max(np.abs(_canonical(vals) - _canonical(ref))) < 1e-6
+
+
+def test_in_plane_spectrum_is_part_of_the_three_d_one(spectra_A):
+    """At K_z = 0 the five-field problem is the in-plane one plus decoupled W modes."""
+    s2, s3 = spectra_A
+    three = np.array([e.omega for e in s3.eigenvalues(0.9, 0.0, nev=10)])
+    for e in s2.eigenvalues(0.9, nev=3):
+        assert np.min(np.abs(three - e.omega)) < 1e-8
+
+
+# ---- surface patterns ---------------------------------------------------------------------
+def test_surface_patterns_symmetries(session):
+    e = mode_at(session, POINT_B, 2.2)
+    hexa = patterns.surface_pattern(e.mode, 2.2, "hexagons")
+    assert abs(hexa.amplitude.imag) < 1e-10 * abs(hexa.amplitude)  # standing mode: real v_e(1)
+    assert patterns.rotation_asymmetry(hexa, 60.0) < 1e-10         # six-fold
+    assert patterns.rotation_asymmetry(hexa, 30.0) > 0.5           # not twelve-fold
+    squares = patterns.surface_pattern(e.mode, 2.2, "squares")
+    assert patterns.rotation_asymmetry(squares, 90.0) < 1e-10
+    assert patterns.rotation_asymmetry(squares, 60.0) > 0.5
+    stripes = patterns.surface_pattern(e.mode, 2.2, "stripes")
+    X = np.linspace(-3, 3, 50)
+    assert np.allclose(stripes.values(X, 0.0 * X), stripes.values(X, 0.7 + 0.0 * X), atol=1e-14)
+    # the centre of the hexagon pattern carries all three modes in phase
+    assert hexa.values(np.array(0.0), np.array(0.0)) == pytest.approx(3 * hexa.amplitude.real)
+    # nothing outside the round container
+    R = hexa.radius
+    assert np.isnan(hexa.values(np.array(1.01 * R), np.array(0.0)))
+    assert np.isfinite(hexa.values(np.array(0.99 * R), np.array(0.0)))
+
+
+def test_unknown_pattern_and_field_are_input_errors(session):
+    e = mode_at(session, POINT_B, 2.2)
+    with pytest.raises(InputError):
+        patterns.surface_pattern(e.mode, 2.2, "circles")
+    with pytest.raises(InputError):
+        patterns.vertical_pattern(e.mode, 2.2, "rho")
+    with pytest.raises(InputError):
+        patterns.vertical_pattern(e.mode, -1.0, "v")
+
+
+# ---- CLI contracts -------------------------------------------------------------------------
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_pattern(capsys, tmp_path):
+    png, xdmf = tmp_path / "v.png", tmp_path / "v.xdmf"
+    code, out, _ = run(capsys, "pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
+                       "--field", "v", "--out", str(png), "--xdmf", str(xdmf),
+                       "--cells", str(SMALL), "--nx", "40", "--ny", "30", "--json")
+    assert code == 0
+    rec = json.loads(out)
+    assert rec["kind"] == "standing" and rec["asymmetry"] < 1e-10
+    assert abs(rec["eigenvalue"]["re"]) < 5e-3 and rec["eigenvalue"]["converged"]
+    assert len(rec["cores"]) == 1                    # paper, fig 17(e): one core
+    assert png.stat().st_size > 10000 and xdmf.exists() and xdmf.with_suffix(".h5").exists()
+
+
+def test_cli_surface_scan_finds_the_dominant_wavenumber(capsys, tmp_path):
+    png = tmp_path / "hex.png"
+    code, out, _ = run(capsys, "surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern",
+                       "hexagons", "--out", str(png), "--scan", "1.8:2.6:0.2",
+                       "--cells", str(SMALL), "--json")
+    assert code == 0
+    rec = json.loads(out)
+    assert 2.0 < rec["K"] < 2.4 and rec["directions_deg"] == [0.0, 60.0, 120.0]
+    assert rec["radius"] == pytest.approx(4 * 2 * math.pi / rec["K"])
+    assert png.stat().st_size > 10000
+
+
+@pytest.mark.parametrize("argv", [
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "-1", "--out", "x.png"],
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "nan", "--out", "x.png"],
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--field", "rho", "--out", "x.png"],
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--out", "x.jpg"],
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--out", "x.png", "--xdmf", "x.vtu"],
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2"],
+    ["pattern", "--Mt", "-4.75", "--Qt", "51.31", "--K", "2.2", "--out", "x.png"],
+    ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--out", "x.png", "--nx", "0"],
+    ["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "circles", "--out", "x.png"],
+    ["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "squares"],
+    ["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "squares", "--out", "x.png",
+     "--radius", "0"],
+    ["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "squares", "--out", "x.png",
+     "--scan", "4:0:1"],
+    ["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "squares", "--out", "x.png",
+     "--K", "-2"],
+    ["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "squares", "--out", "x.png",
+     "--ep", "2"],
+])
+def test_cli_bad_input_contract(capsys, argv, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert not list(tmp_path.iterdir())             # nothing written
+
+
+# ---- scenes --------------------------------------------------------------------------------
+def test_scene_patterns_B_panels_match_the_papers_core_description():
+    """Figure 17's compute() at small resolution: (a) two cores of one sign, (d) standing
+    with cores of opposite sign, (e) one core; travelling panels asymmetric."""
+    from fem_granular.reproduce import load_demo
+
+    demo = load_demo("fig17_patterns_B")
+    data = demo.compute(nx=20, ny=40, cells=SMALL, session=Session())
+    P = dict(zip("abcdef", data["panels"]))
+    a, d, e = P["a"]["cores"], P["d"]["cores"], P["e"]["cores"]
+    assert len(a) == 2 and a[0][1] * a[1][1] > 0
+    assert P["d"]["kind"] == "standing" and d[0][1] * d[-1][1] < 0
+    assert len(e) == 1 and 0.2 < e[0][0] < 0.8
+    for l in "bc":
+        assert P[l]["kind"] == "travelling" and P[l]["asymmetry"] > 0.1
+    phases = [P[l]["upper_phase"] for l in "abcd"]
+    assert phases[0] < 1.0 and phases[-1] > 179.0 and np.all(np.diff(phases) > 0)
+
+
+def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
+    from fem_granular.reproduce import load_demo
+
+    s = Session()
+    text = load_demo("fig25_26_velocity_temperature").scene(tmp_path, s, quick=True)
+    solves = s.stats["eigen_solves"]
+    text2 = load_demo("fig22_24_surface").scene(tmp_path, s, quick=True)
+    assert s.stats["eigen_solves"] == solves and s.stats["eigen_hits"] >= 1  # nothing recomputed
+    for t in (text, text2):
+        assert "nan" not in t.lower() and "UNEXPECTED" not in t
+    for name in ("fig25_velocity.png", "fig26_temperature.png", "fig22_stripes.png",
+                 "fig23_squares.png", "fig24_hexagons.png"):
+        assert float(np.var(_image(tmp_path / name))) > 1e-3
+    for f in ("density", "velocity", "temperature"):
+        assert (tmp_path / f"fig25_26_{f}.xdmf").exists() and (tmp_path / f"fig25_26_{f}.h5").exists()
+    assert not list(tmp_path.glob(".*"))
