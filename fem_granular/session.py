@@ -80,10 +80,12 @@ class Session:
             spectrum.set_point(Mt, Qt, material)
 
     def eigenvalues(self, Mt, Qt, K, Kz=0.0, material: Material = Material(), nev=6,
-                    vectors=False, **resolution):
+                    vectors=False, three_d=None, **resolution):
         """Eigenvalues (with error estimates) at one (M_t, Q_t, K, K_z); with vectors=True
-        each carries its normalised eigenvector (eigenvalue.mode.vector)."""
-        three_d = Kz > 0
+        each carries its normalised eigenvector (eigenvalue.mode.vector). three_d: the
+        five-field problem (with W); default when K_z > 0 (at K_z = 0 it adds the pure W
+        shear modes to the in-plane spectrum)."""
+        three_d = Kz > 0 if three_d is None else bool(three_d)
         key = _key("eig", Mt, Qt, K, Kz, material, nev, vectors, three_d,
                    *sorted(resolution.items()))
         if key in self._memo:
@@ -97,8 +99,8 @@ class Session:
         return vals
 
     def leading(self, Mt, Qt, K, Kz=0.0, material: Material = Material(), nev=6,
-                vectors=False, **resolution):
-        vals = self.eigenvalues(Mt, Qt, K, Kz, material, nev, vectors, **resolution)
+                vectors=False, three_d=None, **resolution):
+        vals = self.eigenvalues(Mt, Qt, K, Kz, material, nev, vectors, three_d, **resolution)
         good = [e for e in vals if e.converged]
         if not good:
             from .errors import SolverError
