@@ -1,0 +1,74 @@
+"""Stiff and extreme cases (demos/table_extreme_cases.py): each converges with its error
+estimate or fails naming its cause; no NaN or infinity is ever reported; Newton stays in
+the physical range."""
+
+import math
+
+import pytest
+
+from fem_granular.errors import SolverError
+from fem_granular.reproduce import load_demo
+from fem_granular.spectrum import Spectrum
+
+from conftest import POINT_A
+
+demo = load_demo("table_extreme_cases")
+
+
+def _finite(x):
+    if isinstance(x, dict):
+        return all(_finite(v) for v in x.values())
+    if isinstance(x, (list, tuple)):
+        return all(_finite(v) for v in x)
+    return not isinstance(x, float) or math.isfinite(x)
+
+
+@pytest.fixture(scope="module")
+def rows():
+    wanted = [c for c in demo.CASES if c.cells <= 64]
+    return dict(zip(wanted, demo.compute(wanted)))
+
+
+def test_every_case_converges_or_names_its_cause(rows):
+    for case, row in rows.items():
+        assert _finite(row), case
+        if row["status"] == "converged":
+            assert row["base_error"] > 0, case  # an estimate is always reported
+            nr = row["newton_range"]
+            v_m = dict(case.changes).get("v_m", 0.65)
+            assert 0 < nr["v_min"] <= nr["v_max"] < v_m and 0 < nr["T_min"] <= nr["T_max"], case
+            for e in row["eigen"]:
+                assert "failed" in e or e["error_estimate"] < 1e-3, (case, e)
+        else:
+            assert row["status"] == "failed" and len(row["reason"]) > 20, case
+
+
+def test_expected_outcomes(rows):
+    by_group = {}
+    for case, row in rows.items():
+        by_group.setdefault(case.group, []).append(row)
+    assert all(r["status"] == "failed" and "close packing" in r["reason"]
+               for r in by_group["dense, beyond the closures"])
+    assert all(r["status"] == "failed" and "no steady base state" in r["reason"]
+               for r in by_group["no dissipation at all"])
+    for group in ("dense, near close packing", "e_p = 1 (elastic particles)",
+                  "e_w = 1 (elastic plate)", "small e_p", "very coarse mesh", "very dilute"):
+        assert all(r["status"] == "converged" for r in by_group[group]), group
+    # at the default resolution, accurate wherever the bed has no thin dilute top layer
+    for group in ("paper's point A", "dense, near close packing", "small e_p", "e_w -> 1",
+                  "e_w = 1 (elastic plate)", "very dilute, graded 3"):
+        assert all(r["base_error"] < 1e-5 for r in by_group[group]), group
+
+
+def test_eigenvalue_at_exactly_zero_and_large_wavenumbers():
+    s = Spectrum()
+    s.set_point(*POINT_A)
+    zero = s.leading(0.0)
+    assert zero.converged and zero.im == 0.0
+    for K in (10.0, 20.0):
+        try:
+            lead = s.leading(K)
+        except SolverError as exc:      # allowed, if it says why
+            assert "no converged eigenvalue" in str(exc)
+            continue
+        assert lead.converged and math.isfinite(lead.re) and lead.re < 0  # short waves damp
