@@ -12,18 +12,22 @@ for odd i (serpentine: consecutive rows join end to end), each base state contin
 the previous one, and the S search of a point starts from the previous point's K_S in the
 same row. A rank takes a contiguous block of whole rows. The K hint is reset at every row,
 so a row's computation is the same whichever rank runs it: serial and parallel runs differ
-only through the base-state start (Newton converges to ~1e-10 from either), which tests
-check (tests/test_diagram.py).
+only through the base-state start (Newton converges to ~1e-10 from either). Measured: 1e-12
+in Omega_r and 5e-10 in K_S on the 15 x 27 map; tests/test_diagram.py asserts 1e-8 and 1e-5.
 
-MPI. mpi4py's COMM_WORLD only splits rows, reports progress to rank 0 and gathers the
-results; every solver lives on COMM_SELF. Run as `mpirun -n 2 fem-granular diagram ...`.
+MPI. mpi4py's COMM_WORLD only splits rows, reports progress to rank 0 (tqdm on stderr) and
+gathers the results; every solver lives on COMM_SELF. Run as `mpirun -n 2 fem-granular
+diagram ...`; `sweep_mpirun` does that from a serial caller (e.g. `fem-granular reproduce`).
+An exception on one rank is carried through the gather and raised on every rank, so no
+rank is left waiting.
 
 Cache. One small JSON per point, named by the SHA-256 of every input that determines it
 (operating point, material, resolution, K-search settings, accuracy, code version) and
 written atomically (fem_granular.io): an interrupted or repeated run finds the points
 already done and computes only the rest; a file is never half-written. The inputs are
 stored in the file too and checked on reading. Failed points are not cached (a failure
-may depend on the continuation path), so a rerun retries them.
+may depend on the continuation path), so a rerun retries them. A row's root finding is
+cached the same way (kind "row"), once all its points succeeded.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from .neutral import ChiefSearch, Chiefs, KSearch, QtLine
 from .parameters import Material
 
 # Bump when a change alters any cached number (search algorithm, record layout).
-ALGORITHM_VERSION = "chiefs-1"
+ALGORITHM_VERSION = "chiefs-2"
 # Chief eigenvalues are wanted to this absolute accuracy in Omega_r: the error estimate of
 # every chief is compared with it (flag `converged`).
 ACCURACY = 1e-4
@@ -58,12 +62,14 @@ def code_version() -> str:
 @dataclasses.dataclass(frozen=True)
 class Resolution:
     """Mesh of the eigenproblems (the error estimate also solves on cells // 2). The default
-    meets ACCURACY over the paper's diagram range (measured: benchmarks/bench_diagram.py and
-    the fig 8 report)."""
+    meets ACCURACY over the paper's diagram range, M_t 2-5.5 x Q_t 10-140: against P4 on 48
+    cells the chiefs' Omega_r differ by at most 5e-7 on the 15 x 27 grid, and the largest
+    error estimate is 6e-5 (grading 2 instead of 3 gives 6e-5 true error at the dilute corner
+    (2, 140) at the same cost; benchmarks/bench_diagram.py measures it again)."""
 
     cells: int = 16
     degree: int = 4
-    grading: float = 2.0
+    grading: float = 3.0
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -78,7 +84,7 @@ def make_search(resolution: Resolution, material: Material, search: KSearch = KS
 
 
 # ---- cache --------------------------------------------------------------------------------------
-def _inputs(kind: str, material: Material, resolution: Resolution, search: KSearch, **point):
+def cache_inputs(kind: str, material: Material, resolution: Resolution, search: KSearch, **point):
     return {"kind": kind, **{k: _exact(v) for k, v in point.items()},
             "material": {k: repr(float(v)) for k, v in material.as_dict().items()},
             "resolution": resolution.as_dict(), "search": search.as_dict(),
@@ -172,6 +178,16 @@ class Diagram:
                 "max_error_estimate": self.max_error_estimate(),
                 "points": [r for row in self.points for r in row], "rows": self.rows}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "Diagram":
+        """The Diagram of a diagram.json (e.g. written by `mpirun ... fem-granular diagram`)."""
+        Mt, Qt = np.asarray(d["Mt"], dtype=float), np.asarray(d["Qt"], dtype=float)
+        flat = d["points"]
+        points = [flat[i * len(Qt):(i + 1) * len(Qt)] for i in range(len(Mt))]
+        return cls(Mt=Mt, Qt=Qt, points=points, rows=d["rows"],
+                   material=Material(**d["material"]), resolution=Resolution(**d["resolution"]),
+                   search=KSearch(**d["search"]), stats=d["stats"])
+
     CSV_HEADER = ["Mt", "Qt", "status", "H_over_dp", "K0_re", "K0_im", "K0_error",
                   "L_is_chief", "S_K", "S_re", "S_im", "S_error", "S_kind", "dominant",
                   "dominant_re"]
@@ -259,16 +275,75 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
         elif rank != 0 and progress:
             pending_sends.append(comm.isend(n, dest=0, tag=PROGRESS_TAG))
 
-    chief_search = None
+    state = {"search": None}
     my_rows, stats = {}, {"computed": 0, "cached": 0, "failed": 0, "skipped": 0,
                           "eigen_solves": 0, "root_solves": 0}
+    # An exception on one rank must not leave the others waiting in the gather: it is
+    # carried through the gather and raised on every rank.
+    error = None
+    try:
+        _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache, roots,
+                    xtol, only, state, my_rows, stats, tick)
+    except Exception as exc:  # noqa: BLE001 (re-raised below on every rank)
+        error = f"rank {rank}: {type(exc).__name__}: {exc}"
+        if not isinstance(exc, (SolverError, InputError)):
+            error += " (internal error)"
+    if state["search"] is not None:
+        stats["eigen_solves"] = state["search"].solves
+    stats["runtime_s"] = time.perf_counter() - t0
+
+    if bar is not None:
+        # Every other rank sends one message per point; collect those not yet seen before
+        # the gather, so no send waits on a receive that comes after it. A rank that failed
+        # sends the count of the points it never reached.
+        while bar.n < n_total:
+            bar.update(comm.recv(source=MPI.ANY_SOURCE, tag=PROGRESS_TAG))
+        bar.close()
+    elif rank != 0 and progress:
+        done = sum(1 for recs, _ in my_rows.values() for r in recs if r is not None)
+        missing = len(block) * len(Qt_values) - done
+        if missing:
+            pending_sends.append(comm.isend(missing, dest=0, tag=PROGRESS_TAG))
+    MPI.Request.Waitall(pending_sends)
+    gathered = comm.gather((my_rows, stats, error), root=0)
+    if rank == 0:
+        errors = [e for _, _, e in gathered if e]
+        rows_all, all_stats = {}, []
+        for rows_r, stats_r, _ in gathered:
+            rows_all.update(rows_r)
+            all_stats.append(stats_r)
+        total = {k: sum(s[k] for s in all_stats) for k in all_stats[0] if k != "runtime_s"}
+        total["ranks"] = size
+        total["runtime_s"] = time.perf_counter() - t0
+        total["rank_runtime_s"] = [s["runtime_s"] for s in all_stats]
+        result = (errors, None if errors else (
+            [rows_all[i][0] for i in range(len(Mt_values))],
+            [rows_all[i][1] for i in range(len(Mt_values))], total))
+    else:
+        result = None
+    errors, payload = comm.bcast(result, root=0)
+    if errors:
+        raise SolverError("the sweep failed: " + "; ".join(errors))
+    points, rows, total = payload
+    return Diagram(Mt=Mt_values, Qt=Qt_values, points=points, rows=rows, material=material,
+                   resolution=resolution, search=search, stats=total)
+
+
+def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache, roots, xtol,
+                only, state, my_rows, stats, tick):
+    def chief_search():
+        if state["search"] is None:
+            state["search"] = make_search(resolution, material, search)
+        return state["search"]
+
     for i in block:
         Mt = float(Mt_values[i])
         records = [None] * len(Qt_values)
+        my_rows[i] = (records, None)
         hint = None
         for j in row_order(i, len(Qt_values)):
             Qt = float(Qt_values[j])
-            inputs = _inputs("point", material, resolution, search, Mt=Mt, Qt=Qt)
+            inputs = cache_inputs("point", material, resolution, search, Mt=Mt, Qt=Qt)
             rec = cache.load(inputs)
             if rec is not None:
                 stats["cached"] += 1
@@ -276,9 +351,7 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
                 rec = {"Mt": Mt, "Qt": Qt, "status": "skipped"}
                 stats["skipped"] += 1
             else:
-                if chief_search is None:
-                    chief_search = make_search(resolution, material, search)
-                rec = _compute_point(chief_search, Mt, Qt, material, hint)
+                rec = _compute_point(chief_search(), Mt, Qt, material, hint)
                 if rec["status"] == "ok":
                     cache.store(inputs, rec)
                     stats["computed"] += 1
@@ -290,47 +363,53 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
             tick()
         row_roots = None
         if roots:
-            inputs = _inputs("row", material, resolution, search, Mt=Mt, Qt=list(Qt_values),
+            inputs = cache_inputs("row", material, resolution, search, Mt=Mt, Qt=list(Qt_values),
                              xtol=xtol)
             row_roots = cache.load(inputs)
             if row_roots is None and all(r["status"] != "skipped" for r in records):
-                if chief_search is None:
-                    chief_search = make_search(resolution, material, search)
-                before = chief_search.solves
-                row_roots = _row_roots(chief_search, Mt, records, material, xtol)
-                stats["root_solves"] += chief_search.solves - before
-                cache.store(inputs, row_roots)
+                before = chief_search().solves
+                row_roots = _row_roots(chief_search(), Mt, records, material, xtol)
+                stats["root_solves"] += chief_search().solves - before
+                # A row with a failed point is retried next time, its roots too.
+                if all(r["status"] == "ok" for r in records):
+                    cache.store(inputs, row_roots)
             if row_roots is not None:
                 row_roots = {k: v for k, v in row_roots.items() if k != "inputs"}
         my_rows[i] = (records, row_roots)
-    if chief_search is not None:
-        stats["eigen_solves"] = chief_search.solves
-    stats["runtime_s"] = time.perf_counter() - t0
 
-    if bar is not None:
-        # Every other rank sends one message per point; collect those not yet seen before
-        # the gather, so no send waits on a receive that comes after it.
-        while bar.n < n_total:
-            bar.update(comm.recv(source=MPI.ANY_SOURCE, tag=PROGRESS_TAG))
-        bar.close()
-    MPI.Request.Waitall(pending_sends)
-    gathered = comm.gather((my_rows, stats), root=0)
-    if rank == 0:
-        rows_all, all_stats = {}, []
-        for rows_r, stats_r in gathered:
-            rows_all.update(rows_r)
-            all_stats.append(stats_r)
-        total = {k: sum(s[k] for s in all_stats) for k in all_stats[0] if k != "runtime_s"}
-        total["ranks"] = size
-        total["runtime_s"] = time.perf_counter() - t0
-        total["rank_runtime_s"] = [s["runtime_s"] for s in all_stats]
-        result = ([rows_all[i][0] for i in range(len(Mt_values))],
-                  [rows_all[i][1] for i in range(len(Mt_values))], total)
-    else:
-        result = None
-    points, rows, total = comm.bcast(result, root=0)
-    return Diagram(Mt=Mt_values, Qt=Qt_values, points=points, rows=rows, material=material,
-                   resolution=resolution, search=search, stats=total)
+
+def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
+                 resolution: Resolution = Resolution(), cache_dir=None, ranks: int = 2,
+                 workdir=None, roots: bool = True) -> Diagram | None:
+    """The same sweep run by `mpirun -n ranks fem-granular diagram` in a child process (for
+    callers that are themselves serial, e.g. `fem-granular reproduce`); the default K search
+    only. None when mpirun is missing or the run fails, so the caller can fall back to
+    `sweep`."""
+    import os
+    import shutil
+    import subprocess
+
+    from .cli import MATERIAL_FLAGS
+
+    if ranks < 2 or shutil.which("mpirun") is None or workdir is None:
+        return None
+    # Open MPI refuses to start as root without these (the machine's batch jobs run as root).
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    argv = ["mpirun", "-n", str(int(ranks)), sys.executable, "-m", "fem_granular.cli", "diagram",
+            "--Mt", ",".join(repr(float(x)) for x in Mt_values),
+            "--Qt", ",".join(repr(float(x)) for x in Qt_values),
+            "--cells", str(resolution.cells), "--degree", str(resolution.degree),
+            "--grading", repr(resolution.grading), "--out", str(workdir), "--no-progress"]
+    for flag, field, _ in MATERIAL_FLAGS:
+        argv += [flag, repr(float(getattr(material, field)))]
+    argv += ["--cache", str(cache_dir)] if cache_dir is not None else ["--no-cache"]
+    if not roots:
+        argv.append("--no-roots")
+    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
+    path = Path(workdir) / "diagram.json"
+    if proc.returncode != 0 or not path.exists():
+        return None
+    return Diagram.from_dict(json.loads(path.read_text()))
 
 
 def _compute_point(chief_search: ChiefSearch, Mt, Qt, material, hint) -> dict:
@@ -390,6 +469,21 @@ def root_lines(diagram: Diagram):
     return neutral, dividing
 
 
+def _branch_segments(points, diagram: Diagram):
+    """Join switch points of the same kind (L -> S or S -> L) on neighbouring M_t rows
+    whose Q_t are close (a quarter of the Q_t range): the branches of the dividing line."""
+    rows = {float(m): i for i, m in enumerate(diagram.Mt)}
+    span = float(diagram.Qt[-1] - diagram.Qt[0])
+    segs = []
+    for a in points:
+        for b in points:
+            if (a[2], a[3]) != (b[2], b[3]) or rows[b[0]] != rows[a[0]] + 1:
+                continue
+            if abs(b[1] - a[1]) < 0.25 * span:
+                segs.append((a, b))
+    return segs
+
+
 def plot_fig08(diagram: Diagram, path, title=None, extra=None):
     """Contours of Omega_r of the L chief (thick) and the S chief (thin) where each exists,
     the neutral contour of the dominant, the L/S dividing line (grid contour of
@@ -402,10 +496,12 @@ def plot_fig08(diagram: Diagram, path, title=None, extra=None):
     L, S, dom = diagram.field("L"), diagram.field("S"), diagram.field("dominant")
     levels = [-0.4, -0.2, -0.1, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4]
     if L.count() > 3:
-        cl = ax.contour(X, Y, L, levels=levels, colors="0.45", linewidths=2.0)
+        cl = ax.contour(X, Y, L, levels=levels, colors="0.45", linewidths=2.0,
+                        linestyles="solid")
         ax.clabel(cl, fontsize=7, fmt="%g")
     if S.count() > 3:
-        cs = ax.contour(X, Y, S, levels=levels, colors="C0", linewidths=0.8)
+        cs = ax.contour(X, Y, S, levels=levels, colors="C0", linewidths=0.8,
+                        linestyles="solid")
         ax.clabel(cs, fontsize=7, fmt="%g")
     if dom.count() > 3:
         ax.contour(X, Y, dom, levels=[0.0], colors="k", linewidths=2.2)
@@ -419,6 +515,8 @@ def plot_fig08(diagram: Diagram, path, title=None, extra=None):
     if dividing:
         ax.plot([p[0] for p in dividing], [p[1] for p in dividing], "s", color="C3", ms=4,
                 mfc="w", label="L/S switch (root finding)")
+        for a, b in _branch_segments(dividing, diagram):
+            ax.plot([a[0], b[0]], [a[1], b[1]], color="C3", lw=1.0)
     for name, (m, q) in (("A", POINT_A), ("B", POINT_B)):
         ax.plot([m], [q], "k*", ms=10)
         ax.annotate(name, (m, q), textcoords="offset points", xytext=(5, 5), fontsize=11)
@@ -434,7 +532,7 @@ def plot_fig08(diagram: Diagram, path, title=None, extra=None):
     ax.set_ylabel("$Q_t$")
     ax.set_title(title or f"Stability diagram ({len(diagram.Mt)} x {len(diagram.Qt)} points, "
                           f"P{diagram.resolution.degree} on {diagram.resolution.cells} cells)")
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     io.save_figure(fig, path)
     close(fig)
     return Path(path)

@@ -21,11 +21,18 @@ Along Q_t at fixed M_t (`QtLine`): the base state is continued from the previous
 search starts from the nearest evaluated K_S, and on a coarse Q_t scan we bracket
 - *crossings*: sign changes of the dominant Omega_r (brentq), and of each set's chief
   where it exists at both ends (`set_crossings`);
-- *mode changes*: the dominant set switches. Where both chiefs exist at both ends this is
-  the root of Omega_L - Omega_S (brentq, kind "crossing"); where a chief is born or
-  vanishes in between (the S maximum merging into K_x = 0, or the L maximum reappearing),
-  the switch is located by bisection on which set dominates (kind "merge"); at a merge the
-  two values meet, so the dominant Omega_r stays continuous.
+- *mode changes*: the dominant set switches. The bracket is bisected on which set
+  dominates until both chiefs exist at both of its ends; then the switch is the root of
+  Omega_L - Omega_S (brentq, kind "crossing"). If a chief is born or vanishes right at the
+  switch (the S maximum merging into K_x = 0), bisection runs to the end (kind "merge");
+  at a merge the two values meet, so the dominant Omega_r stays continuous.
+- *existence changes*: where a chief appears or vanishes, by bisection.
+
+Across M_t (`follow_zero`, `neutral_curve`, fig 13): the zero of one chief is followed
+from the previous M_t's (doubling steps from the guess, then brentq), the S chief traced
+locally from the previous K_S (`ChiefSearch.at(local=True)`, Brent only, falling back to
+the scan); the dividing point of the neutral contour, where the L and S zeros coincide, is
+a root along M_t.
 """
 
 from __future__ import annotations
@@ -139,7 +146,13 @@ class ChiefSearch:
         self.solves = 0
 
     def at(self, Mt: float, Qt: float, material: Material | None = None,
-           K_hint: float | None = None) -> Chiefs:
+           K_hint: float | None = None, local: bool = False, search_S: bool = True) -> Chiefs:
+        """Chiefs at (M_t, Q_t). With `local` and a K_hint, the S chief is followed from the
+        hint by Brent iteration alone (no scan; for tracing one chief along a path, e.g. a
+        neutral curve): the maximum found is the one continuing the hint's, not
+        necessarily the largest. If Brent does not end inside its bracket, the full scan
+        runs after all. `search_S=False` skips the S chief (returned as None, with a note)
+        for callers that follow the L chief alone."""
         sp = self.spectrum
         state = sp.set_point(Mt, Qt, material)
         cfg = self.search
@@ -155,6 +168,24 @@ class ChiefSearch:
             return lead(K).real
 
         notes: list[str] = []
+        L_is_chief = re(cfg.delta) < re(0.0)
+        K_S = None
+        if not search_S:
+            notes.append("S chief not searched")
+        elif local and K_hint is not None and K_hint > 0:
+            K_S = self._brent_max(re, max(cfg.delta, K_hint - cfg.K_step), K_hint + cfg.K_step)
+            if K_S is not None:
+                notes.append("S chief followed locally from the previous K_S")
+        if K_S is None and search_S:
+            K_S = self._scan_max(re, L_is_chief, K_hint, notes)
+        S = None if K_S is None else self._with_error("S", K_S, lead(K_S))
+        K0 = self._with_error("L", 0.0, lead(0.0))
+        return Chiefs(Mt=float(Mt), Qt=float(Qt), H_over_dp=state.H_over_dp, K0=K0,
+                      L_is_chief=bool(L_is_chief), S=S, notes=notes)
+
+    def _scan_max(self, re, L_is_chief, K_hint, notes) -> float | None:
+        """The K of the largest local maximum at K > 0, or None: scan, then Brent per bracket."""
+        cfg = self.search
         grid = list(np.arange(0.0, cfg.K_max + 0.5 * cfg.K_step, cfg.K_step))
         values = [re(K) for K in grid]
         while values[-1] > values[-2] and grid[-1] + cfg.K_step <= cfg.K_limit + 1e-12:
@@ -162,29 +193,40 @@ class ChiefSearch:
             values.append(re(grid[-1]))
         if values[-1] > values[-2]:
             notes.append(f"Omega_r still rises at K = {grid[-1]:g}: the S chief may lie beyond")
-        L_is_chief = re(cfg.delta) < values[0]
-
         brackets = [(grid[i - 1], grid[i + 1]) for i in range(1, len(grid) - 1)
                     if values[i] >= values[i - 1] and values[i] > values[i + 1]]
         if not L_is_chief and values[1] < values[0]:
             brackets.append((cfg.delta, grid[1]))
         if K_hint is not None and K_hint > 0 and not any(a < K_hint < b for a, b in brackets):
             brackets.append((max(cfg.delta, K_hint - cfg.K_step), K_hint + cfg.K_step))
-        candidates = []
-        for a, b in brackets:
-            res = minimize_scalar(lambda K: -re(K), bounds=(a, b), method="bounded",
-                                  options={"xatol": cfg.xtol})
-            K = float(res.x)
-            inside = a + 2 * cfg.xtol < K < b - 2 * cfg.xtol
-            if inside and re(K) >= max(re(a), re(b)):
-                candidates.append(K)
-        S = None
-        if candidates:
-            K_S = max(candidates, key=re)
-            S = self._with_error("S", K_S, lead(K_S))
-        K0 = self._with_error("L", 0.0, lead(0.0))
-        return Chiefs(Mt=float(Mt), Qt=float(Qt), H_over_dp=state.H_over_dp, K0=K0,
-                      L_is_chief=bool(L_is_chief), S=S, notes=notes)
+        found = [K for K in (self._brent_max(re, a, b) for a, b in brackets) if K is not None]
+        return max(found, key=re) if found else None
+
+    def _brent_max(self, re, a, b) -> float | None:
+        """Bounded Brent for a maximum of re in (a, b); None unless it ends inside the
+        bracket, above both ends (a maximum at an end belongs to a neighbouring bracket or
+        to K = 0)."""
+        xtol = self.search.xtol
+        res = minimize_scalar(lambda K: -re(K), bounds=(a, b), method="bounded",
+                              options={"xatol": xtol})
+        K = float(res.x)
+        if a + 2 * xtol < K < b - 2 * xtol and re(K) >= max(re(a), re(b)):
+            return K
+        return None
+
+    def curve(self, Mt: float, Qt: float, Ks, material: Material | None = None) -> dict:
+        """The leading eigenvalue (largest real part on the fine mesh) on the grid Ks, with
+        its error estimate against half the cells: the Omega_r(K_x) curves of figs 10-11."""
+        self.spectrum.set_point(Mt, Qt, material)
+        re, im, err = [], [], []
+        for K in Ks:
+            omega = self._fine_leading(float(K))
+            e = self._with_error("S", float(K), omega)
+            re.append(e.re)
+            im.append(e.im)
+            err.append(e.error_estimate)
+        return {"K": np.asarray(Ks, dtype=float), "re": np.array(re), "im": np.array(im),
+                "error_estimate": np.array(err)}
 
     # ---- eigenvalues -------------------------------------------------------------------------
     def _fine_leading(self, K: float) -> complex:
@@ -208,6 +250,8 @@ class ChiefSearch:
         vals = self.spectrum.eigenvalues(K, nev=cfg.nev, target=target)
         self.solves += 2
         best = min(vals, key=lambda e: abs(e.omega - omega))
+        # The same fine eigenvalue, with an imaginary part below its error estimate set to 0.
+        omega = best.omega
         return ChiefValue(set=which, K=float(K), re=float(omega.real), im=float(omega.imag),
                           error_estimate=float(best.error_estimate),
                           converged=bool(best.converged))
@@ -220,9 +264,11 @@ class Crossing:
     set: str
     K: float
     residual: float         # |Omega_r| of the chief at the root (round-off unless a jump)
+    error_estimate: float = 0.0   # of the chief's Omega_r there (against half the cells)
 
     def as_dict(self) -> dict:
-        return {"Qt": self.Qt, "set": self.set, "K": self.K, "residual": self.residual}
+        return {"Qt": self.Qt, "set": self.set, "K": self.K, "residual": self.residual,
+                "error_estimate": self.error_estimate}
 
 
 @dataclasses.dataclass
@@ -293,7 +339,8 @@ class QtLine:
                 continue
             c = self.at(root)
             chief = {"L": c.L, "S": c.S, "dominant": c.dominant}[which]
-            out.append(Crossing(Qt=float(root), set=chief.set, K=chief.K, residual=abs(chief.re)))
+            out.append(Crossing(Qt=float(root), set=chief.set, K=chief.K, residual=abs(chief.re),
+                                error_estimate=chief.error_estimate))
         return out
 
     def mode_changes(self, Qt_values, xtol: float = 1e-4) -> list[ModeChange]:
@@ -309,6 +356,26 @@ class QtLine:
             out.append(ModeChange(Qt=float(root), from_set=da.set, to_set=db.set, kind=kind,
                                   re=dom.re if dom else None,
                                   K_S=c.S.K if c.S else None))
+        return out
+
+    def existence_changes(self, Qt_values, which: str, xtol: float = 1e-3) -> list[dict]:
+        """Where the `which` ("L" or "S") chief appears or vanishes between neighbours of
+        Qt_values, by bisection to xtol: [{"Qt", "set", "event": "appears"|"vanishes"}]."""
+        scan = self.scan(Qt_values)
+
+        def exists(c):
+            return (c.L if which == "L" else c.S) is not None
+
+        out = []
+        for a, b in zip(scan[:-1], scan[1:]):
+            if exists(a) == exists(b):
+                continue
+            lo, hi = a, b
+            while hi.Qt - lo.Qt > xtol:
+                mid = self.at(0.5 * (lo.Qt + hi.Qt))
+                lo, hi = (mid, hi) if exists(mid) == exists(a) else (lo, mid)
+            out.append({"Qt": 0.5 * (lo.Qt + hi.Qt), "set": which,
+                        "event": "vanishes" if exists(a) else "appears"})
         return out
 
     def _bisect_dominance(self, a: Chiefs, b: Chiefs, xtol: float) -> tuple[float, str]:
@@ -377,3 +444,129 @@ def neutral(search: ChiefSearch, Mt: float, Qt_values, material: Material | None
     return NeutralResult(Mt=float(Mt), scan=scan, crossings=crossings, set_crossings=sets,
                          mode_changes=changes, solves=search.solves - start,
                          notes=line.notes)
+
+
+# ---- following one chief's zero across M_t (neutral contours, fig 13) ---------------------------
+def follow_zero(search: ChiefSearch, which: str, Mt: float, Qt_guess: float,
+                material: Material | None = None, K_hint: float | None = None,
+                step: float = 5.0, xtol: float = 1e-3, Qt_min: float = 0.5,
+                Qt_max: float = 1000.0) -> Crossing | None:
+    """The zero of the `which` ("L" or "S") chief's Omega_r along Q_t at fixed M_t nearest
+    Qt_guess: steps of doubling length from the guess (upward while Omega_r < 0: growth
+    rates rise with Q_t, paper section 4) until the sign changes, then brentq. The S chief
+    is followed locally from K_hint. None if the chief vanishes or the range is left."""
+    if which not in ("L", "S"):
+        raise InputError(f"which must be 'L' or 'S', got {which!r}")
+    hint = {"K": K_hint}
+
+    def value(q):
+        c = search.at(Mt, q, material, K_hint=hint["K"], local=True, search_S=which == "S")
+        if c.S is not None:
+            hint["K"] = c.S.K
+        chief = c.L if which == "L" else c.S
+        if chief is None:
+            raise _Vanished
+        return chief.re
+
+    try:
+        q0 = min(max(float(Qt_guess), Qt_min), Qt_max)
+        f0 = None
+        # Absent at the guess: look for the chief below and above it, farther each time.
+        for h in (0.0, step, 2 * step, 4 * step):
+            for q in ((q0,) if h == 0.0 else (q0 - h, q0 + h)):
+                if f0 is None and Qt_min <= q <= Qt_max:
+                    try:
+                        f0, q_found = value(q), q
+                    except _Vanished:
+                        pass
+        if f0 is None:
+            return None
+        q0 = q_found
+        direction = 1.0 if f0 < 0 else -1.0
+        h = step
+        while True:
+            q1 = min(max(q0 + direction * h, Qt_min), Qt_max)
+            if q1 == q0:
+                return None                     # the range ends before the sign changes
+            try:
+                f1 = value(q1)
+            except _Vanished:
+                # The chief does not exist that far: approach the edge of its range.
+                if h < xtol:
+                    return None
+                h *= 0.5
+                continue
+            if (f1 > 0) != (f0 > 0):
+                break
+            q0, f0, h = q1, f1, 2 * h
+        root = brentq(value, min(q0, q1), max(q0, q1), xtol=xtol)
+        c = search.at(Mt, root, material, K_hint=hint["K"], local=True, search_S=which == "S")
+    except _Vanished:
+        return None
+    chief = c.L if which == "L" else c.S
+    if chief is None:
+        return None
+    return Crossing(Qt=float(root), set=which, K=chief.K, residual=abs(chief.re),
+                    error_estimate=chief.error_estimate)
+
+
+def neutral_curve(search: ChiefSearch, Mt_values, Qt_guess: float,
+                  material: Material | None = None, xtol: float = 1e-3) -> dict:
+    """Neutral contour over Mt_values: per M_t the zeros of the L and of the S chief
+    (followed from the previous M_t's), the neutral Q_t (the lower of the two: both grow
+    with Q_t) with its set, and the dividing points where the two zeros coincide (L and S
+    equal at Omega_r = 0), located by brentq along M_t."""
+    rows = []
+    guess = {"L": float(Qt_guess), "S": float(Qt_guess)}
+    K_hint = None
+
+    def zeros(Mt):
+        nonlocal K_hint
+        out = {}
+        for which in ("L", "S"):
+            z = follow_zero(search, which, Mt, guess[which], material,
+                            K_hint=K_hint if which == "S" else None, xtol=xtol)
+            out[which] = z
+            if z is not None:
+                guess[which] = z.Qt
+                if which == "S":
+                    K_hint = z.K
+        return out
+
+    for Mt in Mt_values:
+        z = zeros(float(Mt))
+        found = [c for c in z.values() if c is not None]
+        low = min(found, key=lambda c: c.Qt) if found else None
+        rows.append({"Mt": float(Mt), "L": z["L"], "S": z["S"],
+                     "Qt": low.Qt if low else None, "set": low.set if low else None})
+    dividing = []
+    for a, b in zip(rows[:-1], rows[1:]):
+        if not all(r[w] is not None for r in (a, b) for w in ("L", "S")):
+            continue
+        da, db = a["L"].Qt - a["S"].Qt, b["L"].Qt - b["S"].Qt
+        if (da > 0) == (db > 0):
+            continue
+        last = {}
+
+        def gap(Mt, a=a, b=b, last=last):
+            # Guesses interpolated between the bracketing rows' zeros.
+            nonlocal K_hint
+            w = (Mt - a["Mt"]) / (b["Mt"] - a["Mt"])
+            guess.update({k: (1 - w) * a[k].Qt + w * b[k].Qt for k in ("L", "S")})
+            K_hint = (1 - w) * a["S"].K + w * b["S"].K
+            z = zeros(Mt)
+            last.update(Mt=Mt, z=z)
+            if z["L"] is None or z["S"] is None:
+                raise _Vanished
+            return z["L"].Qt - z["S"].Qt
+
+        try:
+            Mt_c = brentq(gap, a["Mt"], b["Mt"], xtol=1e-3)
+            if last["Mt"] != Mt_c:
+                gap(Mt_c)
+        except _Vanished:
+            continue
+        z = last["z"]
+        dividing.append({"Mt": float(Mt_c), "Qt": 0.5 * (z["L"].Qt + z["S"].Qt),
+                         "K_S": z["S"].K, "gap": abs(z["L"].Qt - z["S"].Qt)})
+    return {"rows": rows, "dividing": dividing}

@@ -1,0 +1,172 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: light
+#       format_version: '1.5'
+# ---
+
+# # Figure 14: wavelength of the stationary mode against the energy input
+#
+# The wavelength $\lambda_x = 2\pi / K_x$ of the dominant S chief at $M_t = 4.75$ between the
+# two critical values of the paper, $Q_{tc1}$ (the S chief reaches zero: standing waves
+# appear) and $Q_{tc2}$ (the layer mode takes over: they disappear) (paper, section 4,
+# figure 14). The paper: $\lambda_x$ rises slowly above $Q_{tc1} = 51.31$ and sharply near
+# $Q_{tc2} = 126.45$. Both critical values are ours, located by root finding
+# (fem_granular.neutral.neutral); the S chief's wavelength is continued past $Q_{tc2}$
+# (dashed) to where that chief vanishes. Left: $\lambda_x$ in units of the bed height $H$
+# (the paper's scaling); right: in millimetres for $d_p = 0.5$ mm, using each base
+# state's $H$.
+#
+# Run: `.venv/bin/python demos/fig14_wavelength.py [--out results/]` (about 15 s).
+# Part of `fem-granular reproduce`. Resolution: the diagram's (P4 on 16 cells, grading 3);
+# self-convergence: the chiefs' error estimates against half the cells, and $K_x$ of the
+# S chief at five points recomputed on 48 cells.
+
+# +
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fem_granular import io
+from fem_granular.diagram import Resolution, make_search
+from fem_granular.neutral import QtLine, neutral
+from fem_granular.parameters import Material
+from fem_granular.plotting import close, figure
+from fem_granular.session import Session
+
+MT = 4.75
+PAPER = {"Qtc1": 51.31, "Qtc2": 126.45}
+BRACKETS = np.round(np.arange(40.0, 140.0 + 1e-9, 5.0), 10)
+REFERENCE = Resolution(cells=48, degree=4, grading=3.0)
+# -
+
+
+# ## Computation
+
+def compute(Mt=MT, n=40, resolution=None, material=None, check=5):
+    resolution = resolution or Resolution()
+    material = material or Material()
+    t0 = time.perf_counter()
+    search = make_search(resolution, material)
+    crit = neutral(search, Mt, BRACKETS, material, xtol=1e-4)
+    up = [c for c in crit.crossings if c.set == "S"]
+    down = [m for m in crit.mode_changes if (m.from_set, m.to_set) == ("S", "L")]
+    if not up or not down:
+        return {"Mt": Mt, "missing": True, "runtime_s": time.perf_counter() - t0}
+    q1, q2 = up[0].Qt, down[-1].Qt
+    # Denser towards Q_tc2, where the paper sees the wavelength shoot up.
+    s = np.linspace(0.0, 1.0, n)
+    Qts = q1 + (q2 - q1) * (1.0 - (1.0 - s) ** 2)
+    line = QtLine(search, Mt, material)
+    for m in crit.scan:
+        line.points[m.Qt] = m
+    dominant = [line.at(q) for q in Qts]
+    vanish = [e for e in line.existence_changes(list(BRACKETS), "S") if e["event"] == "vanishes"
+              and e["Qt"] > q2]
+    beyond = []
+    if vanish:
+        for q in np.linspace(q2, vanish[0]["Qt"] - 1e-3, 8)[1:]:
+            c = line.at(q)
+            if c.S is not None:
+                beyond.append(c)
+    checks = []
+    if check:
+        ref = make_search(REFERENCE, material)
+        for q in Qts[np.linspace(0, n - 1, check).astype(int)]:
+            ours, theirs = line.at(q).S, ref.at(Mt, q, material).S
+            checks.append(abs(ours.K - theirs.K))
+    return {"Mt": Mt, "missing": False, "Qtc1": q1, "Qtc2": q2, "K_at_Qtc1": up[0].K,
+            "dominant": dominant, "beyond": beyond,
+            "S_vanishes": vanish[0]["Qt"] if vanish else None, "checks": checks,
+            "resolution": resolution, "d_p": material.d_p,
+            "runtime_s": time.perf_counter() - t0}
+
+
+def _arrays(chiefs, d_p):
+    Q = np.array([c.Qt for c in chiefs])
+    lam = np.array([2 * np.pi / c.S.K for c in chiefs])
+    mm = lam * np.array([c.H_over_dp for c in chiefs]) * d_p * 1e3
+    return Q, lam, mm
+
+
+def plot(data, path):
+    fig, axes = figure(ncols=2, width=5.0, height=4.2)
+    Q, lam, mm = _arrays(data["dominant"], data["d_p"])
+    for ax, y, label in ((axes[0, 0], lam, r"$\lambda_x / H$"), (axes[0, 1], mm, r"$\lambda_x$ (mm)")):
+        ax.plot(Q, y, "k-", marker=".", ms=4, label="dominant S chief")
+        if data["beyond"]:
+            Qb, lb, mb = _arrays(data["beyond"], data["d_p"])
+            yb = lb if y is lam else mb
+            ax.plot(np.r_[Q[-1], Qb], np.r_[y[-1], yb], "k--", lw=1.0,
+                    label="S chief past $Q_{tc2}$ (not dominant)")
+        for name, q in (("$Q_{tc1}$", data["Qtc1"]), ("$Q_{tc2}$", data["Qtc2"])):
+            ax.axvline(q, color="C0", lw=0.8)
+            ax.text(q, ax.get_ylim()[1], name, color="C0", ha="center", va="bottom", fontsize=8)
+        for q in PAPER.values():
+            ax.axvline(q, color="m", lw=0.8, ls=":")
+        ax.set_xlabel("$Q_t$")
+        ax.set_ylabel(label)
+    axes[0, 0].plot([], [], color="m", lw=0.8, ls=":", label="paper's $Q_{tc1}$, $Q_{tc2}$")
+    axes[0, 0].legend(fontsize=7, loc="upper left")
+    fig.suptitle(f"Figure 14: wavelength of the stationary mode, $M_t$ = {data['Mt']:g}", y=1.03)
+    io.save_figure(fig, path)
+    close(fig)
+
+
+def scene(out: Path, session: Session, quick: bool = False) -> str:
+    data = compute(n=12 if quick else 40, check=0 if quick else 5)
+    head = ["## Figure 14: wavelength against the energy input", ""]
+    if data["missing"]:
+        return "\n".join(head + ["**No S crossing or S -> L change found at M_t = 4.75.**"])
+    plot(data, out / "fig14_wavelength.png")
+    Q, lam, mm = _arrays(data["dominant"], data["d_p"])
+    io.write_csv(out / "fig14_wavelength.csv", ["Qt", "K_S", "lambda_over_H", "lambda_mm",
+                                                "Omega_r", "error_estimate"],
+                 [[c.Qt, c.S.K, lh, lm, c.S.re, c.S.error_estimate]
+                  for c, lh, lm in zip(data["dominant"], lam, mm)])
+    res = data["resolution"]
+    err = max(c.S.error_estimate for c in data["dominant"])
+    # Slopes of lambda/H per unit Q_t over the first and the last tenth of the interval.
+    k = max(2, len(Q) // 10)
+    slope_lo = (lam[k] - lam[0]) / (Q[k] - Q[0])
+    slope_hi = (lam[-1] - lam[-1 - k]) / (Q[-1] - Q[-1 - k])
+    lines = head + [
+        "![fig14](fig14_wavelength.png)",
+        "",
+        f"Data: `fig14_wavelength.csv` ({len(Q)} points). P{res.degree} on {res.cells} cells; "
+        f"{data['runtime_s']:.1f} s. Self-convergence: largest error estimate of Omega_r "
+        f"(against {res.cells // 2} cells) {err:.1e}"
+        + (f"; K_x of the S chief against {REFERENCE.cells} cells at {len(data['checks'])} "
+           f"points: largest difference {max(data['checks']):.1e}." if data["checks"] else "."),
+        "",
+        "| | paper | ours |",
+        "|---|---|---|",
+        f"| Q_tc1 (S chief reaches zero) | {PAPER['Qtc1']:g} | {data['Qtc1']:.3f} |",
+        f"| Q_tc2 (layer mode takes over) | {PAPER['Qtc2']:g} | {data['Qtc2']:.3f} |",
+        "",
+        f"lambda_x/H rises from {lam[0]:.3f} (K_x = {data['dominant'][0].S.K:.4f}) at Q_tc1 to "
+        f"{lam[-1]:.3f} (K_x = {data['dominant'][-1].S.K:.4f}) at Q_tc2; in millimetres "
+        f"({1e3 * data['d_p']:g} mm grains) from {mm[0]:.1f} to {mm[-1]:.1f}. Its slope "
+        f"d(lambda/H)/dQ_t is {slope_lo:.4f} near Q_tc1 and {slope_hi:.4f} near Q_tc2 "
+        f"({slope_hi / slope_lo:.0f} times steeper), the paper's slow-then-sharp rise.",
+    ]
+    if data["S_vanishes"] is not None:
+        lines.append(
+            f"In ours the wavelength stays finite at Q_tc2: the L chief overtakes the S chief "
+            f"(a crossing of their Omega_r) while the S maximum is still at K_x = "
+            f"{data['dominant'][-1].S.K:.3f}; that maximum then vanishes at Q_t = "
+            f"{data['S_vanishes']:.2f} (dashed). The paper describes lambda_x growing 'so "
+            "large that no waves can be observed'.")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default="results")
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    print(scene(Path(args.out), Session(), quick=args.quick))

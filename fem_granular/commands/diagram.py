@@ -1,0 +1,211 @@
+"""`fem-granular neutral` (critical Q_t along one M_t) and `fem-granular diagram` (the
+stability map of fig 8, parallel under mpirun, cached and resumable)."""
+
+import sys
+import time
+
+from ..cli import add_material_args, add_resolution_args, emit_json, finite_float, material_from
+from ..errors import InputError, SolverError
+
+ORDER = 30
+
+# The paper's critical values (section 4, text), for comparison in the output.
+PAPER = {
+    4.75: {"crossings": [{"Qt": 51.31, "set": "S"}], "mode_changes": [{"Qt": 126.45, "from": "S", "to": "L"}]},
+    3.35: {"crossings": [{"Qt": 26.24, "set": "L"}], "mode_changes": [{"Qt": 30.32, "from": "L", "to": "S"}]},
+    2.75: {"crossings": [{"Qt": 15.74, "set": "L"}], "mode_changes": []},
+}
+
+
+def add_search_args(p):
+    from ..neutral import KSearch
+
+    d = KSearch()
+    g = p.add_argument_group("wavenumber search (S chief)")
+    g.add_argument("--K-max", dest="K_max", type=finite_float, default=d.K_max,
+                   help=f"scan K_x over [0, K_max], extended while Omega_r rises ({d.K_max:g})")
+    g.add_argument("--K-step", dest="K_step", type=finite_float, default=d.K_step,
+                   help=f"scan step; Brent refines each maximum ({d.K_step:g})")
+
+
+def search_from(args):
+    from ..neutral import KSearch
+
+    return KSearch(K_max=args.K_max, K_step=args.K_step, K_limit=max(32.0, args.K_max))
+
+
+def resolution_from(args):
+    from ..diagram import Resolution
+
+    if args.degree < 2 or args.degree > 6:
+        raise InputError(f"--degree must be 2-6 for the eigenproblem, got {args.degree}")
+    if args.cells < 4:
+        raise InputError(f"--cells must be at least 4 (the error estimate also uses cells/2), "
+                         f"got {args.cells}")
+    if not 0.0 <= args.grading <= 20.0:
+        raise InputError(f"--grading must lie in [0, 20], got {args.grading:g}")
+    return Resolution(args.cells, args.degree, args.grading)
+
+
+def qt_range(text: str):
+    try:
+        a, b = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise InputError(f"bad --Qt-range {text!r}: use LOW:HIGH, e.g. 5:150") from None
+    import math
+
+    if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= a:
+        raise InputError(f"bad --Qt-range {text!r}: need 0 < LOW < HIGH")
+    return a, b
+
+
+def register(sub):
+    from ..diagram import Resolution
+
+    r = Resolution()
+    p = sub.add_parser("neutral", help="Q_t where the dominant eigenvalue crosses zero and "
+                                       "where L and S exchange dominance, at fixed M_t")
+    p.add_argument("--Mt", type=finite_float, required=True, help="mass holdup M_t > 0")
+    p.add_argument("--Qt-range", dest="Qt_range", default="5:150",
+                   help="Q_t interval LOW:HIGH scanned for brackets (5:150)")
+    p.add_argument("--Qt-step", dest="Qt_step", type=finite_float, default=5.0,
+                   help="bracketing scan step in Q_t (5)")
+    p.add_argument("--xtol", type=finite_float, default=1e-4,
+                   help="root-finding tolerance in Q_t (1e-4)")
+    add_material_args(p)
+    add_resolution_args(p, r.cells, r.degree, r.grading)
+    add_search_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_neutral)
+
+    p = sub.add_parser("diagram", help="stability diagram on an (M_t, Q_t) grid (fig 8); run "
+                                       "under mpirun for parallel rows")
+    p.add_argument("--Mt", default="2:5.5:0.25", help="M_t grid start:stop:step or list")
+    p.add_argument("--Qt", default="10:140:5", help="Q_t grid start:stop:step or list")
+    p.add_argument("--out", required=True, help="directory for diagram.csv/.json, fig08.png")
+    p.add_argument("--cache", default=None,
+                   help="directory of the per-point cache (default OUT/cache)")
+    p.add_argument("--no-cache", action="store_true", help="compute every point afresh")
+    p.add_argument("--no-roots", action="store_true",
+                   help="skip root finding of the neutral and dividing points per row")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_material_args(p)
+    add_resolution_args(p, r.cells, r.degree, r.grading)
+    add_search_args(p)
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=cmd_diagram)
+
+
+def _only_rank0_reports(fn):
+    """Under mpirun every rank runs the command; only rank 0 prints an error line."""
+
+    def wrapped(args):
+        try:
+            return fn(args)
+        except Exception:
+            from mpi4py import MPI
+
+            if MPI.COMM_WORLD.Get_rank() != 0:
+                import os
+
+                sys.stderr = open(os.devnull, "w")
+            raise
+
+    return wrapped
+
+
+def cmd_neutral(args):
+    import numpy as np
+
+    if args.Mt <= 0:
+        raise InputError(f"--Mt must be positive, got {args.Mt:g}")
+    lo, hi = qt_range(args.Qt_range)
+    if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 10000:
+        raise InputError(f"--Qt-step must be positive and give at most 10000 steps, got "
+                         f"{args.Qt_step:g}")
+    if not 0 < args.xtol < args.Qt_step:
+        raise InputError("--xtol must lie between 0 and --Qt-step")
+    material = material_from(args)
+    resolution = resolution_from(args)
+    search = search_from(args)
+    from ..diagram import make_search
+    from ..neutral import neutral
+
+    n = int(np.floor((hi - lo) / args.Qt_step + 1e-9))
+    Qts = list(lo + args.Qt_step * np.arange(n + 1))
+    if Qts[-1] < hi - 1e-9:
+        Qts.append(hi)
+    t0 = time.perf_counter()
+    result = neutral(make_search(resolution, material, search), args.Mt, Qts, material,
+                     xtol=args.xtol)
+    record = {**result.as_dict(), "Qt_range": [lo, hi], "Qt_step": args.Qt_step,
+              "parameters": material.as_dict(), "resolution": resolution.as_dict(),
+              "search": search.as_dict(), "runtime_s": time.perf_counter() - t0}
+    paper = PAPER.get(args.Mt)
+    if paper is not None and material == type(material)():
+        record["paper"] = paper
+    if args.json:
+        emit_json(record)
+        return 0
+    print(f"M_t = {args.Mt:g}, Q_t in [{lo:g}, {hi:g}] (brackets every {args.Qt_step:g}; "
+          f"P{resolution.degree} on {resolution.cells} cells, {record['runtime_s']:.1f} s)")
+    for c in result.crossings:
+        print(f"  dominant crosses zero at Q_t = {c.Qt:.4f} (set {c.set}, K = {c.K:.4f})")
+    for w, cs in result.set_crossings.items():
+        for c in cs:
+            print(f"  {w}-C eigenvalue crosses zero at Q_t = {c.Qt:.4f} (K = {c.K:.4f})")
+    for m in result.mode_changes:
+        print(f"  dominant set {m.from_set} -> {m.to_set} at Q_t = {m.Qt:.4f} ({m.kind})")
+    if not result.crossings and not result.mode_changes:
+        print("  no crossing of zero and no mode change in this range")
+    for note in result.notes:
+        print(f"  note: {note}")
+    if "paper" in record:
+        print(f"  paper: {paper}")
+    return 0
+
+
+@_only_rank0_reports
+def cmd_diagram(args):
+    from pathlib import Path
+
+    from mpi4py import MPI
+
+    from ..diagram import grid, sweep, write_outputs
+
+    Mt = grid(args.Mt, "--Mt")
+    Qt = grid(args.Qt, "--Qt")
+    material = material_from(args)
+    resolution = resolution_from(args)
+    search = search_from(args)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} exists and is not a directory")
+    cache = None if args.no_cache else Path(args.cache) if args.cache else out / "cache"
+    diagram = sweep(Mt, Qt, material, resolution, search, cache_dir=cache,
+                    roots=not args.no_roots, progress=not args.no_progress)
+    if MPI.COMM_WORLD.Get_rank() != 0:
+        return 0
+    paths = write_outputs(diagram, out)
+    st = diagram.stats
+    summary = {"out": str(out), "files": [str(p) for p in paths], "points": len(Mt) * len(Qt),
+               "Mt": [float(x) for x in Mt], "Qt": [float(x) for x in Qt],
+               "max_error_estimate": diagram.max_error_estimate(),
+               "failed": [{"Mt": f["Mt"], "Qt": f["Qt"], "error": f["error"]}
+                          for f in diagram.failures()],
+               "stats": st}
+    if args.json:
+        emit_json(summary)
+    else:
+        print(f"diagram: {len(Mt)} x {len(Qt)} points on {st['ranks']} rank(s) in "
+              f"{st['runtime_s']:.1f} s ({st['computed']} computed, {st['cached']} from the "
+              f"cache, {st['failed']} failed); largest chief error estimate "
+              f"{summary['max_error_estimate']:.1e}")
+        for p in paths:
+            print(f"  wrote {p}")
+    if summary["failed"]:
+        f = summary["failed"][0]
+        raise SolverError(f"{len(summary['failed'])} point(s) failed (their rows are in the "
+                          f"outputs, empty); first at (M_t, Q_t) = ({f['Mt']:g}, {f['Qt']:g}): "
+                          f"{f['error']}")
+    return 0

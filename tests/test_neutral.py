@@ -1,0 +1,175 @@
+"""Chief eigenvalues along Q_t, neutral points and mode changes (paper section 4), and the
+`fem-granular neutral` contract. Resolution: the diagram's default (P4, 16 cells, grading 3),
+whose chiefs agree with P4 on 48 cells to 5e-7 over the paper's range."""
+
+import json
+
+import pytest
+
+from fem_granular.cli import main
+from fem_granular.diagram import Resolution, make_search
+from fem_granular.neutral import KSearch, QtLine, neutral
+from fem_granular.parameters import Material
+
+from conftest import POINT_A, POINT_B
+
+
+@pytest.fixture(scope="module")
+def search():
+    return make_search(Resolution(), Material())
+
+
+def test_L_chief_zero_at_Mt_2_75_matches_paper(search):
+    """Paper: at M_t = 2.75 the L-C eigenvalue reaches zero at Q_t = 15.74 (fig 10a, b').
+    Ours (measured): 15.7389."""
+    result = neutral(search, 2.75, [10.0, 15.0, 20.0])
+    assert len(result.crossings) == 1
+    c = result.crossings[0]
+    assert c.set == "L" and c.K == 0.0
+    assert c.Qt == pytest.approx(15.74, rel=0.01)
+    assert c.residual < 1e-6
+    # Below it stable, above it unstable, and the L chief dominant throughout.
+    assert [p.dominant.set for p in result.scan] == ["L", "L", "L"]
+    assert result.scan[0].dominant.re < 0 < result.scan[-1].dominant.re
+
+
+def test_L_equals_S_near_paper_value_at_Mt_3_35(search):
+    """Paper: at M_t = 3.35, L-C = S-C at Q_t = 30.32 (fig 10b, b'). Ours (measured): 30.45,
+    0.4 % above. The two chiefs grow almost in parallel there (d(Omega_L - Omega_S)/dQ_t
+    ~ -3e-3), so a 3 % shift in Q_t corresponds to ~3e-3 in Omega: the size of the
+    paper's own discretisation error at point A (its table 5 gives 0.00265 where the
+    converged value is 0.00129). Hence the 3 % tolerance."""
+    line = QtLine(search, 3.35)
+    changes = line.mode_changes([25.0, 30.0, 35.0])
+    assert len(changes) == 1
+    m = changes[0]
+    assert (m.from_set, m.to_set, m.kind) == ("L", "S", "crossing")
+    assert m.Qt == pytest.approx(30.32, rel=0.03)
+    at = line.at(m.Qt)
+    assert at.L.re == pytest.approx(at.S.re, abs=1e-6)
+    assert 1.8 < at.S.K < 2.2 and at.S.im == 0.0
+
+
+def test_S_crossing_at_Mt_4_75_near_B(search):
+    """Paper: S-C reaches zero at Q_t = 51.31 (point B) with K_x near 2.2; ours 51.41."""
+    result = neutral(search, 4.75, [50.0, 55.0])
+    (c,) = result.crossings
+    assert c.set == "S" and 2.1 < c.K < 2.3
+    assert c.Qt == pytest.approx(51.31, rel=0.01)
+    assert c.Qt > 51.31  # our Omega_r at B is -0.00137: the zero lies just above
+
+
+def test_chiefs_at_reference_points(search):
+    a = search.at(*POINT_A)
+    assert a.L_is_chief and a.dominant.set == "L"
+    assert a.L.re == pytest.approx(0.00129, abs=2e-5)
+    assert a.L.error_estimate < 1e-4 and a.L.converged
+    b = search.at(*POINT_B)
+    assert b.dominant.set == "S" and b.S.kind == "standing"
+    assert b.S.K == pytest.approx(2.1877, abs=2e-3)
+    assert b.S.re == pytest.approx(-0.00137, abs=2e-5)
+    assert b.S.error_estimate < 1e-4
+
+
+def test_S_chief_disappears_cleanly(search):
+    """At M_t = 2.75 the S chief 'blends in' with the L chief at high Q_t (fig 10a, e'):
+    no local maximum at K > 0 is left, which is reported as None, not as a number."""
+    c = search.at(2.75, 46.65)
+    assert c.S is None and c.L_is_chief and c.dominant.set == "L"
+    assert c.as_dict()["S"] is None
+    line = QtLine(search, 2.75)
+    assert line.omega(46.65, "S") is None
+
+
+def test_L_chief_vanishes_where_only_S_exists(search):
+    """At M_t = 4.75, Q_t = 99.13 there is one peak only (fig 10c, d'): K = 0 is a local
+    minimum, so there is no L chief, while the leading eigenvalue at K = 0 is still kept."""
+    c = search.at(4.75, 99.13)
+    assert not c.L_is_chief and c.L is None
+    assert c.S is not None and c.dominant.set == "S"
+    assert c.K0.re < c.S.re
+
+
+def test_search_settings_validated():
+    from fem_granular.errors import InputError
+
+    with pytest.raises(InputError):
+        KSearch(K_step=0.0)
+    with pytest.raises(InputError):
+        KSearch(K_max=1.0, K_limit=0.5)
+
+
+# ---- CLI ----------------------------------------------------------------------------------------
+def test_cli_neutral_json_contract(capsys):
+    code = main(["neutral", "--Mt", "2.75", "--Qt-range", "10:20", "--json"])
+    out, _ = capsys.readouterr()
+    assert code == 0
+    rec = json.loads(out)
+    assert rec["Mt"] == 2.75
+    assert set(rec) >= {"Mt", "crossings", "mode_changes"}
+    (c,) = rec["crossings"]
+    assert set(c) >= {"Qt", "set", "K"}
+    assert c["set"] == "L" and c["Qt"] == pytest.approx(15.74, rel=0.01)
+    assert rec["mode_changes"] == []
+    for m in rec["mode_changes"]:
+        assert set(m) >= {"Qt", "from", "to"}
+    assert rec["paper"]["crossings"][0]["Qt"] == 15.74
+
+
+def test_cli_neutral_mode_change_keys(capsys):
+    code = main(["neutral", "--Mt", "3.35", "--Qt-range", "25:35", "--json"])
+    out, _ = capsys.readouterr()
+    assert code == 0
+    (m,) = json.loads(out)["mode_changes"]
+    assert (m["from"], m["to"]) == ("L", "S") and 29 < m["Qt"] < 32
+
+
+@pytest.mark.parametrize("argv", [
+    ["neutral", "--Mt", "-1"],
+    ["neutral", "--Mt", "nan"],
+    ["neutral", "--Mt", "3", "--Qt-range", "20:10"],
+    ["neutral", "--Mt", "3", "--Qt-range", "abc"],
+    ["neutral", "--Mt", "3", "--Qt-step", "0"],
+    ["neutral", "--Mt", "3", "--cells", "2"],
+    ["neutral", "--Mt", "3", "--ew", "1.5"],
+    ["neutral", "--Mt", "3", "--K-step", "-0.1"],
+    ["neutral"],
+])
+def test_cli_neutral_bad_input(capsys, argv):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:")
+
+
+def test_follow_zero_agrees_with_bracketed_root(search):
+    """The zero followed from a distant guess (fig 13's method) is the one brentq finds on
+    a scan (fig 8's method)."""
+    from fem_granular.neutral import follow_zero
+
+    z = follow_zero(search, "L", 2.75, 30.0)
+    assert z is not None and z.set == "L"
+    assert z.Qt == pytest.approx(15.7389, abs=2e-3)
+    s = follow_zero(search, "S", 4.75, 60.0, K_hint=2.2)
+    assert s.Qt == pytest.approx(51.406, abs=2e-3) and 2.1 < s.K < 2.3
+
+
+def test_neutral_curve_dividing_point_and_restitution_trend():
+    """Between M_t = 3 (L reaches zero first) and 4 (S first) the neutral contour passes
+    from layer to stationary mode where both zeros coincide; a more elastic plate (e_w 0.7)
+    needs less energy to destabilise (paper, fig 13a)."""
+    from fem_granular.neutral import neutral_curve
+
+    out = {}
+    for e_w in (0.5, 0.7):
+        material = Material(e_w=e_w)
+        out[e_w] = neutral_curve(make_search(Resolution(), material), [3.0, 4.0], 15.0, material)
+    rows = out[0.5]["rows"]
+    assert [r["set"] for r in rows] == ["L", "S"]
+    (d,) = out[0.5]["dividing"]
+    assert 3.0 < d["Mt"] < 4.0 and d["gap"] < 1e-2
+    assert rows[0]["Qt"] < d["Qt"] < rows[1]["Qt"]
+    for r5, r7 in zip(out[0.5]["rows"], out[0.7]["rows"]):
+        assert r7["Qt"] < r5["Qt"]
