@@ -173,6 +173,14 @@ def build_parser():
     return parser
 
 
+def _report(message: str):
+    """One `error:` line for the whole run: under mpirun every rank reaches the same error
+    (bad arguments are seen by all), so only rank 0 prints it."""
+    rank = os.environ.get("OMPI_COMM_WORLD_RANK", os.environ.get("PMI_RANK", "0"))
+    if rank == "0":
+        print(f"error: {message}", file=sys.stderr)
+
+
 def main(argv=None):
     # PETSc's own signal handler turns a closed pipe (| head) into an MPI_ABORT banner.
     os.environ.setdefault("PETSC_OPTIONS", "-no_signal_handler")
@@ -183,21 +191,21 @@ def main(argv=None):
         args = build_parser().parse_args(argv)
         return args.func(args)
     except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        _report(str(exc))
         return EXIT_INPUT
     except SolverError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        _report(str(exc))
         return EXIT_NUMERICAL
     except BrokenPipeError:
         return 0
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
+        _report("interrupted")
         return 130
     except Exception as exc:  # an internal error still gets the one-line contract
         if os.environ.get("FEM_GRANULAR_DEBUG"):
             raise
-        print(f"error: internal error ({type(exc).__name__}: {exc}); "
-              "rerun with FEM_GRANULAR_DEBUG=1 for the traceback", file=sys.stderr)
+        _report(f"internal error ({type(exc).__name__}: {exc}); rerun with "
+                "FEM_GRANULAR_DEBUG=1 for the traceback")
         return EXIT_NUMERICAL
 
 
