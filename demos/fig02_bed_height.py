@@ -22,7 +22,6 @@
 # relative difference in $H$.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -31,6 +30,7 @@ import numpy as np
 from fem_granular import io
 from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 MT_VALUES = (2.75, 3.5, 4.25, 4.75, 5.5)
@@ -98,8 +98,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    out = Path(args.out)
-    print(scene(out, Session()))
+    run_scene(scene)

@@ -25,7 +25,6 @@
 # half as many cells; the report prints the largest relative change of $v$, $T^*$ and $Y_c$.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -34,6 +33,7 @@ import numpy as np
 from fem_granular import io
 from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 MT_FIXED = 3.5
@@ -200,7 +200,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

@@ -28,7 +28,6 @@
 # Self-convergence: the same fluxes on half as many cells.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from fem_granular import io
 from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 POINT_A = (4.25, 58.31)
@@ -222,7 +222,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

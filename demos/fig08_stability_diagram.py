@@ -33,16 +33,25 @@
 # are checked against 48 cells in this run.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
-
 from fem_granular import io
-from fem_granular.diagram import (ACCURACY, POINT_A, POINT_B, Diagram, Resolution, grid,
-                                  make_search, plot_fig08, sweep, sweep_mpirun)
+from fem_granular.diagram import (
+    ACCURACY,
+    POINT_A,
+    POINT_B,
+    Diagram,
+    Resolution,
+    grid,
+    make_search,
+    plot_fig08,
+    sweep,
+    sweep_mpirun,
+)
 from fem_granular.neutral import neutral
 from fem_granular.parameters import Material
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 MT_GRID, QT_GRID = "2:5.5:0.25", "10:140:5"
@@ -205,8 +214,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session(), quick=args.quick))
+    run_scene(scene)

@@ -32,7 +32,6 @@
 # along each curve.
 
 # +
-import argparse
 import itertools
 import time
 from pathlib import Path
@@ -42,6 +41,7 @@ import numpy as np
 from fem_granular import io
 from fem_granular.dispersion import dispersion, k_grid
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -284,7 +284,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

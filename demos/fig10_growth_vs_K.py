@@ -26,7 +26,6 @@
 # largest along all curves, and the largest for the chiefs.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -37,6 +36,7 @@ from fem_granular.diagram import Resolution, make_search
 from fem_granular.neutral import QtLine
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 CASES = {
@@ -221,8 +221,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session(), quick=args.quick))
+    run_scene(scene)

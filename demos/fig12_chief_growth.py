@@ -25,7 +25,6 @@
 # error estimates against half the cells.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -35,6 +34,7 @@ from fem_granular import io
 from fem_granular.diagram import Diagram, Resolution, sweep, sweep_mpirun
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 MT_VALUES = (2.75, 3.35, 4.25, 4.75)
@@ -180,8 +180,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session(), quick=args.quick))
+    run_scene(scene)

@@ -30,7 +30,6 @@
 # self-convergence: the error estimates (against half the cells) of the chiefs at the zeros.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -41,6 +40,7 @@ from fem_granular.diagram import Cache, Resolution, cache_inputs, make_search
 from fem_granular.neutral import KSearch, neutral_curve
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 E_W = (0.5, 0.7, 0.9)
@@ -198,8 +198,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session(), quick=args.quick))
+    run_scene(scene)

@@ -30,7 +30,6 @@
 # normalisation), largest difference per field relative to that field's maximum.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -38,6 +37,7 @@ import numpy as np
 
 from fem_granular import io
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -216,7 +216,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

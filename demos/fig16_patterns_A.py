@@ -27,13 +27,13 @@
 # eigenproblems with eigenvectors, six renderings). Part of `fem-granular reproduce`.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 
 from fem_granular import io, patterns
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -153,7 +153,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

@@ -32,7 +32,6 @@
 # periodic 2D check takes about 4 s). Part of `fem-granular reproduce`.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -40,6 +39,7 @@ import numpy as np
 
 from fem_granular import io, patterns, periodic_check
 from fem_granular.errors import SolverError
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -207,7 +207,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

@@ -26,7 +26,6 @@
 # `fem-granular reproduce`; a scan another scene made at the same point is reused.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -35,6 +34,7 @@ import numpy as np
 from fem_granular import io, patterns
 from fem_granular.dispersion import k_grid
 from fem_granular.errors import SolverError
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -176,7 +176,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

@@ -24,7 +24,6 @@
 # $K_z = 0$ curve is the dispersion scan of figure 9 at A, reused from the session.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -33,6 +32,7 @@ import numpy as np
 from fem_granular import io
 from fem_granular.dispersion import k_grid
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -284,7 +284,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

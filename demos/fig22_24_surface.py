@@ -25,7 +25,6 @@
 # eigenvector is shared with figures 17 and 25-26 in `fem-granular reproduce`).
 
 # +
-import argparse
 import math
 import time
 from pathlib import Path
@@ -33,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import patterns
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -165,7 +165,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

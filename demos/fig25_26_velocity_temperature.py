@@ -26,13 +26,13 @@
 # in `fem-granular reproduce` the eigenvector is the one of figures 17(e) and 22-24).
 
 # +
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 
 from fem_granular import patterns
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import DEFAULT_CELLS
 
@@ -149,7 +149,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

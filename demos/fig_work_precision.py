@@ -21,7 +21,6 @@
 # Run: `.venv/bin/python demos/fig_work_precision.py [--out results/]` (about 30 s).
 
 # +
-import argparse
 import statistics
 import time
 from pathlib import Path
@@ -29,8 +28,14 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_GRADING, BaseStateSolver
+from fem_granular.basestate import (
+    DEFAULT_CELLS,
+    DEFAULT_DEGREE,
+    DEFAULT_GRADING,
+    BaseStateSolver,
+)
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.stability import StabilityProblem
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
@@ -196,7 +201,4 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description="work-precision study")
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out)))
+    run_scene(scene)

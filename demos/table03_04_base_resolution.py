@@ -34,7 +34,6 @@
 # integral of the solution.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -45,6 +44,7 @@ from fem_granular import io
 from fem_granular.basestate import BaseStateSolver
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
@@ -368,7 +368,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

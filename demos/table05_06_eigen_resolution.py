@@ -36,7 +36,6 @@
 # $n = 300$ value's distance from our finest.
 
 # +
-import argparse
 import time
 from pathlib import Path
 
@@ -46,6 +45,7 @@ from fem_granular import io
 from fem_granular.basestate import DEFAULT_GRADING
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
+from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.stability import StabilityProblem
 
@@ -335,7 +335,4 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out), Session()))
+    run_scene(scene)

@@ -20,17 +20,15 @@
 # Run: `.venv/bin/python demos/table_extreme_cases.py [--out results/]` (about 10 s).
 
 # +
-import argparse
 import dataclasses
 import time
 from pathlib import Path
-
-import numpy as np
 
 from fem_granular import io
 from fem_granular.basestate import BaseStateSolver, error_estimate
 from fem_granular.errors import InputError, SolverError
 from fem_granular.parameters import Material
+from fem_granular.reproduce import run_scene
 from fem_granular.spectrum import Spectrum
 
 
@@ -158,7 +156,4 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description="stiff and extreme cases")
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
-    print(scene(Path(args.out)))
+    run_scene(scene)

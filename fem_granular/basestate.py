@@ -305,8 +305,12 @@ class BaseStateSolver:
         step = dx.norm(PETSc.NormType.NORM_INFINITY)
         scale = 1.0 if not np.isfinite(step) or step <= MAX_STEP else MAX_STEP / step
         x.axpy(-scale, dx)
-        # Record the range every iterate visits: the evidence that Newton stays physical.
+        # Record the range every iterate visits: the evidence that Newton stays physical. An
+        # attempt that overflows fails and is retried from the last solution with a smaller
+        # step, so its non-finite iterates are not part of any result.
         arr = x.array_r.real
+        if not np.all(np.isfinite(arr)):
+            return
         lo, hi = self._iterate_range
         self._iterate_range = (np.minimum(lo, [arr[0::2].min(), arr[1::2].min()]),
                                np.maximum(hi, [arr[0::2].max(), arr[1::2].max()]))

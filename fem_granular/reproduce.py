@@ -103,3 +103,15 @@ def reproduce(out, only=None, quick=False) -> None:
     print(f"reproduce: wrote {out / 'report.md'}", file=sys.stderr)
     if failures:
         raise SolverError(f"{len(failures)} scene(s) failed: " + "; ".join(failures))
+
+
+def run_scene(scene) -> None:
+    """The main guard of every demo: `python demos/NAME.py [--out DIR] [--quick]` runs its
+    scene alone and prints its report section."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description="run one scene of the report")
+    parser.add_argument("--out", default="results", help="output directory (results/)")
+    parser.add_argument("--quick", action="store_true", help="coarse sweeps for a fast look")
+    args = parser.parse_args()
+    print(scene(Path(args.out), Session(), quick=args.quick))
