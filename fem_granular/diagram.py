@@ -35,7 +35,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -44,6 +43,7 @@ import numpy as np
 
 from . import __version__, io
 from .errors import InputError, SolverError
+from .grids import parse_grid
 from .neutral import ChiefSearch, Chiefs, KSearch, QtLine
 from .parameters import Material
 
@@ -209,25 +209,8 @@ class Diagram:
 
 
 def grid(text: str, name: str) -> np.ndarray:
-    """'start:stop:step' (stop included when the steps land on it) or a comma list."""
-    try:
-        if ":" in text:
-            a, b, h = (float(x) for x in text.split(":"))
-            if not all(math.isfinite(x) for x in (a, b, h)) or h <= 0 or b < a:
-                raise ValueError
-            n = int(math.floor((b - a) / h + 1e-9)) + 1
-            if n > 10000:
-                raise ValueError
-            values = a + h * np.arange(n)
-        else:
-            values = np.array([float(x) for x in text.split(",")])
-    except ValueError:
-        raise InputError(f"bad {name} grid {text!r}: use start:stop:step with step > 0, or a "
-                         "comma list") from None
-    values = np.round(values, 12)
-    if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise InputError(f"bad {name} grid {text!r}: values must be finite and > 0")
-    return np.unique(values)
+    """Operating-point grid from text (positive values; see fem_granular.grids)."""
+    return parse_grid(text, name, positive=True)
 
 
 def row_blocks(n_rows: int, size: int) -> list[range]:

@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .errors import InputError
+from .grids import parse_grid
 from .spectrum import Eigenvalue, Spectrum
 
 XTOL = 1e-6
@@ -73,24 +73,8 @@ class Dispersion:
 
 
 def k_grid(text: str) -> np.ndarray:
-    """'start:stop:step' (stop included when the steps land on it) or a comma list."""
-    try:
-        if ":" in text:
-            a, b, h = (float(x) for x in text.split(":"))
-            if not (np.isfinite(a) and np.isfinite(b) and np.isfinite(h)) or h <= 0 or b < a:
-                raise ValueError
-            n = int(np.floor((b - a) / h + 1e-9)) + 1
-            if n > 100000:
-                raise ValueError
-            grid = a + h * np.arange(n)
-        else:
-            grid = np.array([float(x) for x in text.split(",")])
-    except ValueError:
-        raise InputError(f"bad K grid {text!r}: use start:stop:step with step > 0, or a comma "
-                         "list") from None
-    if grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
-        raise InputError(f"bad K grid {text!r}: wavenumbers must be finite and >= 0")
-    return np.unique(grid)
+    """Wavenumber grid from text (see fem_granular.grids)."""
+    return parse_grid(text, "K")
 
 
 def dispersion(spectrum: Spectrum, Ks, nev: int = 6, target: float = 1.0,

@@ -18,26 +18,33 @@ from slepc4py import SLEPc
 from .errors import SolverError
 
 
+def make_eps(comm, tol: float = 1e-12, max_it: int = 500):
+    """SLEPc EPS for the few eigenvalues of largest real part of A q = Omega B q; the target
+    (to the right of the wanted eigenvalues) and the dimensions are set per solve."""
+    eps = SLEPc.EPS().create(comm)
+    # A is not symmetric and B is singular (Dirichlet rows): generalised non-Hermitian.
+    eps.setProblemType(SLEPc.EPS.ProblemType.GNHEP)
+    st = eps.getST()
+    # Shift-and-invert turns the eigenvalues nearest the target into the largest ones
+    # of (A - sigma B)^-1 B, which Krylov-Schur finds in a few iterations.
+    st.setType(SLEPc.ST.Type.SINVERT)
+    ksp = st.getKSP()
+    # (A - sigma B) is small and banded: one LU factorisation per solve is cheapest.
+    ksp.setType("preonly")
+    ksp.getPC().setType("lu")
+    # With the target to the right of the spectrum, nearest real part = largest.
+    eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
+    # Tight: the eigenvalue error must be the discretisation's, not the solver's.
+    eps.setTolerances(tol, max_it)
+    return eps
+
+
 class GeneralisedEigenSolver:
     def __init__(self, a: fem.FormMetaClass, b: fem.FormMetaClass, bcs, comm=MPI.COMM_SELF):
         self.a, self.b, self.bcs = a, b, bcs
         self.A = fem.petsc.create_matrix(a)
         self.B = fem.petsc.create_matrix(b)
-        eps = SLEPc.EPS().create(comm)
-        # A is not symmetric and B is singular (Dirichlet rows): generalised non-Hermitian.
-        eps.setProblemType(SLEPc.EPS.ProblemType.GNHEP)
-        st = eps.getST()
-        # Shift-and-invert turns the eigenvalues nearest the target into the largest ones
-        # of (A - sigma B)^-1 B, which Krylov-Schur finds in a few iterations.
-        st.setType(SLEPc.ST.Type.SINVERT)
-        ksp = st.getKSP()
-        # (A - sigma B) is small and banded: one LU factorisation per solve is cheapest.
-        ksp.setType("preonly")
-        ksp.getPC().setType("lu")
-        # With the target to the right of the spectrum, nearest real part = largest.
-        eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
-        # Tight: the eigenvalue error must be the discretisation's, not the solver's.
-        eps.setTolerances(1e-12, 500)
+        eps = make_eps(comm)
         self.eps = eps
 
     def assemble(self):

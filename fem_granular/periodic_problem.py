@@ -29,7 +29,6 @@ from dolfinx import fem
 from dolfinx import mesh as dmesh
 from mpi4py import MPI
 from petsc4py import PETSc
-from slepc4py import SLEPc
 from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
 from ufl.algorithms.apply_derivatives import apply_derivatives
 
@@ -37,6 +36,7 @@ from forms import perturbation as pert_forms
 from forms.frames import PlaneFrame
 
 from .basestate import BaseState, BaseStateSolver, quadrature_degree, solids_fraction, temperature
+from .eigensolver import make_eps
 from .errors import InputError, SolverError
 from .meshes import PLATE, TOP, graded_nodes
 from .parameters import Material
@@ -171,24 +171,12 @@ class PeriodicPlaneProblem:
         """The `nev` eigenvalues of largest real part (complex pairs both listed)."""
         A = self._assemble(self.a, self.mpc, bcs=self.bcs, diagval=1.0)
         B = self._assemble(self.b, self.mpc, bcs=self.bcs, diagval=0.0)
-        eps = SLEPc.EPS().create(self.mesh.comm)
+        eps = make_eps(self.mesh.comm, max_it=1000)
         eps.setOperators(A, B)
-        # A is not symmetric, B singular (constrained rows): generalised non-Hermitian.
-        eps.setProblemType(SLEPc.EPS.ProblemType.GNHEP)
-        st = eps.getST()
-        # Shift-and-invert about a real target right of the spectrum: nearest = largest real part.
-        st.setType(SLEPc.ST.Type.SINVERT)
-        ksp = st.getKSP()
-        # A direct factorisation of A - sigma B: a few thousand unknowns, one LU.
-        ksp.setType("preonly")
-        ksp.getPC().setType("lu")
         eps.setTarget(target)
-        eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
         # Every 1D eigenvalue at K > 0 appears twice here (cos and sin, or both travelling
         # directions): a generous subspace resolves the multiplicities.
         eps.setDimensions(nev, max(3 * nev, 40))
-        # Tight: the eigenvalue error must be the discretisation's, not the solver's.
-        eps.setTolerances(1e-12, 1000)
         eps.solve()
         out = []
         for i in range(eps.getConverged()):

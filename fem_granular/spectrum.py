@@ -26,7 +26,8 @@ import numpy as np
 from .errors import InputError, SolverError
 from .parameters import Material
 from .basestate import DEFAULT_GRADING
-from .stability import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_TARGET, Mode, StabilityProblem
+from .stability import (DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_TARGET, HasOmega, Mode,
+                        StabilityProblem)
 
 DEFAULT_ATOL = 1e-5
 DEFAULT_RTOL = 1e-4
@@ -34,7 +35,7 @@ MAX_REFINEMENTS = 2
 
 
 @dataclasses.dataclass
-class Eigenvalue:
+class Eigenvalue(HasOmega):
     omega: complex
     drift: float
     error_estimate: float
@@ -43,14 +44,6 @@ class Eigenvalue:
     mode: Mode | None = None
     cells: int = 0                 # mesh of the fine solve
     unconverged_above: int = 0     # set by Spectrum.leading
-
-    @property
-    def re(self):
-        return self.omega.real
-
-    @property
-    def im(self):
-        return self.omega.imag
 
     def as_dict(self) -> dict:
         return {"re": self.re, "im": self.im, "error_estimate": self.error_estimate,

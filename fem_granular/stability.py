@@ -53,8 +53,20 @@ DEFAULT_TARGET = 1.0
 REAL_TOL = 1e-7
 
 
+class HasOmega:
+    """Real and imaginary parts of the `omega` attribute."""
+
+    @property
+    def re(self) -> float:
+        return self.omega.real
+
+    @property
+    def im(self) -> float:
+        return self.omega.imag
+
+
 @dataclasses.dataclass
-class Mode:
+class Mode(HasOmega):
     """One eigenpair: Omega and the eigenvector (a dolfinx Function in the mixed space),
     with the base state it perturbs (needed to map the mesh coordinate s to Y)."""
 
@@ -69,14 +81,6 @@ class Mode:
         if self.vector is None:
             raise SolverError("this eigenpair was computed without its eigenvector")
         return self.problem.fields_at(self.vector, Y, self.state)
-
-    @property
-    def re(self):
-        return self.omega.real
-
-    @property
-    def im(self):
-        return self.omega.imag
 
 
 class StabilityProblem:
