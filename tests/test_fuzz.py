@@ -75,7 +75,6 @@ def _solver():
     return _SOLVER["s"]
 
 
-@SETTINGS
 def _mostly(valid, wild):
     return st.one_of(valid, valid, valid, wild)
 
@@ -83,6 +82,7 @@ def _mostly(valid, wild):
 WILD = st.floats(allow_nan=True, allow_infinity=True)
 
 
+@SETTINGS
 @given(Mt=_mostly(st.floats(min_value=0.05, max_value=15.0), WILD),
        Qt=_mostly(st.floats(min_value=0.05, max_value=1000.0), WILD),
        e_p=_mostly(st.floats(min_value=0.05, max_value=1.0), st.floats(-0.5, 1.5)),
