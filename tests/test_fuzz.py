@@ -13,7 +13,9 @@ from fem_granular.cli import main
 from fem_granular.errors import InputError, SolverError
 from fem_granular.parameters import Material
 
-SETTINGS = settings(max_examples=60, deadline=None,
+# Derandomised: CI explores the same examples every run (a failure reproduces); explore
+# more with `pytest tests/test_fuzz.py --hypothesis-seed=N` and a larger max_examples.
+SETTINGS = settings(max_examples=60, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 numbers = st.one_of(
