@@ -78,18 +78,21 @@ def _solver():
 
 
 def _mostly(valid, wild):
-    return st.one_of(valid, valid, valid, wild)
+    """Nine parts valid to one part wild, so that most examples reach the solver."""
+    return st.one_of(*[valid] * 9, wild)
 
 
 WILD = st.floats(allow_nan=True, allow_infinity=True)
 
 
 @SETTINGS
-@given(Mt=_mostly(st.floats(min_value=0.05, max_value=15.0), WILD),
-       Qt=_mostly(st.floats(min_value=0.05, max_value=1000.0), WILD),
-       e_p=_mostly(st.floats(min_value=0.05, max_value=1.0), st.floats(-0.5, 1.5)),
+# "valid": the physically sensible range, where most examples should solve; "wild": any
+# float, where the contract is a clear error.
+@given(Mt=_mostly(st.floats(min_value=0.5, max_value=8.0), WILD),
+       Qt=_mostly(st.floats(min_value=5.0, max_value=300.0), WILD),
+       e_p=_mostly(st.floats(min_value=0.5, max_value=1.0), st.floats(-0.5, 1.5)),
        e_w=_mostly(st.floats(min_value=0.0, max_value=1.0), st.floats(-0.5, 1.5)),
-       v_m=_mostly(st.floats(min_value=0.3, max_value=0.74), st.floats(0.0, 1.0)))
+       v_m=_mostly(st.floats(min_value=0.55, max_value=0.7), st.floats(0.0, 1.0)))
 def test_api_any_input_result_or_clear_error(Mt, Qt, e_p, e_w, v_m):
     try:
         material = Material(e_p=e_p, e_w=e_w, v_m=v_m)
