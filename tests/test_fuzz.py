@@ -79,7 +79,7 @@ def _solver():
 
 def _mostly(valid, wild):
     """Nine parts valid to one part wild, so that most examples reach the solver."""
-    return st.one_of(*[valid] * 9, wild)
+    return st.integers(0, 9).flatmap(lambda i: wild if i == 0 else valid)
 
 
 WILD = st.floats(allow_nan=True, allow_infinity=True)
