@@ -58,6 +58,8 @@ PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
 # Closer to close packing than this, g0 ~ 3 / (1 - v/v_m) exceeds 3e6: the closures are far
 # outside their range and lose precision, so such a state is refused, with the reason.
 CLOSE_PACKING_WARN = 1.0 - 1e-6
+# Below this solids fraction a failure message points at the dilute top of the bed.
+DILUTE_WARN = 1e-6
 
 
 def solids_fraction(a, v_m):
@@ -202,6 +204,16 @@ class BaseState:
         integral = float(np.sum(0.5 * (b - a) * wt[None, :] * v.reshape(Yq.shape)))
         return abs(self.Mt - self.H_over_dp * integral) / self.Mt
 
+    def warnings(self) -> list[str]:
+        """Where the state, although converged, lies outside the model's comfortable range."""
+        out = []
+        v_top = float(self.v_of_s(np.array([1.0]))[0])
+        if v_top < DILUTE_WARN:
+            out.append(f"extremely dilute top: v = {v_top:.1e} at the free surface and H/d_p = "
+                       f"{self.H_over_dp:.3g}; the continuum closures lose meaning there and the "
+                       "thin atmosphere needs a check of the error estimate")
+        return out
+
     def as_dict(self, at=None) -> dict:
         """The JSON record of `fem-granular base --json`."""
         Y = self.node_Y() if at is None else np.asarray(at, dtype=float)
@@ -221,6 +233,7 @@ class BaseState:
             "top_pressure": float(cf.top_pressure(v[-1] if Y[-1] == 1.0 else self.profiles([1.0])[0][0],
                                                   self._params())),
             "mass_residual": self.mass_residual(),
+            "warnings": self.warnings(),
             "energy_balance": self.energy_balance(),
             "solver": {"cells": self.cells, "degree": self.degree, "grading": self.grading,
                        "newton_iterations": self.newton_iterations,
@@ -446,6 +459,11 @@ class BaseStateSolver:
             cause = (f"; the bed approaches close packing along the path (1 - v/v_m = {gap:.1e} "
                      "at the last converged point), where g0 diverges and the kinetic-theory "
                      "base state stops being computable")
+        if float(np.min(v)) < DILUTE_WARN:
+            cause += (f"; the top of the bed is extremely dilute along the path (v = "
+                      f"{float(np.min(v)):.1e} at the last converged point): its thin atmosphere "
+                      "is hard to resolve (try more --cells or --grading) and the kinetic "
+                      "theory loses meaning there")
         why = (f"the step shrank below 2^-{MAX_HALVINGS}" if attempts < MAX_ATTEMPTS
                else f"{attempts} Newton solves were not enough")
         return (f"Newton did not converge continuing toward ({fmt(target)}): {why} near "

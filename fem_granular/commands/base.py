@@ -2,9 +2,15 @@
 
 import time
 
-from ..cli import (add_material_args, add_point_args, add_resolution_args, emit_json,
-                   material_from, unit_list)
-
+from ..cli import (
+    add_material_args,
+    add_point_args,
+    add_resolution_args,
+    emit_json,
+    material_from,
+    unit_list,
+)
+from ..errors import SolverError
 
 ORDER = 10
 
@@ -29,9 +35,14 @@ def cmd_base(args):
     solver = BaseStateSolver(args.cells, args.degree, material, args.grading)
     state = solver.solve(args.Mt, args.Qt, material)
     record = state.as_dict(at=args.at)
+    record["error_estimate"] = None
     if args.cells >= 2:
         coarse = BaseStateSolver(args.cells // 2, args.degree, material, args.grading)
-        record["error_estimate"] = error_estimate(state, coarse.solve(args.Mt, args.Qt, material))
+        try:
+            record["error_estimate"] = error_estimate(state, coarse.solve(args.Mt, args.Qt, material))
+        except SolverError as exc:
+            record["warnings"].append(f"no error estimate: the solve on {args.cells // 2} "
+                                      f"cells failed ({exc})")
     record["solver"]["setup_s"] = time.perf_counter() - t0 - state.runtime_s
     if args.json:
         emit_json(record)
@@ -46,6 +57,8 @@ def cmd_base(args):
             print(f"  {Y:8.4f} {v:10.6f} {T:10.6g}")
         print(f"  energy: input {eb['input_flux']:.6g} = wall loss {eb['wall_loss']:.6g} + "
               f"dissipation {eb['dissipation']:.6g} (imbalance {eb['relative_imbalance']:.1e})")
+        for w in record["warnings"]:
+            print(f"  warning: {w}")
         print(f"  mass residual {record['mass_residual']:.1e}; "
               f"{record['solver']['newton_iterations']} Newton iterations, "
               f"{record['solver']['runtime_s'] * 1e3:.1f} ms")
