@@ -151,7 +151,7 @@ class BaseState:
     # ---- balances ------------------------------------------------------------------------------
     def _params(self):
         m = self.material
-        return SimpleNamespace(e_p=m.e_p, e_w=m.e_w, phi=m.phi, alpha=m.alpha, v_m=m.v_m)
+        return m.bundle(float)
 
     def energy_balance(self) -> dict:
         """Plate input = wall loss + collisional dissipation (units of Q_t), by Gauss
@@ -282,12 +282,12 @@ class BaseStateSolver:
         def constant(x):
             return fem.Constant(msh, PETSc.ScalarType(x))
 
-        self.const = {"Mt": constant(1.0), "Qt": constant(1.0), "e_p": constant(material.e_p),
-                      "e_w": constant(material.e_w), "phi": constant(material.phi),
-                      "alpha": constant(material.alpha), "v_m": constant(material.v_m)}
-        c = self.const
-        params = SimpleNamespace(e_p=c["e_p"], e_w=c["e_w"], phi=c["phi"], alpha=c["alpha"],
-                                 v_m=c["v_m"])
+        self.params = material.bundle(constant)
+        # The continuation parameters: the operating point and the material fields a path
+        # moves through (PATH_KEYS); every other field is simply set.
+        self.const = {"Mt": constant(1.0), "Qt": constant(1.0),
+                      **{k: getattr(self.params, k) for k in PATH_KEYS[2:]}}
+        c, params = self.const, self.params
         a, theta = ufl.split(self.u)
         z, w = ufl.TestFunctions(self.space)
         dx, ds_plate, ds_top = self.imesh.measures(quadrature_degree(self.degree))
@@ -367,8 +367,9 @@ class BaseStateSolver:
         material = material or self.material
         check_dissipative(material)
         self.material = material
-        self.const["phi"].value = material.phi
-        self.const["alpha"].value = material.alpha
+        for name, value in material.as_dict().items():
+            if name not in PATH_KEYS:
+                getattr(self.params, name).value = value
         target = {"Mt": float(Mt), "Qt": float(Qt), "e_p": material.e_p, "e_w": material.e_w,
                   "v_m": material.v_m}
         self._iterate_range = (np.full(2, np.inf), np.full(2, -np.inf))

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 
 from .errors import InputError, NoBaseStateError
 
 
 @dataclasses.dataclass(frozen=True)
 class Material:
-    """Table 1 of the paper, plus v_m and g. Defaults are the paper's values."""
+    """Table 1 of the paper, plus v_m and g. Defaults are the paper's values. To give the
+    forms a new parameter, add a field here (with a range in _RANGES if it has one): every
+    solver passes it to the forms as a fem.Constant `p.<name>`."""
 
     d_p: float = 5e-4       # particle diameter, m
     rho_p: float = 2500.0   # particle density, kg/m^3
@@ -22,10 +25,12 @@ class Material:
     g: float = 9.81         # gravity, m/s^2
 
     def __post_init__(self):
+        for f in dataclasses.fields(self):
+            x = getattr(self, f.name)
+            if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+                raise InputError(f"{f.name} must be a finite number, got {x!r}")
         for name, lo, hi, lo_open, hi_open in _RANGES:
             x = getattr(self, name)
-            if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
-                raise InputError(f"{name} must be a finite number, got {x!r}")
             if (x < lo or (lo_open and x == lo)) or (x > hi or (hi_open and x == hi)):
                 raise InputError(f"{name} = {x:g} is outside {_interval(lo, hi, lo_open, hi_open)}")
 
@@ -38,6 +43,18 @@ class Material:
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    def bundle(self, constant):
+        """The parameters as the forms see them (`p.e_p`, `p.v_m`, ...): every field, each
+        made by `constant(value)` (a fem.Constant in the solvers, the float itself in numpy
+        post-processing). A field added to this class reaches every form this way."""
+        return SimpleNamespace(**{f.name: constant(getattr(self, f.name))
+                                  for f in dataclasses.fields(self)})
+
+    def update(self, bundle):
+        """Set the values of a bundle of fem.Constant made by `bundle`."""
+        for f in dataclasses.fields(self):
+            getattr(bundle, f.name).value = getattr(self, f.name)
 
 
 # name, lower, upper, lower open, upper open

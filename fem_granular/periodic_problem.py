@@ -21,7 +21,6 @@ rows (Dirichlet and slave): 1 in A and 0 in B moves their eigenvalues to infinit
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import ufl
@@ -98,8 +97,8 @@ class PeriodicPlaneProblem:
             return fem.Constant(msh, PETSc.ScalarType(x))
 
         self.h, self.Mt, self.Qt = constant(1.0), constant(1.0), constant(1.0)
-        self.params = {k: constant(getattr(material, k)) for k in ("e_p", "e_w", "phi", "alpha", "v_m")}
-        p = SimpleNamespace(**self.params)
+        self.params = material.bundle(constant)
+        p = self.params
         a0, theta0 = ufl.split(self.base_fn)
         v0, T0 = solids_fraction(a0, p.v_m), temperature(theta0)
         metadata = {"quadrature_degree": quadrature_degree(degree)}
@@ -159,8 +158,7 @@ class PeriodicPlaneProblem:
         self.h.value = state.H_over_dp
         self.Mt.value = state.Mt
         self.Qt.value = state.Qt
-        for k in self.params:
-            self.params[k].value = getattr(state.material, k)
+        state.material.update(self.params)
 
     def base(self, Mt: float, Qt: float) -> BaseState:
         state = self.base_solver.solve(Mt, Qt, self.material)

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import ufl
@@ -116,8 +115,8 @@ class StabilityProblem:
 
         self.K, self.Kz = constant(0.0), constant(0.0)
         self.h, self.Mt, self.Qt = constant(1.0), constant(1.0), constant(1.0)
-        self.params = {k: constant(getattr(material, k)) for k in ("e_p", "e_w", "phi", "alpha", "v_m")}
-        p = SimpleNamespace(**self.params)
+        self.params = material.bundle(constant)
+        p = self.params
         self.base_fn = fem.Function(self.base_solver.space, name="base")
         a0, theta0 = ufl.split(self.base_fn)
         v0, T0 = solids_fraction(a0, p.v_m), temperature(theta0)
@@ -178,8 +177,7 @@ class StabilityProblem:
         self.h.value = state.H_over_dp
         self.Mt.value = state.Mt
         self.Qt.value = state.Qt
-        for k in self.params:
-            self.params[k].value = getattr(state.material, k)
+        state.material.update(self.params)
         self.state = state
 
     def base(self, Mt: float, Qt: float, material: Material | None = None) -> BaseState:
