@@ -32,6 +32,7 @@ from petsc4py import PETSc
 
 from forms import basestate as base_forms
 from forms import coefficients as cf
+from forms import constitutive as law
 
 from .errors import SolverError
 from .meshes import interval_mesh
@@ -155,14 +156,15 @@ class BaseState:
 
     def energy_balance(self) -> dict:
         """Plate input = wall loss + collisional dissipation (units of Q_t), by Gauss
-        quadrature of the discrete solution independent of the form's own quadrature."""
+        quadrature of the discrete solution independent of the form's own quadrature; the
+        same constitutive functions as the forms (forms.constitutive works on numpy too)."""
         p = self._params()
         s0 = np.array([0.0])
         v0, T0 = self.v_of_s(s0)[0], self.T_of_s(s0)[0]
-        loss = float(cf.wall_loss_group(v0, p) * T0**1.5)
+        loss = float(law.wall_loss(v0, T0, p))
         pts, wts = self.evaluator.gauss()
         v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
-        diss = float(np.sum(wts.ravel() * self.Mt * cf.f5(v, p) * T**1.5 / v))
+        diss = float(np.sum(wts.ravel() * self.Mt * law.dissipation(v, T, p) / v))
         return {"input_flux": self.Qt, "wall_loss": loss, "dissipation": diss,
                 "relative_imbalance": (self.Qt - loss - diss) / self.Qt}
 
@@ -179,14 +181,14 @@ class BaseState:
         # cumulative dissipation per cell, then a partial cell
         pts, wts = ev.gauss()
         v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
-        dens = (self.Mt * cf.f5(v, p) * T**1.5 / v).reshape(pts.shape)
+        dens = (self.Mt * law.dissipation(v, T, p) / v).reshape(pts.shape)
         cum = np.concatenate([[0.0], np.cumsum(np.sum(wts * dens, axis=1))])
         for i, s in enumerate(s_targets):
             k = int(ev.locate(np.array([s]))[0])
             a = ev.left[k]
             q = a + 0.5 * (s - a) * (xi + 1)
             vq, Tq = self.v_of_s(q), self.T_of_s(q)
-            part = 0.5 * (s - a) * np.sum(wt * self.Mt * cf.f5(vq, p) * Tq**1.5 / vq)
+            part = 0.5 * (s - a) * np.sum(wt * self.Mt * law.dissipation(vq, Tq, p) / vq)
             out[i] = self.Qt - bal["wall_loss"] - (cum[k] + part)
         return out
 
@@ -230,7 +232,7 @@ class BaseState:
             "Q0_W_per_m2": self.Qt * m.rho_p * (m.d_p * m.g) ** 1.5,
             "Y": Y.tolist(), "v": v.tolist(), "T": T.tolist(),
             "v_max": {"Y": Yc, "v": vmax},
-            "top_pressure": float(cf.top_pressure(v[-1] if Y[-1] == 1.0 else self.profiles([1.0])[0][0],
+            "top_pressure": float(law.top_pressure(v[-1] if Y[-1] == 1.0 else self.profiles([1.0])[0][0],
                                                   self._params())),
             "mass_residual": self.mass_residual(),
             "warnings": self.warnings(),
