@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from fem_granular import io
-from fem_granular.basestate import BaseStateSolver, error_estimate
+from fem_granular.basestate import DEFAULT_GRADING, BaseStateSolver, error_estimate
 from fem_granular.errors import InputError, SolverError
 from fem_granular.parameters import Material
 from fem_granular.reproduce import run_scene
@@ -41,7 +41,7 @@ class Case:
     K: tuple = (0.0, 2.0)        # wavenumbers for the eigenproblem
     cells: int = 48
     degree: int = 3
-    grading: float = 2.0
+    grading: float = DEFAULT_GRADING
 
 
 CASES = (
@@ -51,7 +51,7 @@ CASES = (
     Case("dense, beyond the closures", 3.0, 0.003),
     Case("very dilute", 3.0, 300.0),
     Case("very dilute", 2.0, 140.0),
-    Case("very dilute, graded 3", 2.0, 140.0, grading=3.0, cells=64),
+    Case("very dilute, weaker grading", 2.0, 140.0, grading=2.0),
     Case("very dilute", 3.0, 1000.0, K=(0.0,)),
     Case("e_p -> 1", 3.0, 19.83, (("e_p", 0.99),)),
     Case("e_p -> 1", 3.0, 19.83, (("e_p", 0.999),)),
