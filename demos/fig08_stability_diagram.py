@@ -193,8 +193,8 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         mc = ", ".join(f"{m.Qt:.3f} ({m.from_set}->{m.to_set}, {m.kind})"
                        for m in line.mode_changes) or "none"
         lines.append(f"\nM_t = {Mt_l:g}: dominant crosses zero at Q_t = {cr}; mode changes at {mc}.")
-    a = make_search(d.resolution, d.material).at(*POINT_A)
-    b = make_search(d.resolution, d.material).at(*POINT_B)
+    search = make_search(d.resolution, d.material)  # one compiled pair of meshes for both
+    a, b = search.at(*POINT_A), search.at(*POINT_B)
     lines += [
         "",
         f"Point A {POINT_A}: dominant {a.dominant.set} at K_x = {a.dominant.K:.4f}, "
