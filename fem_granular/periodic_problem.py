@@ -28,8 +28,6 @@ from dolfinx import fem
 from dolfinx import mesh as dmesh
 from mpi4py import MPI
 from petsc4py import PETSc
-from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
-from ufl.algorithms.apply_derivatives import apply_derivatives
 
 from forms import perturbation as pert_forms
 from forms.frames import PlaneFrame
@@ -39,6 +37,7 @@ from .eigensolver import make_eps
 from .errors import InputError, SolverError
 from .meshes import PLATE, TOP, graded_nodes
 from .parameters import Material
+from .stability import linearised_forms
 
 FIELDS = ("U", "V", "nu", "T")
 RIGHT = 3  # facet marker of the slave edge X = lambda_x
@@ -139,13 +138,7 @@ class PeriodicPlaneProblem:
         u, v1, T1 = self._split(q)
         R = pert_forms.nonlinear_residual(frame, p, C, self.Qt, (u, v0, v1, T0, T1),
                                           self._split(q_t), self._split(test))
-        zero = ufl.as_vector([0.0] * len(FIELDS))
-
-        def linearise(f):
-            form = apply_derivatives(apply_algebra_lowering(ufl.derivative(R, f, trial)))
-            return ufl.replace(form, {q: zero, q_t: zero})
-
-        return -linearise(q), linearise(q_t)
+        return linearised_forms(R, q, q_t, trial, len(FIELDS))
 
     @property
     def dofs(self) -> int:

@@ -160,13 +160,7 @@ class StabilityProblem:
         u_t, v_t, T_t = self._split(q_t)
         R = pert_forms.nonlinear_residual(frame, p, C, self.Qt, (u, v0, v1, T0, T1),
                                           (u_t, v_t, T_t), tests)
-        zero = ufl.as_vector([0.0] * len(self.fields))
-
-        def linearise(f):
-            form = apply_derivatives(apply_algebra_lowering(ufl.derivative(R, f, trial)))
-            return ufl.replace(form, {q: zero, q_t: zero})
-
-        return -linearise(q), linearise(q_t)
+        return linearised_forms(R, q, q_t, trial, len(self.fields))
 
     # ---- solver --------------------------------------------------------------------------
     def set_base(self, state: BaseState):
@@ -216,6 +210,19 @@ class StabilityProblem:
         # dolfinx evaluates only non-mixed functions: collapse each field first.
         return {f: fn.sub(i).collapse().eval(pts, cells).ravel()
                 for i, f in enumerate(self.fields)}
+
+
+def linearised_forms(R, q, q_t, trial, nfields):
+    """(A, B) = (-dR/dq, dR/dq_t) at q = q_t = 0 for a residual R of the perturbation
+    function q and its rate q_t; q and q_t are then replaced by zero, so the compiled kernels
+    do not carry them."""
+    zero = ufl.as_vector([0.0] * nfields)
+
+    def linearise(f):
+        form = apply_derivatives(apply_algebra_lowering(ufl.derivative(R, f, trial)))
+        return ufl.replace(form, {q: zero, q_t: zero})
+
+    return -linearise(q), linearise(q_t)
 
 
 def _clean(omega: complex) -> complex:
