@@ -25,8 +25,6 @@ from types import SimpleNamespace
 import numpy as np
 import ufl
 from dolfinx import fem, log
-from dolfinx.fem.petsc import NonlinearProblem
-from dolfinx.nls.petsc import NewtonSolver
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -34,8 +32,10 @@ from forms import basestate as base_forms
 from forms import coefficients as cf
 from forms import constitutive as law
 
+from . import compat
 from .errors import SolverError
 from .meshes import interval_mesh
+from .options import petsc_options
 from .parameters import Material, check_dissipative, check_operating_point
 from .profile import IntervalEvaluator, MassCoordinateMap
 
@@ -78,6 +78,19 @@ def quadrature_degree(degree: int) -> int:
     """Fixed quadrature for the non-polynomial integrands: exact for polynomials of degree
     3p + 2, enough to keep the O(h^(p+1)) rate of degree-p elements (tests check it)."""
     return 3 * degree + 2
+
+
+# PETSc options of the base-state SNES (prefix BASE_PREFIX, so `-fem_granular_base_ksp_type
+# gmres` or --petsc-option changes them): plain Newton steps (our own step limiter is the
+# line search's pre-check) and a direct solve of the small banded Jacobian.
+BASE_PREFIX = "fem_granular_base_"
+BASE_OPTIONS = {
+    "snes_type": "newtonls",
+    "snes_linesearch_type": "basic",
+    "snes_max_it": 30,
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+}
 
 
 @dataclasses.dataclass
@@ -276,8 +289,7 @@ class BaseStateSolver:
         self.material = material
         self.imesh = interval_mesh(cells, grading, comm)
         msh = self.imesh.mesh
-        element = ufl.VectorElement("Lagrange", msh.ufl_cell(), self.degree, dim=2)
-        self.space = fem.FunctionSpace(msh, element)
+        self.space = compat.functionspace(msh, compat.element(msh, self.degree, shape=(2,)))
         self.u = fem.Function(self.space, name="a_theta")
         self.evaluator = IntervalEvaluator(msh)
 
@@ -295,36 +307,49 @@ class BaseStateSolver:
         dx, ds_plate, ds_top = self.imesh.measures(quadrature_degree(self.degree))
         F = base_forms.residual(solids_fraction(a, c["v_m"]), temperature(theta), z, w,
                                 c["Mt"], c["Qt"], params, dx, ds_plate, ds_top)
-        self.problem = NonlinearProblem(F, self.u)
-        self.newton = NewtonSolver(comm, self.problem)
+        self.problem = compat.NonlinearProblem(
+            F, self.u, petsc_options_prefix=BASE_PREFIX,
+            petsc_options=petsc_options(BASE_PREFIX, BASE_OPTIONS))
+        snes = self.problem.solver
         # Convergence is judged on the Newton increment in (logit v, log T*), which are
         # O(1) and scale-free; residual norms are not (stiff dense beds have residual
         # round-off far above any fixed tolerance while the iterate is converged).
-        self.newton.convergence_criterion = "incremental"
-        self.newton.rtol = 1e-14
-        self.newton.atol = INCREMENT_TOL * math.sqrt(self.space.dofmap.index_map.size_global * 2)
-        self.newton.max_it = 30
-        # Failures are handled here (step halving), not as exceptions from C++.
-        self.newton.error_on_nonconvergence = False
-        self.newton.report = False
-        self.newton.set_update(self._limited_update)
-        ksp = self.newton.krylov_solver
-        # The Jacobian is small and banded: a direct solve is exact and cheapest.
-        ksp.setType("preonly")
-        ksp.getPC().setType("lu")
+        self._increment_tol = INCREMENT_TOL * math.sqrt(self.u.x.array.size)
+        snes.setConvergenceTest(self._converged)
+        snes.setLineSearchPreCheck(self._limit_step)
+        snes.setMonitor(self._record_iterate)
+        # Failures are handled here (step halving), not as exceptions.
+        snes.setErrorIfNotConverged(False)
         self._state = None  # parameters of the solution held in self.u, if converged
         self._iterate_range = (np.full(2, np.inf), np.full(2, -np.inf))
 
     # ---- Newton details ----------------------------------------------------------------
-    def _limited_update(self, solver, dx, x):
+    def _converged(self, snes, it, norms):
+        _, step, fnorm = norms
+        reasons = PETSc.SNES.ConvergedReason
+        if not math.isfinite(fnorm) or not math.isfinite(step):
+            return reasons.DIVERGED_FNORM_NAN
+        if it > 0 and step < self._increment_tol:
+            return reasons.CONVERGED_SNORM_RELATIVE
+        if it >= snes.getTolerances()[3]:
+            return reasons.DIVERGED_MAX_IT
+        return reasons.ITERATING
+
+    @staticmethod
+    def _limit_step(x, dx, *args):
+        """Line-search pre-check: scale the Newton direction down to MAX_STEP (max norm)."""
         step = dx.norm(PETSc.NormType.NORM_INFINITY)
-        scale = 1.0 if not np.isfinite(step) or step <= MAX_STEP else MAX_STEP / step
-        x.axpy(-scale, dx)
-        # Record the range every iterate visits: the evidence that Newton stays physical. An
-        # attempt that overflows fails and is retried from the last solution with a smaller
-        # step, so its non-finite iterates are not part of any result.
-        arr = x.array_r.real
-        if not np.all(np.isfinite(arr)):
+        if np.isfinite(step) and step > MAX_STEP:
+            dx.scale(MAX_STEP / step)
+            return True
+        return False
+
+    def _record_iterate(self, snes, it, fnorm):
+        """Record the range every iterate visits: the evidence that Newton stays physical. An
+        attempt that overflows fails and is retried from the last solution with a smaller
+        step, so its non-finite iterates are not part of any result."""
+        arr = snes.getSolution().array_r.real
+        if it == 0 or not np.all(np.isfinite(arr)):
             return
         lo, hi = self._iterate_range
         self._iterate_range = (np.minimum(lo, [arr[0::2].min(), arr[1::2].min()]),
@@ -335,15 +360,17 @@ class BaseStateSolver:
             self.const[key].value = value
 
     def _newton(self) -> tuple[int, bool]:
+        snes = self.problem.solver
         try:
-            n, ok = self.newton.solve(self.u)
-        except RuntimeError:
-            n, ok = self.newton.max_it, False
+            self.problem.solve()
+            n, ok = snes.getIterationNumber(), snes.getConvergedReason() > 0
+        except (RuntimeError, PETSc.Error):
+            n, ok = snes.getTolerances()[3], False
         ok = bool(ok) and bool(np.all(np.isfinite(self.u.x.array)))
         if not ok:
             # A failed LU factorisation (NaN or zero pivot in a diverging iterate) leaves the
             # PC marked as failed for every later solve unless it is reset.
-            self.newton.krylov_solver.getPC().reset()
+            snes.getKSP().getPC().reset()
         return n, ok
 
     def _initial_guess(self, state: dict):

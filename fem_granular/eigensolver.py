@@ -9,49 +9,64 @@ infinite, so they never enter the set nearest a finite target.
 from __future__ import annotations
 
 import numpy as np
-from dolfinx import fem
-from dolfinx.fem.petsc import assemble_matrix
 from mpi4py import MPI
 from petsc4py import PETSc
 from slepc4py import SLEPc
 
+from . import compat
 from .errors import SolverError
+from .options import set_defaults
+
+EPS_PREFIX = "fem_granular_eps_"
+# A is not symmetric and B is singular (Dirichlet rows): generalised non-Hermitian.
+# Shift-and-invert turns the eigenvalues nearest the target into the largest ones of
+# (A - sigma B)^-1 B, which Krylov-Schur finds in a few iterations; (A - sigma B) is small
+# and banded, so one LU factorisation per solve is cheapest. With the target to the right
+# of the spectrum, nearest real part = largest. The tolerance is tight: the eigenvalue
+# error must be the discretisation's, not the solver's.
+EPS_OPTIONS = {
+    "eps_type": "krylovschur",
+    "eps_gen_non_hermitian": "",
+    "eps_target_real": "",
+    "eps_tol": 1e-12,
+    "eps_max_it": 500,
+    "st_type": "sinvert",
+    "st_ksp_type": "preonly",
+    "st_pc_type": "lu",
+}
 
 
-def make_eps(comm, tol: float = 1e-12, max_it: int = 500):
-    """SLEPc EPS for the few eigenvalues of largest real part of A q = Omega B q; the target
+def make_eps(comm, prefix: str = EPS_PREFIX, max_it: int | None = None):
+    """SLEPc EPS for the few eigenvalues of largest real part of A q = Omega B q, set up
+    from EPS_OPTIONS under `prefix` (the user's options for that prefix win); the target
     (to the right of the wanted eigenvalues) and the dimensions are set per solve."""
     eps = SLEPc.EPS().create(comm)
-    # A is not symmetric and B is singular (Dirichlet rows): generalised non-Hermitian.
-    eps.setProblemType(SLEPc.EPS.ProblemType.GNHEP)
-    st = eps.getST()
-    # Shift-and-invert turns the eigenvalues nearest the target into the largest ones
-    # of (A - sigma B)^-1 B, which Krylov-Schur finds in a few iterations.
-    st.setType(SLEPc.ST.Type.SINVERT)
-    ksp = st.getKSP()
-    # (A - sigma B) is small and banded: one LU factorisation per solve is cheapest.
-    ksp.setType("preonly")
-    ksp.getPC().setType("lu")
-    # With the target to the right of the spectrum, nearest real part = largest.
-    eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
-    # Tight: the eigenvalue error must be the discretisation's, not the solver's.
-    eps.setTolerances(tol, max_it)
+    defaults = dict(EPS_OPTIONS)
+    if max_it is not None:
+        defaults["eps_max_it"] = max_it
+    set_defaults(eps, prefix, defaults)
     return eps
 
 
+def subspace_size(prefix: str, nev: int, default: int) -> int:
+    """ncv: the user's -<prefix>eps_ncv if given, else `default` (at least nev + 1)."""
+    opts = PETSc.Options()
+    if opts.hasName(prefix + "eps_ncv"):
+        return max(opts.getInt(prefix + "eps_ncv"), nev + 1)
+    return default
+
+
 class GeneralisedEigenSolver:
-    def __init__(self, a: fem.FormMetaClass, b: fem.FormMetaClass, bcs, comm=MPI.COMM_SELF):
+    def __init__(self, a, b, bcs, comm=MPI.COMM_SELF, prefix: str = EPS_PREFIX):
         self.a, self.b, self.bcs = a, b, bcs
-        self.A = fem.petsc.create_matrix(a)
-        self.B = fem.petsc.create_matrix(b)
-        eps = make_eps(comm)
-        self.eps = eps
+        self.A = compat.create_matrix(a)
+        self.B = compat.create_matrix(b)
+        self.prefix = prefix
+        self.eps = make_eps(comm, prefix)
 
     def assemble(self):
-        for M, form, diag in ((self.A, self.a, 1.0), (self.B, self.b, 0.0)):
-            M.zeroEntries()
-            assemble_matrix(M, form, bcs=self.bcs, diagonal=diag)
-            M.assemble()
+        compat.assemble_matrix(self.A, self.a, self.bcs, 1.0)
+        compat.assemble_matrix(self.B, self.b, self.bcs, 0.0)
 
     def solve(self, nev: int, target: float, vectors: bool = False):
         """[(omega, relative residual, PETSc Vec or None)], largest real part first."""
@@ -60,7 +75,7 @@ class GeneralisedEigenSolver:
         # New matrix values: hand them to EPS again so ST refactorises.
         eps.setOperators(self.A, self.B)
         eps.setTarget(target)
-        eps.setDimensions(nev, max(2 * nev + 10, 30))
+        eps.setDimensions(nev, subspace_size(self.prefix, nev, max(2 * nev + 10, 30)))
         eps.solve()
         out = []
         for i in range(eps.getConverged()):

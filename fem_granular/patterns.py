@@ -125,6 +125,8 @@ def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
     from dolfinx import mesh as dmesh
     from mpi4py import MPI
 
+    from . import compat
+
     check_field(field)
     if mode.vector is None:
         raise SolverError("the pattern needs the eigenvector: compute the mode with vectors=True")
@@ -136,7 +138,7 @@ def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
     msh = dmesh.create_rectangle(MPI.COMM_SELF, [np.array([0.0, 0.0]), np.array([width, 1.0])],
                                  [int(nx), int(ny)], cell_type=dmesh.CellType.quadrilateral)
     # Degree 1, like the mesh geometry: what XDMF can store and VTK draws without resampling.
-    V = fem.FunctionSpace(msh, ("Lagrange", 1))
+    V = compat.functionspace(msh, compat.element(msh, 1))
     fn = fem.Function(V, dtype=np.float64, name=f"{field}_pattern")
     Y = np.linspace(0.0, 1.0, int(ny) + 1)
     profile = mode.fields(Y)[name]
@@ -391,9 +393,9 @@ def pattern_grid(pattern: VerticalPattern):
     """The pattern's mesh as a pyvista grid in (x / 2 lambda_x, Y), values scaled to
     [-1, 1] by the largest modulus; returns (grid, scale)."""
     pv = _pyvista()
-    from dolfinx import plot
+    from . import compat
 
-    cells, types, x = plot.create_vtk_mesh(pattern.function.function_space)
+    cells, types, x = compat.vtk_mesh(pattern.function.function_space)
     x = np.array(x, dtype=float)
     x[:, 0] /= pattern.width
     grid = pv.UnstructuredGrid(cells, types, x)

@@ -33,7 +33,8 @@ from forms import perturbation as pert_forms
 from forms.frames import PlaneFrame
 
 from .basestate import BaseState, BaseStateSolver, quadrature_degree, solids_fraction, temperature
-from .eigensolver import make_eps
+from . import compat
+from .eigensolver import make_eps, subspace_size
 from .errors import InputError, SolverError
 from .meshes import PLATE, TOP, graded_nodes
 from .parameters import Material
@@ -41,6 +42,7 @@ from .stability import linearised_forms
 
 FIELDS = ("U", "V", "nu", "T")
 RIGHT = 3  # facet marker of the slave edge X = lambda_x
+PERIODIC_PREFIX = "fem_granular_periodic_"
 
 
 def plane_mesh(length: float, nx: int, cells: int, grading: float, comm=MPI.COMM_SELF):
@@ -85,11 +87,10 @@ class PeriodicPlaneProblem:
         self.base_solver = BaseStateSolver(cells, degree, material, grading, comm)
         msh, self.facet_tags = plane_mesh(self.length, nx, cells, grading, comm)
         self.mesh = msh
-        cell = msh.ufl_cell()
-        P = ufl.FiniteElement("Lagrange", cell, degree)
-        Pv = ufl.FiniteElement("Lagrange", cell, degree - 1)
-        self.space = fem.FunctionSpace(msh, ufl.MixedElement([Pv if f == "nu" else P for f in FIELDS]))
-        self.base_space = fem.FunctionSpace(msh, ufl.VectorElement("Lagrange", cell, degree, dim=2))
+        P, Pv = compat.element(msh, degree), compat.element(msh, degree - 1)
+        self.space = compat.functionspace(
+            msh, compat.mixed_element([Pv if f == "nu" else P for f in FIELDS]))
+        self.base_space = compat.functionspace(msh, compat.element(msh, degree, shape=(2,)))
         self.base_fn = fem.Function(self.base_space)
 
         def constant(x):
@@ -162,12 +163,12 @@ class PeriodicPlaneProblem:
         """The `nev` eigenvalues of largest real part (complex pairs both listed)."""
         A = self._assemble(self.a, self.mpc, bcs=self.bcs, diagval=1.0)
         B = self._assemble(self.b, self.mpc, bcs=self.bcs, diagval=0.0)
-        eps = make_eps(self.mesh.comm, max_it=1000)
+        eps = make_eps(self.mesh.comm, PERIODIC_PREFIX, max_it=1000)
         eps.setOperators(A, B)
         eps.setTarget(target)
         # Every 1D eigenvalue at K > 0 appears twice here (cos and sin, or both travelling
         # directions): a generous subspace resolves the multiplicities.
-        eps.setDimensions(nev, max(3 * nev, 40))
+        eps.setDimensions(nev, subspace_size(PERIODIC_PREFIX, nev, max(3 * nev, 40)))
         eps.solve()
         out = []
         for i in range(eps.getConverged()):

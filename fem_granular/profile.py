@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 from dolfinx import fem
 
+from . import compat
+
 GAUSS_POINTS = 12
 
 
@@ -22,10 +24,7 @@ class IntervalEvaluator:
     """Vectorised evaluation of dolfinx Functions at points of a 1D mesh."""
 
     def __init__(self, mesh):
-        gx = mesh.geometry.x[:, 0]
-        dofmap = mesh.geometry.dofmap
-        ncells = mesh.topology.index_map(mesh.topology.dim).size_local
-        ends = np.array([gx[dofmap.links(c)[:2]] for c in range(ncells)])
+        ends = compat.cell_node_coordinates(mesh)[:, :2]
         left, right = ends.min(axis=1), ends.max(axis=1)
         self.order = np.argsort(left)
         self.left = left[self.order]

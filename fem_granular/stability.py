@@ -34,6 +34,7 @@ from ufl.algorithms.apply_derivatives import apply_derivatives
 from forms import perturbation as pert_forms
 from forms.frames import FourierFrame
 
+from . import compat
 from .basestate import (DEFAULT_GRADING, BaseState, BaseStateSolver, quadrature_degree,
                         solids_fraction, temperature)
 from .eigensolver import GeneralisedEigenSolver
@@ -103,11 +104,10 @@ class StabilityProblem:
         self.base_solver = BaseStateSolver(cells, degree, material, grading, comm)
         imesh = self.base_solver.imesh
         msh = imesh.mesh
-        cell = msh.ufl_cell()
-        P = ufl.FiniteElement("Lagrange", cell, degree)
-        Pv = ufl.FiniteElement("Lagrange", cell, density_degree)
-        self.space = fem.FunctionSpace(
-            msh, ufl.MixedElement([Pv if f == "nu" else P for f in self.fields]))
+        P = compat.element(msh, degree)
+        Pv = compat.element(msh, density_degree)
+        self.space = compat.functionspace(
+            msh, compat.mixed_element([Pv if f == "nu" else P for f in self.fields]))
         self.evaluator = self.base_solver.evaluator
 
         def constant(x):
@@ -192,7 +192,7 @@ class StabilityProblem:
             mode = Mode(omega=_clean(omega), residual=residual, state=self.state, problem=self)
             if vectors:
                 fn = fem.Function(self.space)
-                fn.vector.array[:] = vec.array
+                fn.x.array[:] = vec.array
                 normalise(fn, self)
                 mode.vector = fn
             modes.append(mode)
@@ -239,7 +239,7 @@ def normalise(fn: fem.Function, problem: StabilityProblem):
     Y = np.linspace(0.0, 1.0, 8 * problem.cells * problem.degree + 1)
     vals = problem.fields_at(fn, Y)
     total = sum(np.abs(vals[f]) ** 2 for f in problem.fields)
-    norm = math.sqrt(np.trapz(total, Y))
+    norm = math.sqrt(compat.trapezoid(total, Y))
     phase = 1.0
     for f in ("nu", "T", "U", "V", "W"):
         if f in vals and np.max(np.abs(vals[f])) > 1e-8 * max(norm, 1e-300):

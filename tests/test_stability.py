@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 import ufl
 from dolfinx import fem
+
+from fem_granular import compat
 from petsc4py import PETSc
 
 from fem_granular.eigensolver import GeneralisedEigenSolver
@@ -103,7 +105,7 @@ def test_known_answer_heat_equation_through_the_same_path():
     L = int ds / J = ln 2 for J = 1 + s."""
     im = interval_mesh(64, grading=0.0)
     msh = im.mesh
-    V = fem.FunctionSpace(msh, ("Lagrange", 3))
+    V = compat.functionspace(msh, compat.element(msh, 3))
     s = ufl.SpatialCoordinate(msh)[0]
     K = fem.Constant(msh, PETSc.ScalarType(0.8))
     dx, ds_plate, ds_top = im.measures(11)
@@ -179,6 +181,6 @@ def test_eigenvector_normalisation_is_reproducible(spectrum_A):
         np.testing.assert_allclose(f1[f], f2[f], atol=1e-10)
     k = np.argmax(np.abs(f1["nu"]))
     assert abs(f1["nu"][k].imag) < 1e-12 and f1["nu"][k].real > 0
-    norm = np.trapz(sum(np.abs(f1[f]) ** 2 for f in P.fields), Y)
+    norm = compat.trapezoid(sum(np.abs(f1[f]) ** 2 for f in P.fields), Y)
     assert norm == pytest.approx(1.0, rel=1e-3)
     assert np.max(np.abs(f1["V"][0])) < 1e-12  # V = 0 at the plate (A6)
