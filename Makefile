@@ -3,7 +3,9 @@
 VENV := .venv
 OUT ?= results/
 
-.PHONY: demo test setup bench clean
+DIST ?= trixie
+
+.PHONY: demo test setup bench clean test-debian
 
 setup:
 	@bash scripts/setup.sh
@@ -16,6 +18,11 @@ test: setup
 
 bench: setup
 	$(VENV)/bin/python benchmarks/run_all.py
+
+# The suite on another Debian release in a chroot (built once with debootstrap, then reused):
+# make test-debian DIST=trixie | DIST=sid. Needs root.
+test-debian:
+	@bash scripts/test-debian.sh $(DIST) test
 
 clean:
 	rm -rf results .pytest_cache

@@ -170,6 +170,10 @@ def build_parser():
     sub.required = True
     for module in commands.modules():
         module.register(sub)
+    for command in sub.choices.values():
+        command.add_argument("--petsc-option", action="append", default=[], metavar="-NAME[=VALUE]",
+                             help="a PETSc/SLEPc option, repeatable (e.g. -eps_ncv=40, "
+                                  "-fem_granular_base_snes_monitor); prefixes: README")
     return parser
 
 
@@ -189,7 +193,13 @@ def main(argv=None):
     logging.getLogger().setLevel(logging.WARNING)
     try:
         args = build_parser().parse_args(argv)
-        return args.func(args)
+        from .options import apply_user_options, remove_options
+
+        applied = apply_user_options(args.petsc_option)
+        try:
+            return args.func(args)
+        finally:
+            remove_options(applied)  # main() may run many times in one process (tests)
     except InputError as exc:
         _report(str(exc))
         return EXIT_INPUT

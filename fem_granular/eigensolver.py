@@ -17,7 +17,7 @@ from . import compat
 from .errors import SolverError
 from .options import set_defaults
 
-EPS_PREFIX = "fem_granular_eps_"
+EPS_PREFIX = "fem_granular_"
 # A is not symmetric and B is singular (Dirichlet rows): generalised non-Hermitian.
 # Shift-and-invert turns the eigenvalues nearest the target into the largest ones of
 # (A - sigma B)^-1 B, which Krylov-Schur finds in a few iterations; (A - sigma B) is small

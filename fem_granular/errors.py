@@ -10,5 +10,10 @@ class SolverError(RuntimeError):
     names the cause: which step diverged, close packing reached, no steady state, ..."""
 
 
+class RendererMissing(SolverError):
+    """pyvista/VTK cannot be imported (e.g. no binary VTK wheel for this Python yet): the
+    off-screen images are skipped, with this reason, and nothing else is affected."""
+
+
 class NoBaseStateError(SolverError):
     """The physics admits no steady base state for these parameters."""

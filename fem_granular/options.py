@@ -2,14 +2,18 @@
 
 | prefix                   | object                                                     |
 |--------------------------|------------------------------------------------------------|
-| `fem_granular_base_`     | SNES of the base state (and its KSP/PC: `..._ksp_type`)    |
-| `fem_granular_eps_`      | SLEPc EPS of the 1D eigenproblem (ST: `..._st_type`, ...)  |
+| `fem_granular_base_`     | SNES of the base state: `-fem_granular_base_snes_monitor`, |
+|                          | its KSP/PC: `-fem_granular_base_pc_type`                   |
+| `fem_granular_`          | SLEPc EPS of the 1D eigenproblem: `-fem_granular_eps_ncv`, |
+|                          | its ST/KSP/PC: `-fem_granular_st_pc_factor_mat_solver_type`|
 | `fem_granular_periodic_` | SLEPc EPS of the periodic 2D check                         |
 
 The package sets its defaults under these prefixes; an option the user has already put in
 PETSc's database (on the command line of a script, with `--petsc-option` of the CLI, or with
 `PETSc.Options().setValue`) wins over the default, so `-fem_granular_eps_ncv 40` or
-`-fem_granular_base_snes_monitor` work without editing code.
+`-fem_granular_base_snes_monitor` work without editing code. For convenience the CLI's
+`--petsc-option` also accepts the unprefixed `-eps_*`/`-st_*` (given to the 1D and periodic
+eigensolvers) and `-snes_*` (given to the base state).
 """
 
 from __future__ import annotations
@@ -57,12 +61,29 @@ def parse_user_options(items) -> dict:
     return out
 
 
+# Unprefixed option families and the prefixes they are given to by --petsc-option.
+SHORTHANDS = {"eps_": ("fem_granular_", "fem_granular_periodic_"), "st_": ("fem_granular_", "fem_granular_periodic_"),
+              "snes_": ("fem_granular_base_",)}
+
+
 def apply_user_options(items) -> dict:
     """Insert the user's options into PETSc's database (before any solver is built)."""
     from petsc4py import PETSc
 
     parsed = parse_user_options(items)
     opts = PETSc.Options()
+    applied = {}
     for name, value in parsed.items():
-        opts[name] = value
-    return parsed
+        prefixes = next((p for k, p in SHORTHANDS.items() if name.startswith(k)), ("",))
+        for prefix in prefixes:
+            opts[prefix + name] = value
+            applied[prefix + name] = value
+    return applied
+
+
+def remove_options(names):
+    from petsc4py import PETSc
+
+    opts = PETSc.Options()
+    for name in names:
+        opts.delValue(name)

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, SolverError
+from .errors import InputError, RendererMissing, SolverError
 from .io import atomic_path
 
 # Pattern field names (CLI) -> eigenvector field names (StabilityProblem).
@@ -173,6 +173,38 @@ def write_xdmf(pattern: VerticalPattern, path) -> Path:
             os.replace(scratch / h5.name, tmp_h5)
         with atomic_path(path) as tmp:
             os.replace(scratch / path.name, tmp)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return path
+
+
+def require_vtx():
+    from . import compat
+
+    if not compat.has_adios2():
+        raise InputError("--vtx needs dolfinx built with ADIOS2 (io.VTXWriter: Debian 13 and "
+                         "later); this dolfinx has none: use --xdmf")
+
+
+def write_vtx(pattern: VerticalPattern, path) -> Path:
+    """The mesh and the field as an ADIOS2 (VTX) directory for ParaView, written under a
+    temporary name and renamed into place whole."""
+    from dolfinx import io as dio
+    from mpi4py import MPI
+
+    require_vtx()
+    path = Path(path)
+    if path.suffix != ".bp":
+        raise InputError(f"the VTX output must end in .bp, got {str(path)!r}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
+    try:
+        tmp = scratch / path.name
+        with dio.VTXWriter(MPI.COMM_SELF, str(tmp), [pattern.function], engine="BP4") as w:
+            w.write(0.0)
+        if path.is_dir():
+            shutil.rmtree(path)
+        os.replace(tmp, path)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return path
@@ -330,13 +362,39 @@ def surface_pattern(mode, K: float, pattern: str, radius: float | None = None,
 
 
 # ---- rendering ------------------------------------------------------------------------------
+def renderer_missing_reason(exc=None) -> str:
+    py = ".".join(map(str, sys.version_info[:2]))
+    return (f"pyvista/VTK cannot be imported on Python {py} ({exc}); VTK publishes binary "
+            "wheels some time after a new Python release: the off-screen pattern images are "
+            "skipped (`.venv/bin/pip install pyvista` once a wheel exists)")
+
+
+def have_renderer() -> bool:
+    """Whether pyvista and VTK are installed and an EGL library exists (without loading
+    them): VTK's wheels render off-screen through EGL (Mesa's llvmpipe), and without libEGL
+    they crash the process instead of raising."""
+    import ctypes.util
+    import importlib.util
+
+    return (all(importlib.util.find_spec(m) is not None for m in ("pyvista", "vtkmodules"))
+            and ctypes.util.find_library("EGL") is not None)
+
+
 def _pyvista():
     """pyvista, off-screen, with VTK's libraries bound to their own C++ symbols."""
+    import ctypes.util
+
+    if ctypes.util.find_library("EGL") is None:
+        raise RendererMissing("no EGL library for VTK's off-screen rendering (Debian: apt-get "
+                              "install libegl1 libegl-mesa0 libgl1-mesa-dri): the pattern images "
+                              "are skipped")
     flags = sys.getdlopenflags()
     try:
         sys.setdlopenflags((flags & ~os.RTLD_GLOBAL) | os.RTLD_DEEPBIND)
         import pyvista
         import vtkmodules.all  # noqa: F401  (every VTK library loaded now, under DEEPBIND)
+    except ImportError as exc:
+        raise RendererMissing(renderer_missing_reason(exc)) from None
     finally:
         sys.setdlopenflags(flags)
     pyvista.OFF_SCREEN = True

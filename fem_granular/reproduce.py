@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import InputError, SolverError
+from .errors import InputError, RendererMissing, SolverError
 from .io import write_text
 from .session import Session
 
@@ -56,12 +56,9 @@ def select(only: str | None) -> list[str]:
 
 
 def _versions() -> str:
-    import dolfinx
-    import petsc4py
-    import slepc4py
+    from . import compat
 
-    return (f"dolfinx {dolfinx.__version__}, petsc4py {petsc4py.__version__}, "
-            f"slepc4py {slepc4py.__version__}, Python {platform.python_version()}")
+    return f"{compat.version_string()}, Python {platform.python_version()}"
 
 
 def reproduce(out, only=None, quick=False) -> None:
@@ -69,7 +66,7 @@ def reproduce(out, only=None, quick=False) -> None:
     out.mkdir(parents=True, exist_ok=True)
     names = select(only)
     session = Session()
-    sections, failures = [], []
+    sections, failures, skipped = [], [], []
     t_all = time.perf_counter()
     for name in names:
         t0 = time.perf_counter()
@@ -77,6 +74,10 @@ def reproduce(out, only=None, quick=False) -> None:
         try:
             text = load_demo(name).scene(out, session, quick)
             status = "ok"
+        except RendererMissing as exc:
+            text = f"## {name}\n\n**SKIPPED**: {exc}\n"
+            status = "skipped"
+            skipped.append(f"{name}: {exc}")
         except (SolverError, InputError) as exc:
             text = f"## {name}\n\n**FAILED**: {exc}\n"
             status = "FAILED"
@@ -99,6 +100,9 @@ def reproduce(out, only=None, quick=False) -> None:
     ]
     if failures:
         header += ["**Failed scenes:**", ""] + [f"- {f}" for f in failures] + [""]
+    if skipped:
+        header += ["**Skipped scenes** (a missing optional package, not a failure):", ""] \
+            + [f"- {f}" for f in skipped] + [""]
     write_text(out / "report.md", "\n".join(header) + "\n" + "\n".join(sections))
     print(f"reproduce: wrote {out / 'report.md'}", file=sys.stderr)
     if failures:

@@ -2,18 +2,23 @@
 # Idempotent set-up used by `make demo` and `make test`: installs what is missing and is
 # quick (well under a second) when everything is already there.
 #
-#  1. Debian's FEniCSx stack (dolfinx 0.5 real + complex, petsc4py, slepc4py, dolfinx_mpc).
+#  1. Debian's FEniCSx stack (real + complex dolfinx, petsc4py, slepc4py, dolfinx_mpc): on
+#     Debian 12 dolfinx 0.5, on Debian 13 0.9, on unstable 0.11; the same package names.
 #  2. .venv/ from Debian's /usr/bin/python3 with --system-site-packages, so it sees (1).
 #  3. A start-up hook (.pth) in .venv that selects the complex PETSc/SLEPc build before any
 #     module is imported; FEM_GRANULAR_SCALAR=real selects the real build instead (used only
 #     by the dolfinx_mpc check, which Debian builds against real PETSc).
-#  4. The project installed editable, numpy pinned to Debian's version.
+#  4. The project installed editable, numpy pinned to Debian's version (petsc4py and dolfinx
+#     are compiled against it), then pyvista for the off-screen images: VTK's binary wheels
+#     can lag a new Python, and without one the images are skipped (said here and in the
+#     report), never a failed install.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 APT_PACKAGES=(python3-dolfinx python3-dolfinx-real python3-dolfinx-complex python3-petsc4py
               python3-slepc4py python3-dolfinx-mpc python3-scipy python3-matplotlib
-              python3-venv python3-pip)
+              python3-venv python3-pip
+              libegl1 libegl-mesa0 libgl1-mesa-dri)  # EGL + llvmpipe: VTK renders off-screen
 
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
@@ -53,6 +58,12 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/setup.sh -n
   constraints=$(mktemp)
   echo "numpy==${numpy_version}" > "$constraints"
   .venv/bin/python -m pip install -q --disable-pip-version-check -c "$constraints" -e ".[test]"
+  if ! .venv/bin/python -m pip install -q --disable-pip-version-check --only-binary=vtk \
+       -c "$constraints" -e ".[render]" >/dev/null 2>&1; then
+    pyver=$(.venv/bin/python -c 'import sys; print("%d.%d" % sys.version_info[:2])')
+    echo "setup: pyvista/VTK could not be installed for Python $pyver (no binary VTK wheel yet?):" \
+         "the off-screen pattern images will be skipped, everything else works" >&2
+  fi
   rm -f "$constraints"
   .venv/bin/python -c 'from petsc4py import PETSc; import numpy; assert PETSc.ScalarType == numpy.complex128' \
     || { echo "error: .venv does not start with the complex PETSc build" >&2; exit 1; }

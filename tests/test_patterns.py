@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fem_granular import patterns, periodic_check
+from fem_granular import compat, patterns, periodic_check
 from fem_granular.cli import main
 from fem_granular.errors import InputError
 from fem_granular.session import Session
@@ -16,6 +16,10 @@ from fem_granular.spectrum import Spectrum
 from conftest import POINT_A, POINT_B
 
 SMALL = 16  # cells of the 1D eigenproblem in these tests
+# The images need pyvista/VTK, which may lack a binary wheel for a new Python: then only
+# they are skipped, with the reason, and the fields, XDMF and eigenvalue checks still run.
+needs_renderer = pytest.mark.skipif(not patterns.have_renderer(),
+                                    reason=patterns.renderer_missing_reason("not installed"))
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +74,7 @@ def test_layer_mode_has_no_x_dependence(session):
     assert np.max(np.abs(f - f[:, :1])) <= 1e-14 * np.max(np.abs(f))
 
 
+@needs_renderer
 def test_images_are_written_and_not_blank(session, tmp_path):
     e = mode_at(session, POINT_B, 2.2)
     pats = [patterns.vertical_pattern(e.mode, 2.2, f, nx=40, ny=30) for f in ("v", "V")]
@@ -95,6 +100,23 @@ def test_xdmf_pair_written_atomically(session, tmp_path):
     assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["v.h5", "v.xdmf"]
     with pytest.raises(InputError):
         pat.write_xdmf(tmp_path / "v.vtu")
+
+
+@pytest.mark.skipif(not compat.has_adios2(), reason="this dolfinx has no ADIOS2 (VTXWriter)")
+def test_vtx_directory_written_whole(session, tmp_path):
+    e = mode_at(session, POINT_B, 2.2)
+    pat = patterns.vertical_pattern(e.mode, 2.2, "v", nx=8, ny=6)
+    path = patterns.write_vtx(pat, tmp_path / "v.bp")
+    assert path.is_dir() and any(path.iterdir())
+    assert [p.name for p in tmp_path.iterdir()] == ["v.bp"]     # no scratch left
+
+
+@pytest.mark.skipif(compat.has_adios2(), reason="this dolfinx has ADIOS2")
+def test_vtx_without_adios2_is_one_input_error(capsys, tmp_path):
+    code, out, err = run(capsys, "pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
+                         "--out", str(tmp_path / "v.png"), "--vtx", str(tmp_path / "v.bp"))
+    assert code == 2 and err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
 
 
 # ---- the Fourier reduction --------------------------------------------------------------
@@ -188,6 +210,7 @@ def run(capsys, *argv):
     return code, out, err
 
 
+@needs_renderer
 def test_cli_pattern(capsys, tmp_path):
     png, xdmf = tmp_path / "v.png", tmp_path / "v.xdmf"
     code, out, _ = run(capsys, "pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
@@ -201,6 +224,7 @@ def test_cli_pattern(capsys, tmp_path):
     assert png.stat().st_size > 10000 and xdmf.exists() and xdmf.with_suffix(".h5").exists()
 
 
+@needs_renderer
 def test_cli_surface_scan_finds_the_dominant_wavenumber(capsys, tmp_path):
     png = tmp_path / "hex.png"
     code, out, _ = run(capsys, "surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern",
@@ -243,6 +267,7 @@ def test_cli_bad_input_contract(capsys, argv, tmp_path, monkeypatch):
 
 
 # ---- scenes --------------------------------------------------------------------------------
+@needs_renderer
 def test_scene_patterns_B_panels_match_the_papers_core_description():
     """Figure 17's compute() at small resolution: (a) two cores of one sign, (d) standing
     with cores of opposite sign, (e) one core; travelling panels asymmetric."""
@@ -261,6 +286,7 @@ def test_scene_patterns_B_panels_match_the_papers_core_description():
     assert phases[0] < 1.0 and phases[-1] > 179.0 and np.all(np.diff(phases) > 0)
 
 
+@needs_renderer
 def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
     from fem_granular.reproduce import load_demo
 

@@ -23,6 +23,9 @@ def register(sub):
                    help="v (solids fraction, dark = dense), V, T or U (v)")
     p.add_argument("--out", required=True, help="the PNG file to write")
     p.add_argument("--xdmf", default=None, help="also write the 2D field to FILE.xdmf (+ .h5)")
+    p.add_argument("--vtx", default=None,
+                   help="also write the 2D field to DIR.bp with ADIOS2 (dolfinx io.VTXWriter; "
+                        "Debian 13 and later)")
     p.add_argument("--nx", type=positive_int, default=160, help="cells of the (X, Y) mesh in X (160)")
     p.add_argument("--ny", type=positive_int, default=120, help="cells of the (X, Y) mesh in Y (120)")
     add_material_args(p)
@@ -72,6 +75,9 @@ def cmd_pattern(args):
         raise InputError(f"--K must be >= 0, got {args.K:g}")
     _check_suffix("out", args.out, ".png")
     _check_suffix("xdmf", args.xdmf, ".xdmf")
+    _check_suffix("vtx", args.vtx, ".bp")
+    if args.vtx:
+        patterns.require_vtx()
     t0 = time.perf_counter()
     spectrum, state = spectrum_from(args)
     e = _leading_with_vector(spectrum, args.K, args)
@@ -82,12 +88,14 @@ def cmd_pattern(args):
     patterns.render_vertical([pat], args.out, titles=[title], ncols=1)
     if args.xdmf:
         pat.write_xdmf(args.xdmf)
+    if args.vtx:
+        patterns.write_vtx(pat, args.vtx)
     cores = patterns.profile_cores(pat.Y, pat.profile)
     record = {**point_record(args, state), "K": args.K, "field": args.field,
               "eigenvalue": _eigen_record(e), "kind": pat.kind,
               "asymmetry": pat.asymmetry(),
               "cores": [{"Y": y, "value": v} for y, v in cores],
-              "png": str(args.out), "xdmf": args.xdmf,
+              "png": str(args.out), "xdmf": args.xdmf, "vtx": args.vtx,
               "runtime_s": time.perf_counter() - t0}
     if args.json:
         emit_json(record)
@@ -96,7 +104,7 @@ def cmd_pattern(args):
               f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, {pat.kind})")
         print(f"  asymmetry about x/2lambda = 0.5: {record['asymmetry']:.1e}; cores along Y: "
               + ", ".join(f"Y = {y:.3f} ({'+' if v > 0 else '-'})" for y, v in cores))
-        print(f"  wrote {args.out}" + (f" and {args.xdmf}" if args.xdmf else ""))
+        print(f"  wrote {args.out}" + "".join(f" and {f}" for f in (args.xdmf, args.vtx) if f))
     return 0
 
 

@@ -1,0 +1,42 @@
+"""The same answers on every supported dolfinx (Debian 12: 0.5, 13: 0.9, unstable: 0.11).
+
+tests/data/release_reference.json holds H/d_p at A and B and the leading eigenvalues at
+A (K_x = 0, 0.5) and B (K_x = 1.0, 2.2), computed once with the CLI defaults (its
+"provenance" says on which stack). Every release must reproduce them: H/d_p to 1e-10
+relative, the eigenvalues to 1e-8. A physics edit moves these numbers on purpose: then
+re-record the file (a regression test, not a consistency test).
+"""
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import pytest
+
+from fem_granular.cli import main
+
+pytestmark = pytest.mark.regression
+REFERENCE = json.loads((Path(__file__).parent / "data" / "release_reference.json").read_text())
+
+
+def cli_json(*argv):
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(list(argv)) == 0
+    return json.loads(buf.getvalue())
+
+
+@pytest.mark.parametrize("point", sorted(REFERENCE["base"]))
+def test_bed_height_matches_the_stored_value(point):
+    Mt, Qt = point.split(",")
+    got = cli_json("base", "--Mt", Mt, "--Qt", Qt, "--json")["H_over_dp"]
+    want = REFERENCE["base"][point]
+    assert abs(got - want) <= 1e-10 * want, (got, want)
+
+
+@pytest.mark.parametrize("case", REFERENCE["leading"], ids=lambda c: f"{c['Mt']},{c['Qt']},K={c['K']}")
+def test_leading_eigenvalue_matches_the_stored_value(case):
+    got = cli_json("eig", "--Mt", str(case["Mt"]), "--Qt", str(case["Qt"]), "--K", str(case["K"]),
+                   "--json")["leading"]
+    assert abs(complex(got["re"], got["im"]) - complex(case["re"], case["im"])) <= 1e-8, (got, case)
