@@ -82,7 +82,8 @@ def petsc_vec(fn):
 def cell_node_coordinates(mesh) -> np.ndarray:
     """Coordinates (first axis) of the geometry nodes of each local cell: (cells, nodes)."""
     gx = mesh.geometry.x[:, 0]
-    dofmap = mesh.geometry.dofmap
+    geometry = mesh.geometry
+    dofmap = geometry.dofmaps[0] if hasattr(geometry, "dofmaps") else geometry.dofmap
     ncells = mesh.topology.index_map(mesh.topology.dim).size_local
     if isinstance(dofmap, np.ndarray):
         return gx[dofmap[:ncells]]

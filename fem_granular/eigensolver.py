@@ -94,9 +94,16 @@ class GeneralisedEigenSolver:
         import scipy.linalg
 
         self.assemble()
-        # convert() without a target converts in place: every later solve would be dense.
-        A = self.A.convert("dense", PETSc.Mat()).getDenseArray()
-        B = self.B.convert("dense", PETSc.Mat()).getDenseArray()
+        A, B = to_dense(self.A), to_dense(self.B)
         w = scipy.linalg.eigvals(A, B)
         w = w[np.isfinite(w)]
         return w[np.argsort(-w.real)]
+
+
+def to_dense(M) -> np.ndarray:
+    """A serial AIJ matrix as a numpy array, from its CSR arrays (Mat.convert to dense
+    gives wrong values on some PETSc releases, and without a target converts in place)."""
+    import scipy.sparse
+
+    indptr, indices, values = M.getValuesCSR()
+    return scipy.sparse.csr_matrix((values, indices, indptr), shape=M.getSize()).toarray()

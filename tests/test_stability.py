@@ -10,7 +10,7 @@ from dolfinx import fem
 from fem_granular import compat
 from petsc4py import PETSc
 
-from fem_granular.eigensolver import GeneralisedEigenSolver
+from fem_granular.eigensolver import GeneralisedEigenSolver, to_dense
 from fem_granular.errors import SolverError
 from fem_granular.meshes import PLATE, interval_mesh
 from fem_granular.spectrum import Spectrum
@@ -28,7 +28,7 @@ def spectrum_A():
 
 
 def _dense(M):
-    return M.convert("dense", PETSc.Mat()).getDenseArray()  # a copy: in place would stay dense
+    return to_dense(M)
 
 
 @pytest.mark.parametrize("K, three_d, Kz", [(0.7, False, 0.0), (0.0, False, 0.0), (1.3, True, 0.9)])
