@@ -34,7 +34,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bvp_reference as bvp  # noqa: E402
 
-from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE, BaseStateSolver  # noqa: E402
+from fem_granular.basestate import BaseStateSolver  # noqa: E402
+from fem_granular.parameters import Resolution  # noqa: E402
 from fem_granular.parameters import Material  # noqa: E402
 
 POINT_A = (3.0, 19.83)
@@ -57,7 +58,7 @@ def accuracy(state, ref) -> float:
 
 
 def reference(material):
-    state = BaseStateSolver(REFERENCE[1], REFERENCE[0], material).solve(*POINT_A)
+    state = BaseStateSolver(Resolution(REFERENCE[1], REFERENCE[0]), material).solve(*POINT_A)
     v, T = state.profiles(Y_CHECK)
     return {"H": state.H_over_dp, "v": v, "T": T, "state": state}
 
@@ -65,7 +66,7 @@ def reference(material):
 # ---- FEM ------------------------------------------------------------------------------------
 def fem_warm(degree, cells, material, repeats):
     """(state at A, median ms) of warm solves alternating neighbour -> A."""
-    solver = BaseStateSolver(cells, degree, material)
+    solver = BaseStateSolver(Resolution(cells, degree), material)
     solver.solve(*NEIGHBOUR)
     times = []
     for _ in range(repeats):
@@ -79,7 +80,7 @@ def fem_warm(degree, cells, material, repeats):
 def fem_coarsest(degree, ref, material):
     """The coarsest mesh in FEM_CELLS meeting TARGET at this degree, with its error."""
     for cells in FEM_CELLS:
-        err = accuracy(BaseStateSolver(cells, degree, material).solve(*POINT_A), ref)
+        err = accuracy(BaseStateSolver(Resolution(cells, degree), material).solve(*POINT_A), ref)
         if err < TARGET:
             return cells, err
     return None, None
@@ -114,7 +115,7 @@ import json, time
 t0 = time.perf_counter()
 from fem_granular.basestate import BaseStateSolver
 t1 = time.perf_counter()
-solver = BaseStateSolver({cells}, {degree})
+solver = BaseStateSolver(Resolution({cells}, {degree}))
 t2 = time.perf_counter()
 state = solver.solve({Mt}, {Qt})
 t3 = time.perf_counter()
@@ -123,7 +124,7 @@ print(json.dumps({{"import": t1 - t0, "build": t2 - t1, "solve": t3 - t2,
 """
 
 
-def first_solve(cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE):
+def first_solve(cells=Resolution().cells, degree=Resolution().degree):
     """Wall time of a fresh process's first solve with an empty form cache (XDG_CACHE_HOME
     points to a new temporary directory, so ~/.cache/fenics is neither used nor touched)."""
     code = FIRST_SOLVE.format(cells=cells, degree=degree, Mt=POINT_A[0], Qt=POINT_A[1])
@@ -146,7 +147,7 @@ def row(method, resolution, err, ms, best):
 def main():
     material = Material()
     ref = reference(material)
-    seed = bvp.seed_from(BaseStateSolver(10, 1, material).solve(*NEIGHBOUR))
+    seed = bvp.seed_from(BaseStateSolver(Resolution(10, 1), material).solve(*NEIGHBOUR))
     check = bvp.solve(*POINT_A, material, seed, tol=1e-10)
     print(f"Point A (M_t, Q_t) = {POINT_A}, accuracy target {TARGET:g} (max relative error of "
           f"H/d_p and of v, T* at {len(Y_CHECK)} heights)")

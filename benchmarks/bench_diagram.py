@@ -30,8 +30,8 @@ import time
 from pathlib import Path
 
 
-from fem_granular.diagram import ACCURACY, Resolution, grid, make_search, sweep
-from fem_granular.parameters import Material
+from fem_granular.diagram import ACCURACY, grid, make_search, sweep
+from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
 
 MT, QT = "2:5.5:0.25", "10:140:5"
 CANDIDATES = (Resolution(8, 4, 3.0), Resolution(12, 4, 3.0), Resolution(16, 4, 3.0),
@@ -111,8 +111,8 @@ def main() -> int:
     if chosen is None:
         print("   no candidate meets the accuracy target")
         return 1
-    if chosen != Resolution():
-        print(f"   note: the chosen mesh differs from the diagram default {Resolution()}")
+    if chosen != SWEEP_RESOLUTION:
+        print(f"   note: the chosen mesh differs from the diagram default {SWEEP_RESOLUTION}")
 
     print(f"\n2. serial sweep (P{chosen.degree} on {chosen.cells} cells, no cache, no roots)")
     t0 = time.perf_counter()

@@ -29,7 +29,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from fem_granular.basestate import DEFAULT_GRADING
+from fem_granular.parameters import Resolution
 from fem_granular.spectrum import Spectrum
 from fem_granular.stability import StabilityProblem
 
@@ -55,7 +55,7 @@ def leading(problem, K):
 
 
 def references():
-    P = StabilityProblem(REFERENCE[1], REFERENCE[0])
+    P = StabilityProblem(Resolution(REFERENCE[1], REFERENCE[0]))
     out = {}
     for name, ((Mt, Qt), K) in CASES.items():
         P.base(Mt, Qt)
@@ -65,7 +65,7 @@ def references():
 
 def accuracy(degree, cells, refs) -> float:
     """Largest relative error of the leading eigenvalue over the cases."""
-    P = StabilityProblem(cells, degree)
+    P = StabilityProblem(Resolution(cells, degree))
     worst = 0.0
     for name, ((Mt, Qt), K) in CASES.items():
         P.base(Mt, Qt)
@@ -98,7 +98,7 @@ def median_ms(fn, repeats):
 
 def time_case(degree, cells, name, refs):
     (Mt, Qt), K = CASES[name]
-    spectrum = Spectrum(cells, degree)
+    spectrum = Spectrum(Resolution(cells, degree))
     spectrum.set_point(Mt, Qt)
     P = spectrum.fine
     sparse = P.solve(K, nev=NEV)
@@ -140,7 +140,7 @@ def main():
         if cells is None:
             print(f"  P{degree}/P{degree - 1}: no mesh up to {CELLS[-1]} cells meets {TARGET:g}")
             continue
-        P = StabilityProblem(cells, degree)
+        P = StabilityProblem(Resolution(cells, degree))
         (Mt, Qt), K = CASES["A"]
         P.base(Mt, Qt)
         ms = median_ms(lambda P=P, K=K: P.solve(K, nev=NEV), REPEATS)
@@ -152,7 +152,7 @@ def main():
         return 1
     _, degree, cells = min(candidates)
     print(f"\nTimed resolution: P{degree}/P{degree - 1} on {cells} cells, node grading "
-          f"{DEFAULT_GRADING:g} (fastest of the above), coarse mesh for the error estimate "
+          f"{Resolution().grading:g} (fastest of the above), coarse mesh for the error estimate "
           f"{cells // 2} cells.\n")
     rows = [time_case(degree, cells, name, refs) for name in CASES]
     print(f"{'point':<6}{'(Mt, Qt, K)':<22}{'dofs':>6}{'(a) solve':>12}{'(b) Spectrum':>14}"

@@ -3,7 +3,8 @@
 An independent discretisation of the same equations as forms.basestate (collocation instead
 of finite elements, strong form instead of weak), used by benchmarks/bench_basestate.py for
 speed and by tests/test_bvp_crosscheck.py to verify the weak form. Only the coefficient
-functions of forms.coefficients are shared.
+functions of forms.coefficients and the relations and boundary conditions of
+forms.constitutive are shared.
 
 In the mass coordinate s in [0, 1] (s = 0 plate, s = 1 top), with y = height / d_p, the
 unknowns are [v, T*, phi, y]:
@@ -14,8 +15,9 @@ unknowns are [v, T*, phi, y]:
     dy/ds = M_t / v
 
 The first two lines form a 2x2 linear system for (v_s, T_s). Boundary conditions:
-s = 1: f1(v) T = (pi/6) (v/v_m)^(2/3), phi = 0; s = 0: phi = (1 - e_w^2) f3 f6 T^(3/2) - Q_t,
-y = 0. Then H/d_p = y(1), and Y(s) = y(s) / y(1). The upward energy flux is -phi.
+s = 1: f1(v) T = (pi/6) (v/v_m)^(2/3), phi = 0; s = 0: phi = (1 - e_w^2) f3 f6 T^(3/2) - Q_t
+(constitutive.plate_energy_flux), y = 0. Then H/d_p = y(1), and Y(s) = y(s) / y(1). The
+upward energy flux is -phi.
 """
 
 from __future__ import annotations
@@ -28,41 +30,45 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 from forms import coefficients as cf
+from forms import constitutive as law
 
 
 def params(material) -> SimpleNamespace:
-    """The coefficient-function parameters of a fem_granular Material (or any object with
-    e_p, e_w, phi, alpha, v_m)."""
-    return SimpleNamespace(e_p=material.e_p, e_w=material.e_w, phi=material.phi,
-                           alpha=material.alpha, v_m=material.v_m)
+    """The coefficient-function parameters of a fem_granular Material (or any dataclass):
+    every field as a float, as Material.bundle(float) gives them to the numpy
+    post-processing, so a field added to Material reaches this reference too."""
+    return SimpleNamespace(**{f.name: float(getattr(material, f.name))
+                              for f in dataclasses.fields(material)})
 
 
 def df1_dv(v, p):
-    """d/dv [v (1 + 4 eta v g0)] = 1 + 8 eta v g0 + 4 eta v^2 g0'."""
-    n = cf.eta(p)
-    return 1 + 8 * n * v * cf.g0(v, p) + 4 * n * v**2 * cf.dg0_dv(v, p)
+    """d f1 / dv, by coefficients.derivative (complex step on numpy input)."""
+    return cf.derivative(cf.f1, v, p)
 
 
 def rhs(s, y, Mt, p):
     v, T, phi = y[0], y[1], y[2]
     f1, f1p, f3, f4 = cf.f1(v, p), df1_dv(v, p), cf.f3(v, p), cf.f4(v, p)
     sqT = np.sqrt(T)
+    # P = f1(v) T (constitutive.pressure) is linear in T: dP/ds = f1' T v_s + f1 T_s. The
+    # flux group (constitutive.heat_flux) is linear in the gradients, with coefficients
+    # f4 T^(3/2) and f3 T^(1/2).
     # [[f1' T, f1], [f4 T^(3/2), f3 T^(1/2)]] (v_s, T_s) = (-M_t, M_t phi / v)
     a11, a12, a21, a22 = f1p * T, f1, f4 * T * sqT, f3 * sqT
     b1, b2 = -Mt, Mt * phi / v
     det = a11 * a22 - a12 * a21
     v_s = (b1 * a22 - a12 * b2) / det
     T_s = (a11 * b2 - a21 * b1) / det
-    return np.vstack([v_s, T_s, Mt * cf.f5(v, p) * T * sqT / v, Mt / v])
+    return np.vstack([v_s, T_s, Mt * law.dissipation(v, T, p) / v, Mt / v])
 
 
 def boundary(ya, yb, Qt, p):
     v0, T0 = ya[0], ya[1]
     v1, T1 = yb[0], yb[1]
     return np.array([
-        cf.f1(v1, p) * T1 - cf.top_pressure(v1, p),
+        law.pressure(v1, T1, p) - law.top_pressure(v1, p),
         yb[2],
-        ya[2] - (cf.wall_loss_group(v0, p) * T0**1.5 - Qt),
+        ya[2] - law.plate_energy_flux(v0, T0, Qt, p),
         ya[3],
     ])
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+from fem_granular.parameters import Resolution
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -42,8 +42,8 @@ QT_VALUES = tuple(np.round(np.linspace(5.0, 150.0, 30), 4))
 #
 # A pure function of the operating points and the resolution: $H/d_p$ for each $(M_t, Q_t)$.
 
-def compute(Mt_values=MT_VALUES, Qt_values=QT_VALUES, cells=DEFAULT_CELLS,
-            degree=DEFAULT_DEGREE, session=None):
+def compute(Mt_values=MT_VALUES, Qt_values=QT_VALUES, cells=Resolution().cells,
+            degree=Resolution().degree, session=None):
     session = session or Session()
     t0 = time.perf_counter()
     H = np.empty((len(Mt_values), len(Qt_values)))

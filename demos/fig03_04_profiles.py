@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+from fem_granular.parameters import Resolution
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -60,7 +60,7 @@ def family(points, Y, cells, degree, session):
 
 
 def compute(Mt_fixed=MT_FIXED, Qt_values=QT_VALUES, Qt_fixed=QT_FIXED, Mt_values=MT_VALUES,
-            Y=Y_PLOT, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, session=None):
+            Y=Y_PLOT, cells=Resolution().cells, degree=Resolution().degree, session=None):
     session = session or Session()
     t0 = time.perf_counter()
     a = family([(Mt_fixed, Qt) for Qt in Qt_values], Y, cells, degree, session)

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+from fem_granular.parameters import Resolution
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
@@ -58,13 +58,13 @@ def curve(state, Y):
     bal = state.energy_balance()
     return {"Mt": state.Mt, "Qt": state.Qt, "e_w": state.material.e_w,
             "flux": state.upward_flux(Y), "wall_loss": bal["wall_loss"],
-            "transferred": 1.0 - bal["wall_loss"] / state.Qt,
+            "transferred": bal["into_bed"] / bal["input_flux"],
             "imbalance": bal["relative_imbalance"]}
 
 
 def compute(point_a=POINT_A, ew_values=EW_VALUES, Mt_b=MT_B, Qt_b_values=QT_B_VALUES,
             Qt_c=QT_C, Mt_c_values=MT_C_VALUES, Y=Y_PLOT, material=Material(),
-            cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, session=None):
+            cells=Resolution().cells, degree=Resolution().degree, session=None):
     session = session or Session()
     res = {"cells": cells, "degree": degree}
     t0 = time.perf_counter()

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_CELLS, DEFAULT_DEGREE
+from fem_granular.parameters import Resolution
 from fem_granular.parameters import Material
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
@@ -54,7 +54,7 @@ def case(state, Y):
     v, T = state.profiles(Y)
     bal = state.energy_balance()
     return {"e_w": state.material.e_w, "Qt": state.Qt, "v": v, "T": T,
-            "H_over_dp": state.H_over_dp, "into_bed": state.Qt - bal["wall_loss"]}
+            "H_over_dp": state.H_over_dp, "into_bed": bal["into_bed"]}
 
 
 def difference(a, b) -> dict:
@@ -82,7 +82,7 @@ def match_height(Mt, e_w, H_target, Qt_guess, material, solver):
 
 
 def compute(Mt=MT, elastic=ELASTIC, dissipative=DISSIPATIVE, Y=Y_PLOT, material=Material(),
-            cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, session=None):
+            cells=Resolution().cells, degree=Resolution().degree, session=None):
     session = session or Session()
     res = {"cells": cells, "degree": degree}
     Y = np.asarray(Y)

@@ -42,7 +42,6 @@ from fem_granular.diagram import (
     POINT_A,
     POINT_B,
     Diagram,
-    Resolution,
     grid,
     make_search,
     plot_fig08,
@@ -50,7 +49,7 @@ from fem_granular.diagram import (
     sweep_mpirun,
 )
 from fem_granular.neutral import neutral
-from fem_granular.parameters import Material
+from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
@@ -76,7 +75,7 @@ REFERENCE = Resolution(cells=48, degree=4, grading=3.0)
 # and, for the rows of the paper's numbers, the neutral points and mode changes by root
 # finding (fem_granular.neutral.neutral) bracketed on the same Q_t grid.
 
-def compute(Mt_values, Qt_values, resolution=Resolution(), material=Material(), cache_dir=None,
+def compute(Mt_values, Qt_values, resolution=SWEEP_RESOLUTION, material=Material(), cache_dir=None,
             ranks=1, workdir=None, lines_Mt=LINES_MT, check_points=()):
     t0 = time.perf_counter()
     diagram = None

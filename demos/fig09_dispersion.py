@@ -43,7 +43,7 @@ from fem_granular.dispersion import dispersion, k_grid
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
 K_GRID = "0:4:0.05"
@@ -136,7 +136,7 @@ def compute(points=POINTS, Ks=None, cells=None, degree=None, session=None):
     t0 = time.perf_counter()
     out = {name: point_result(name, Mt, Qt, Ks, session, resolution)
            for name, (Mt, Qt) in points.items()}
-    return {"points": out, "K": Ks, "cells": cells or DEFAULT_CELLS, "resolution": resolution,
+    return {"points": out, "K": Ks, "cells": cells or Resolution().cells, "resolution": resolution,
             "runtime_s": time.perf_counter() - t0}
 
 

@@ -32,9 +32,9 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.diagram import Resolution, make_search
+from fem_granular.diagram import make_search
 from fem_granular.neutral import QtLine
-from fem_granular.parameters import Material
+from fem_granular.parameters import SWEEP_RESOLUTION, Material
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -94,7 +94,7 @@ PAPER = {
 
 # ## Computation
 
-def compute(cases=CASES, Ks=K_GRID, resolution=Resolution(), material=Material()):
+def compute(cases=CASES, Ks=K_GRID, resolution=SWEEP_RESOLUTION, material=Material()):
     t0 = time.perf_counter()
     search = make_search(resolution, material)
     panels = {}

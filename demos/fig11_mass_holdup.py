@@ -32,8 +32,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from fem_granular import io
-from fem_granular.diagram import Resolution, make_search
-from fem_granular.parameters import Material
+from fem_granular.diagram import make_search
+from fem_granular.parameters import SWEEP_RESOLUTION, Material
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -89,7 +89,7 @@ def locate_events(line, Mt_scan):
     return events
 
 
-def compute(Mt_values=MT_VALUES, Qt=QT, Ks=K_GRID, resolution=Resolution(),
+def compute(Mt_values=MT_VALUES, Qt=QT, Ks=K_GRID, resolution=SWEEP_RESOLUTION,
             material=Material(), Mt_scan=np.arange(2.5, 5.01, 0.1)):
     t0 = time.perf_counter()
     search = make_search(resolution, material)

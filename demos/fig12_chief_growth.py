@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.diagram import Diagram, Resolution, sweep, sweep_mpirun
-from fem_granular.parameters import Material
+from fem_granular.diagram import Diagram, sweep, sweep_mpirun
+from fem_granular.parameters import SWEEP_RESOLUTION, Material
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -47,7 +47,7 @@ QT_QUICK = np.round(np.arange(10.0, 150.0 + 1e-9, 10.0), 10)
 
 def compute(Mt_values=MT_VALUES, Qt_values=QT_VALUES, resolution=None, material=None,
             cache_dir=None, ranks=1, workdir=None):
-    resolution = resolution or Resolution()
+    resolution = resolution or SWEEP_RESOLUTION
     material = material or Material()
     t0 = time.perf_counter()
     diagram = None

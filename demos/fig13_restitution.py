@@ -36,9 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.diagram import Cache, Resolution, cache_inputs, make_search
+from fem_granular.diagram import Cache, cache_inputs, make_search
 from fem_granular.neutral import KSearch, neutral_curve
-from fem_granular.parameters import Material
+from fem_granular.parameters import SWEEP_RESOLUTION, Material
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -90,7 +90,7 @@ def one_material(material, Mt_values, resolution, cache):
 
 
 def compute(Mt_values=MT_VALUES, resolution=None, cache_dir=None):
-    resolution = resolution or Resolution()
+    resolution = resolution or SWEEP_RESOLUTION
     cache = Cache(cache_dir) if cache_dir is not None else None
     t0 = time.perf_counter()
     curves, cached = {}, 0

@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.diagram import Resolution, make_search
+from fem_granular.diagram import make_search
 from fem_granular.neutral import QtLine, neutral
-from fem_granular.parameters import Material
+from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -48,7 +48,7 @@ REFERENCE = Resolution(cells=48, degree=4, grading=3.0)
 # ## Computation
 
 def compute(Mt=MT, n=40, resolution=None, material=None, check=5):
-    resolution = resolution or Resolution()
+    resolution = resolution or SWEEP_RESOLUTION
     material = material or Material()
     t0 = time.perf_counter()
     search = make_search(resolution, material)

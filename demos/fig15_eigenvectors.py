@@ -39,7 +39,7 @@ from fem_granular import io
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINT_A = (3.0, 19.83)
 Y_PLOT = np.linspace(0.0, 1.0, 201)
@@ -119,7 +119,7 @@ def compute(Mt=POINT_A[0], Qt=POINT_A[1], K=0.0, Y=Y_PLOT, cells=None, session=N
     t0 = time.perf_counter()
     e, f = dominant_vector(session, Mt, Qt, K, Y, cells)
     return {"Mt": Mt, "Qt": Qt, "K": K, "Y": Y, "eigenvalue": e, "fields": f,
-            "checks": checks(f, Y), "cells": cells or DEFAULT_CELLS,
+            "checks": checks(f, Y), "cells": cells or Resolution().cells,
             "runtime_s": time.perf_counter() - t0}
 
 

@@ -35,7 +35,7 @@ import numpy as np
 from fem_granular import io, patterns
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINT_A = (3.0, 19.83)
 K_VALUES = (0.1, 0.4, 0.55, 0.8, 2.0, 4.0)
@@ -58,7 +58,7 @@ def compute(Mt=POINT_A[0], Qt=POINT_A[1], Ks=K_VALUES, nx=patterns.DEFAULT_NX,
     t0 = time.perf_counter()
     panels = patterns.vertical_panels(session, Mt, Qt, Ks, "v", nx=nx, ny=ny, cells=cells,
                                       degree=degree)
-    return {"Mt": Mt, "Qt": Qt, "panels": panels, "cells": cells or DEFAULT_CELLS,
+    return {"Mt": Mt, "Qt": Qt, "panels": panels, "cells": cells or Resolution().cells,
             "runtime_s": time.perf_counter() - t0}
 
 

@@ -41,7 +41,7 @@ from fem_granular import io, patterns, periodic_check
 from fem_granular.errors import SolverError
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINT_B = (4.75, 51.31)
 K_VALUES = (0.1, 0.5, 0.7, 0.8, 2.2, 4.0)
@@ -61,7 +61,7 @@ def compute(Mt=POINT_B[0], Qt=POINT_B[1], Ks=K_VALUES, nx=patterns.DEFAULT_NX,
                                       degree=degree)
     for p in panels:
         p["upper_phase"] = upper_core_phase(p["pattern"])
-    return {"Mt": Mt, "Qt": Qt, "panels": panels, "cells": cells or DEFAULT_CELLS,
+    return {"Mt": Mt, "Qt": Qt, "panels": panels, "cells": cells or Resolution().cells,
             "runtime_s": time.perf_counter() - t0}
 
 
@@ -178,7 +178,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     t_render = time.perf_counter() - t0
     io.write_csv(out / "fig17_profiles.csv", ["K", "Y", "re_v_e", "im_v_e"],
                  patterns.profiles_rows(data["panels"]))
-    check_kw = dict(cells=24, nx=6) if quick else dict(cells=DEFAULT_CELLS, nx=8)
+    check_kw = dict(cells=24, nx=6) if quick else dict(cells=Resolution().cells, nx=8)
     try:
         chk = periodic_check.check(data["Mt"], data["Qt"], K_CHECK, session=session, **check_kw)
         check_lines = check_text(chk)

@@ -34,7 +34,7 @@ from fem_granular import io
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 MT = 3.0
 QT_VALUES = (23.32, 29.15, 34.99, 46.65)
@@ -74,7 +74,7 @@ def compute(Mt=MT, Qt_values=QT_VALUES, Y=Y_PLOT, cells=None, session=None):
     names = CURVE_NAMES if len(Qt_values) == len(CURVE_NAMES) else \
         [f"Q_t = {q:g}" for q in Qt_values]
     curves = [curve(session, Mt, Qt, Y, cells, name) for Qt, name in zip(Qt_values, names)]
-    return {"Mt": Mt, "Y": Y, "curves": curves, "cells": cells or DEFAULT_CELLS,
+    return {"Mt": Mt, "Y": Y, "curves": curves, "cells": cells or Resolution().cells,
             "runtime_s": time.perf_counter() - t0}
 
 

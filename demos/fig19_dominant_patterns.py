@@ -36,7 +36,7 @@ from fem_granular.dispersion import k_grid
 from fem_granular.errors import SolverError
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 MT = 4.75
 QT_VALUES = (58.31, 68.80, 87.46, 99.13, 110.79, 122.45)
@@ -72,7 +72,7 @@ def compute(Mt=MT, Qt_values=QT_VALUES, Ks=None, nx=patterns.DEFAULT_NX,
                        "pattern": pat, "kind": pat.kind, "asymmetry": pat.asymmetry(),
                        "cores": patterns.profile_cores(pat.Y, pat.profile), "notes": d.notes,
                        "dominant": dom, "chief_L": d.chief("L")})
-    return {"Mt": Mt, "panels": panels, "Ks": Ks, "cells": DEFAULT_CELLS,
+    return {"Mt": Mt, "panels": panels, "Ks": Ks, "cells": Resolution().cells,
             "runtime_s": time.perf_counter() - t0}
 
 

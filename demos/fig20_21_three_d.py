@@ -34,7 +34,7 @@ from fem_granular.dispersion import k_grid
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINT_A = (3.0, 19.83)
 KX_GRID = "0:4:0.05"
@@ -108,7 +108,7 @@ def compute(Mt=POINT_A[0], Qt=POINT_A[1], Kx=None, Kz_values=KZ_VALUES, plane=No
                          "eig": at(K * np.cos(t), K * np.sin(t))})
     t3 = time.perf_counter()
     return {"Mt": Mt, "Qt": Qt, "Kx": Kx, "curves": curves, "in_plane": in_plane,
-            "plane": plane, "grid": grid, "rays": rays, "cells": DEFAULT_CELLS,
+            "plane": plane, "grid": grid, "rays": rays, "cells": Resolution().cells,
             "times": {"curves": t1 - t0, "plane": t2 - t1, "rays": t3 - t2}}
 
 

@@ -34,7 +34,7 @@ import numpy as np
 from fem_granular import patterns
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINT_B = (4.75, 51.31)
 K_B = 2.2
@@ -58,7 +58,7 @@ def compute(Mt=POINT_B[0], Qt=POINT_B[1], K=K_B, radius_wavelengths=patterns.DEF
                                                error_estimate=e.error_estimate)
                 for name in patterns.PATTERNS}
     return {"Mt": Mt, "Qt": Qt, "K": K, "eigenvalue": e, "surfaces": surfaces,
-            "radius": radius, "cells": cells or DEFAULT_CELLS,
+            "radius": radius, "cells": cells or Resolution().cells,
             "runtime_s": time.perf_counter() - t0}
 
 

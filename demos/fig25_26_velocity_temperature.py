@@ -34,7 +34,7 @@ import numpy as np
 from fem_granular import patterns
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
-from fem_granular.stability import DEFAULT_CELLS
+from fem_granular.parameters import Resolution
 
 POINT_B = (4.75, 51.31)
 K_B = 2.2
@@ -56,7 +56,7 @@ def compute(Mt=POINT_B[0], Qt=POINT_B[1], K=K_B, nx=patterns.DEFAULT_NX, ny=patt
     Y = np.linspace(0.0, 1.0, 401)
     profiles = e.mode.fields(Y)
     return {"Mt": Mt, "Qt": Qt, "K": K, "eigenvalue": e, "fields": fields, "Y": Y,
-            "profiles": profiles, "cells": cells or DEFAULT_CELLS, "mode": e.mode,
+            "profiles": profiles, "cells": cells or Resolution().cells, "mode": e.mode,
             "nx": nx, "ny": ny, "runtime_s": time.perf_counter() - t0}
 
 

@@ -28,12 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.basestate import (
-    DEFAULT_CELLS,
-    DEFAULT_DEGREE,
-    DEFAULT_GRADING,
-    BaseStateSolver,
-)
+from fem_granular.basestate import BaseStateSolver
+from fem_granular.parameters import Resolution
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.stability import StabilityProblem
@@ -64,14 +60,14 @@ def _median_time(fn, prepare, repeats=3):
 
 # ## Computation
 
-def base_work_precision(point, runs=BASE_RUNS, grading=DEFAULT_GRADING):
+def base_work_precision(point, runs=BASE_RUNS, grading=Resolution().grading):
     Mt, Qt = point
-    ref = BaseStateSolver(960, 4, grading=grading).solve(Mt, Qt)
+    ref = BaseStateSolver(Resolution(960, 4, grading)).solve(Mt, Qt)
     v_ref, T_ref = ref.profiles(Y)
     rows = []
     for degree, cells_list in runs.items():
         for cells in cells_list:
-            solver = BaseStateSolver(cells, degree, grading=grading)
+            solver = BaseStateSolver(Resolution(cells, degree, grading))
             state, dt = _median_time(lambda: solver.solve(Mt, Qt),
                                      prepare=lambda: solver.solve(Mt, 1.01 * Qt))
             v, T = state.profiles(Y)
@@ -82,14 +78,14 @@ def base_work_precision(point, runs=BASE_RUNS, grading=DEFAULT_GRADING):
     return {"rows": rows, "H_ref": ref.H_over_dp}
 
 
-def eigen_work_precision(point, K, runs=EIGEN_RUNS, grading=DEFAULT_GRADING):
-    ref_problem = StabilityProblem(192, 5, grading=grading)
+def eigen_work_precision(point, K, runs=EIGEN_RUNS, grading=Resolution().grading):
+    ref_problem = StabilityProblem(Resolution(192, 5, grading))
     ref_problem.base(*point)
     ref = ref_problem.solve(K)[0].omega
     rows = []
     for degree, cells_list in runs.items():
         for cells in cells_list:
-            problem = StabilityProblem(cells, degree, grading=grading)
+            problem = StabilityProblem(Resolution(cells, degree, grading))
             problem.base(*point)
             modes, dt = _median_time(lambda: problem.solve(K),
                                      prepare=lambda: problem.solve(1.01 * K + 0.01))
@@ -130,7 +126,7 @@ def plot(data, path):
                 sel = [r for r in rows if r["degree"] == degree and r[key] > 0]
                 ax.loglog([r["time_s"] for r in sel], [r[key] for r in sel], "o-", ms=3,
                           label=f"P{degree}")
-                default = [r for r in sel if r["cells"] == DEFAULT_CELLS and r["degree"] == DEFAULT_DEGREE]
+                default = [r for r in sel if r["cells"] == Resolution().cells and r["degree"] == Resolution().degree]
                 for r in default:
                     ax.plot(r["time_s"], r[key], "*", ms=14, mfc="gold", mec="k", zorder=5,
                             label="CLI default")
@@ -166,7 +162,7 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
 
     def at_default(kind, point, key):
         for r in data[kind][point]["rows"]:
-            if r["degree"] == DEFAULT_DEGREE and r["cells"] == DEFAULT_CELLS:
+            if r["degree"] == Resolution().degree and r["cells"] == Resolution().cells:
                 return r[key], r["time_s"]
         return None
 
@@ -179,7 +175,7 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
         pb = at_default("base", point, "profile_error")
         eb = at_default("eigen", point, "error")
         if hb and pb and eb:
-            lines.append(f"- Point {point}, CLI default (P{DEFAULT_DEGREE}, {DEFAULT_CELLS} cells): "
+            lines.append(f"- Point {point}, CLI default (P{Resolution().degree}, {Resolution().cells} cells): "
                          f"H to {hb[0]:.1e}, profiles to {pb[0]:.1e} in {1e3 * hb[1]:.1f} ms; "
                          f"leading eigenvalue to {eb[0]:.1e} in {1e3 * eb[1]:.1f} ms.")
     paper_base, paper_eig = _paper_lines(data)

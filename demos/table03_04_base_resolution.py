@@ -42,7 +42,7 @@ from matplotlib import ticker
 
 from fem_granular import io
 from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Material
+from fem_granular.parameters import Material, Resolution
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -83,7 +83,7 @@ WITHHELD = "withheld"
 
 def timed_solve(Mt, Qt, degree, cells, material, repeats):
     """A cold solve (default initial guess) on fresh solvers; the fastest run time."""
-    runs = [BaseStateSolver(cells, degree, material).solve(Mt, Qt) for _ in range(repeats)]
+    runs = [BaseStateSolver(Resolution(cells, degree), material).solve(Mt, Qt) for _ in range(repeats)]
     return runs[-1], min(r.runtime_s for r in runs)
 
 

@@ -42,8 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_GRADING
-from fem_granular.parameters import Material
+from fem_granular.parameters import Material, Resolution
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -80,11 +79,11 @@ def _folded(omega) -> complex:
 
 
 def configurations(degrees, cells, uniform_degree, reference):
-    configs = [(p, n, DEFAULT_GRADING) for p in degrees for n in cells]
+    configs = [(p, n, Resolution().grading) for p in degrees for n in cells]
     if uniform_degree is not None:
         configs += [(uniform_degree, n, 0.0) for n in cells]
-    ref = (reference[0], reference[1], DEFAULT_GRADING)
-    half = (reference[0], reference[1] // 2, DEFAULT_GRADING)
+    ref = (reference[0], reference[1], Resolution().grading)
+    half = (reference[0], reference[1] // 2, Resolution().grading)
     return configs + [c for c in (ref, half) if c not in configs]
 
 
@@ -104,13 +103,13 @@ def compute(points=POINTS, degrees=DEGREES, cells=CELLS, uniform_degree=UNIFORM_
     t0 = time.perf_counter()
     raw = {}
     for p, n, grading in configurations(degrees, cells, uniform_degree, reference):
-        problem = StabilityProblem(n, p, material, grading)
+        problem = StabilityProblem(Resolution(n, p, grading), material)
         for name, ((Mt, Qt), Ks) in points.items():
             problem.base(Mt, Qt, material)
             for K in Ks:
                 raw[(p, n, grading, name, K)] = measure(problem, K)
-    ref_key = (reference[0], reference[1], DEFAULT_GRADING)
-    half_key = (reference[0], reference[1] // 2, DEFAULT_GRADING)
+    ref_key = (reference[0], reference[1], Resolution().grading)
+    half_key = (reference[0], reference[1] // 2, Resolution().grading)
     out = {}
     for name, ((Mt, Qt), Ks) in points.items():
         per_K = {}
@@ -153,10 +152,10 @@ def paper_last_change(paper):
 
 def _panel(ax, name, K, sK, data):
     for j, p in enumerate(data["degrees"]):
-        n, err, t = series(sK, p, DEFAULT_GRADING)
+        n, err, t = series(sK, p, Resolution().grading)
         keep = err > 0
         ax.loglog(1e3 * t[keep], err[keep], "o-", color=f"C{j}",
-                  label=f"P{p}/P{p - 1}, grading {DEFAULT_GRADING:g}")
+                  label=f"P{p}/P{p - 1}, grading {Resolution().grading:g}")
         for ni, ti, ei in zip(np.array(n)[keep], t[keep], err[keep]):
             ax.annotate(str(ni), (1e3 * ti, ei), textcoords="offset points", xytext=(4, 3),
                         fontsize=7, color=f"C{j}")
@@ -260,10 +259,10 @@ def K_section(name, K, sK, data) -> list[str]:
              "|---|---|" + "---|" * len(cols)]
     by = {(r["degree"], r["cells"], r["grading"]): r for r in sK["runs"]}
     for n in data["cells"]:
-        r3 = by.get((3, n, DEFAULT_GRADING))
+        r3 = by.get((3, n, Resolution().grading))
         row = [str(n), _omega(r3["omega"]) if r3 else "-"]
         for p in degs:
-            r = by.get((p, n, DEFAULT_GRADING))
+            r = by.get((p, n, Resolution().grading))
             row.append("finest" if r and r["is_reference"] else (_cell(r) if r else "-"))
         if ud:
             r = by.get((ud, n, 0.0))
@@ -321,7 +320,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"Cells are 'error against our finest (warm solve in ms)'; the solve time is the fastest "
         f"of {TIMED_REPEATS} warm solves after a warm-up. Errors at or below the finest's own "
         "change on halving its cells (printed per case) are not resolved. "
-        f"Default node grading {DEFAULT_GRADING:g}, "
+        f"Default node grading {Resolution().grading:g}, "
         f"plus P{data['uniform_degree']} on uniform meshes. Whole study {data['runtime_s']:.1f} s."),
         "",
     ]

@@ -25,9 +25,9 @@ import time
 from pathlib import Path
 
 from fem_granular import io
-from fem_granular.basestate import DEFAULT_GRADING, BaseStateSolver, error_estimate
+from fem_granular.basestate import BaseStateSolver, error_estimate
 from fem_granular.errors import InputError, SolverError
-from fem_granular.parameters import Material
+from fem_granular.parameters import Material, Resolution
 from fem_granular.reproduce import run_scene
 from fem_granular.spectrum import Spectrum
 
@@ -39,9 +39,12 @@ class Case:
     Qt: float
     changes: tuple = ()          # Material changes as (name, value) pairs
     K: tuple = (0.0, 2.0)        # wavenumbers for the eigenproblem
-    cells: int = 48
-    degree: int = 3
-    grading: float = DEFAULT_GRADING
+    cells: int = Resolution().cells
+    degree: int = Resolution().degree
+    grading: float = Resolution().grading
+
+    def resolution(self, cells: int | None = None) -> Resolution:
+        return Resolution(self.cells if cells is None else cells, self.degree, self.grading)
 
 
 CASES = (
@@ -82,8 +85,8 @@ def run_case(case: Case) -> dict:
     t0 = time.perf_counter()
     try:
         material = Material(**dict(case.changes))
-        state = BaseStateSolver(case.cells, case.degree, material, case.grading).solve(case.Mt, case.Qt)
-        coarse = BaseStateSolver(max(case.cells // 2, 1), case.degree, material, case.grading)
+        state = BaseStateSolver(case.resolution(), material).solve(case.Mt, case.Qt)
+        coarse = BaseStateSolver(case.resolution(max(case.cells // 2, 1)), material)
         est = error_estimate(state, coarse.solve(case.Mt, case.Qt))
         bal = state.energy_balance()
         row.update(status="converged", H_over_dp=state.H_over_dp,
@@ -95,7 +98,7 @@ def run_case(case: Case) -> dict:
         row["runtime_s"] = time.perf_counter() - t0
         return row
     if case.cells >= 8:
-        spectrum = Spectrum(case.cells, case.degree, material, case.grading)
+        spectrum = Spectrum(case.resolution(), material)
         spectrum.set_point(case.Mt, case.Qt)
         for K in case.K:
             try:

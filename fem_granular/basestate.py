@@ -36,7 +36,7 @@ from . import compat
 from .errors import SolverError
 from .meshes import interval_mesh
 from .options import petsc_options
-from .parameters import Material, check_dissipative, check_operating_point
+from .parameters import Material, Resolution, check_dissipative, check_operating_point
 from .profile import IntervalEvaluator, MassCoordinateMap
 
 # Newton updates larger than this (in logit v / log T*) are scaled down: a guard against
@@ -47,13 +47,10 @@ MAX_ATTEMPTS = 200
 # Root-mean-square Newton increment (in logit v and log T*) at which a solve has converged;
 # Newton is quadratic, so the remaining error is far smaller.
 INCREMENT_TOL = 1e-10
-# Defaults: P3 on 48 cells clustered at both ends (grading 3, meshes.graded_nodes) gives H
-# to ~1e-9 and the profiles (max over 401 heights) to 5e-7-2e-6 relative at the paper's
-# points A and B, 6e-6 at the dilute corners (2.75, 150) and (2, 140) of figure 8, whose
-# thin top layer (width ~ P_top / M_t in s) needs the grading (README, "validated").
-DEFAULT_CELLS = 48
-DEFAULT_DEGREE = 3
-DEFAULT_GRADING = 3.0
+# The default resolution (parameters.Resolution) is P3 on 48 cells clustered at both ends:
+# the dilute top layer (width ~ P_top / M_t in s) needs the grading; README "validated"
+# gives its measured accuracy.
+DEFAULT_RESOLUTION = Resolution()
 # Base-state parameters that a continuation path may vary: every fem.Constant of the form.
 PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
 # Closer to close packing than this, g0 ~ 3 / (1 - v/v_m) exceeds 3e6: the closures are far
@@ -100,9 +97,7 @@ class BaseState:
     Mt: float
     Qt: float
     material: Material
-    cells: int
-    degree: int
-    grading: float
+    resolution: Resolution
     function: fem.Function           # (a, theta) on the mass-coordinate mesh
     evaluator: IntervalEvaluator
     newton_iterations: int
@@ -112,6 +107,18 @@ class BaseState:
 
     def __post_init__(self):
         self.map = MassCoordinateMap(self.evaluator, self.v_of_s, self.Mt)
+
+    @property
+    def cells(self) -> int:
+        return self.resolution.cells
+
+    @property
+    def degree(self) -> int:
+        return self.resolution.degree
+
+    @property
+    def grading(self) -> float:
+        return self.resolution.grading
 
     # ---- fields in the mass coordinate -------------------------------------------------
     def _at(self, s):
@@ -174,17 +181,22 @@ class BaseState:
         p = self._params()
         s0 = np.array([0.0])
         v0, T0 = self.v_of_s(s0)[0], self.T_of_s(s0)[0]
+        # The plate condition as the forms write it (forms.constitutive); no slip heating in
+        # a state without mean motion. into_bed is the upward flux just above the plate.
+        supply = float(law.plate_energy_input(v0, T0, self.Qt, p))
         loss = float(law.wall_loss(v0, T0, p))
+        into_bed = -float(law.plate_energy_flux(v0, T0, self.Qt, p))
         pts, wts = self.evaluator.gauss()
         v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
         diss = float(np.sum(wts.ravel() * self.Mt * law.dissipation(v, T, p) / v))
-        return {"input_flux": self.Qt, "wall_loss": loss, "dissipation": diss,
-                "relative_imbalance": (self.Qt - loss - diss) / self.Qt}
+        return {"input_flux": supply, "wall_loss": loss, "into_bed": into_bed,
+                "dissipation": diss, "relative_imbalance": (into_bed - diss) / supply}
 
     def upward_flux(self, Y) -> np.ndarray:
         """Upward flux of pseudo-thermal energy at heights Y (units of Q_t), from the
-        integrated balance: plate input, minus wall loss, minus dissipation below Y. At
-        Y = 0 this is the flux just above the plate; the input itself is Q_t."""
+        integrated balance: the flux into the bed at the plate (input minus wall loss,
+        forms.constitutive.plate_energy_flux), minus dissipation below Y. At Y = 0 this is
+        the flux just above the plate; the input itself is Q_t."""
         p = self._params()
         s_targets = self.map.s_of_Y(Y)
         bal = self.energy_balance()
@@ -202,7 +214,7 @@ class BaseState:
             q = a + 0.5 * (s - a) * (xi + 1)
             vq, Tq = self.v_of_s(q), self.T_of_s(q)
             part = 0.5 * (s - a) * np.sum(wt * self.Mt * law.dissipation(vq, Tq, p) / vq)
-            out[i] = self.Qt - bal["wall_loss"] - (cum[k] + part)
+            out[i] = bal["into_bed"] - (cum[k] + part)
         return out
 
     def mass_residual(self) -> float:
@@ -273,21 +285,21 @@ def _assert_finite(obj, path="result"):
 
 
 class BaseStateSolver:
-    """Compiles the base-state form once on a mesh of `cells` Lagrange elements of
-    `degree`, then solves for any (M_t, Q_t, material) by continuation."""
+    """Compiles the base-state form once on the mesh of `resolution`, then solves for any
+    (M_t, Q_t, material) by continuation."""
 
-    def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
-                 material: Material = Material(), grading: float = DEFAULT_GRADING,
-                 comm=MPI.COMM_SELF):
+    def __init__(self, resolution: Resolution = DEFAULT_RESOLUTION,
+                 material: Material = Material(), comm=MPI.COMM_SELF):
         # Failed Newton attempts are part of step halving; dolfinx's own warning about
         # each would only be noise.
         log.set_log_level(log.LogLevel.ERROR)
-        if not isinstance(degree, (int, np.integer)) or not 1 <= degree <= 6:
+        if not isinstance(resolution, Resolution):
             from .errors import InputError
-            raise InputError(f"degree must be an integer from 1 to 6, got {degree!r}")
-        self.cells, self.degree, self.grading = int(cells), int(degree), float(grading)
+            raise InputError(f"resolution must be a Resolution, got {resolution!r}")
+        self.resolution = resolution
+        self.cells, self.degree, self.grading = resolution.cells, resolution.degree, resolution.grading
         self.material = material
-        self.imesh = interval_mesh(cells, grading, comm)
+        self.imesh = interval_mesh(self.cells, self.grading, comm)
         msh = self.imesh.mesh
         self.space = compat.functionspace(msh, compat.element(msh, self.degree, shape=(2,)))
         self.u = fem.Function(self.space, name="a_theta")
@@ -412,8 +424,8 @@ class BaseStateSolver:
         visited = {"v_min": float(solids_fraction(lo[0], material.v_m)),
                    "v_max": float(solids_fraction(hi[0], material.v_m)),
                    "T_min": float(temperature(lo[1])), "T_max": float(temperature(hi[1]))}
-        return BaseState(Mt=float(Mt), Qt=float(Qt), material=material, cells=self.cells,
-                         degree=self.degree, grading=self.grading, function=result,
+        return BaseState(Mt=float(Mt), Qt=float(Qt), material=material,
+                         resolution=self.resolution, function=result,
                          evaluator=self.evaluator, newton_iterations=iterations,
                          continuation_steps=steps, runtime_s=runtime, newton_range=visited)
 

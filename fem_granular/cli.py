@@ -56,7 +56,14 @@ def bounded_int(lo: int, hi: int):
 
 
 positive_int = bounded_int(1, 100_000)
-cells_int = bounded_int(1, 20_000)
+
+
+def integer(text: str) -> int:
+    """Any integer; its range is checked where it is used (e.g. Resolution)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
 def unit_list(text: str) -> list[float]:
@@ -99,17 +106,34 @@ def material_from(args):
     return Material().replace(**changes)
 
 
-def add_resolution_args(p, cells_default, degree_default, grading_default=None):
-    from .basestate import DEFAULT_GRADING
+def add_resolution_args(p, default=None):
+    """--cells, --degree, --grading with the defaults of `default` (a Resolution; the
+    single-solve default when None). Resolution validates them (resolution_from)."""
+    from .parameters import Resolution
 
-    grading_default = DEFAULT_GRADING if grading_default is None else grading_default
+    r = default or Resolution()
     g = p.add_argument_group("resolution")
-    g.add_argument("--cells", type=cells_int, default=cells_default,
-                   help=f"cells of the 1D mesh ({cells_default})")
-    g.add_argument("--degree", type=positive_int, default=degree_default,
-                   help=f"Lagrange degree, 1-6 ({degree_default})")
-    g.add_argument("--grading", type=finite_float, default=grading_default,
-                   help=f"node clustering at plate and surface, 0 = uniform ({grading_default:g})")
+    g.add_argument("--cells", type=integer, default=r.cells, help=f"cells of the 1D mesh ({r.cells})")
+    g.add_argument("--degree", type=integer, default=r.degree,
+                   help=f"Lagrange degree, 1-6; 2-6 for the eigenproblem ({r.degree})")
+    g.add_argument("--grading", type=finite_float, default=r.grading,
+                   help=f"node clustering at plate and surface, 0 = uniform ({r.grading:g})")
+
+
+def resolution_from(args, eigen: bool = False):
+    """The validated Resolution of --cells/--degree/--grading; `eigen`: the eigenproblem's
+    extra needs (degree >= 2 for the P_(p-1) solids fraction, cells >= 4 for the error
+    estimate on cells/2)."""
+    from .parameters import Resolution
+
+    r = Resolution(args.cells, args.degree, args.grading)
+    if eigen and r.degree < 2:
+        raise InputError(f"--degree must be 2-6 for the eigenproblem (the solids fraction uses "
+                         f"degree - 1), got {r.degree}")
+    if eigen and r.cells < 4:
+        raise InputError(f"--cells must be at least 4 for the eigenproblem (the error estimate "
+                         f"also solves on cells/2), got {r.cells}")
+    return r
 
 
 def add_point_args(p):
@@ -139,7 +163,7 @@ def spectrum_from(args, three_d=False):
         x = getattr(args, name)
         if x is not None and x <= 0:
             raise InputError(f"--{name} must be positive, got {x:g}")
-    spectrum = Spectrum(args.cells, args.degree, material, args.grading, three_d=three_d,
+    spectrum = Spectrum(resolution_from(args, eigen=True), material, three_d=three_d,
                         linearisation=args.linearisation,
                         atol=args.atol if args.atol is not None else DEFAULT_ATOL,
                         rtol=args.rtol if args.rtol is not None else DEFAULT_RTOL)

@@ -45,7 +45,7 @@ from . import __version__, io
 from .errors import InputError, SolverError
 from .grids import parse_grid
 from .neutral import ChiefSearch, Chiefs, KSearch, QtLine
-from .parameters import Material
+from .parameters import SWEEP_RESOLUTION, Material, Resolution
 
 # Bump when a change alters any cached number (search algorithm, record layout).
 ALGORITHM_VERSION = "chiefs-2"
@@ -59,27 +59,10 @@ def code_version() -> str:
     return f"fem-granular {__version__} / {ALGORITHM_VERSION}"
 
 
-@dataclasses.dataclass(frozen=True)
-class Resolution:
-    """Mesh of the eigenproblems (the error estimate also solves on cells // 2). The default
-    meets ACCURACY over the paper's diagram range, M_t 2-5.5 x Q_t 10-140: against P4 on 48
-    cells the chiefs' Omega_r differ by at most 5e-7 on the 15 x 27 grid, and the largest
-    error estimate is 6e-5 (grading 2 instead of 3 gives 6e-5 true error at the dilute corner
-    (2, 140) at the same cost; benchmarks/bench_diagram.py measures it again)."""
-
-    cells: int = 16
-    degree: int = 4
-    grading: float = 3.0
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
-
 def make_search(resolution: Resolution, material: Material, search: KSearch = KSearch()):
     from .spectrum import Spectrum
 
-    spectrum = Spectrum(resolution.cells, resolution.degree, material, resolution.grading,
-                        atol=ACCURACY, rtol=0.0)
+    spectrum = Spectrum(resolution, material, atol=ACCURACY, rtol=0.0)
     return ChiefSearch(spectrum, search)
 
 
@@ -225,7 +208,7 @@ def row_order(i: int, n_cols: int) -> list[int]:
 
 
 def sweep(Mt_values, Qt_values, material: Material = Material(),
-          resolution: Resolution = Resolution(), search: KSearch = KSearch(),
+          resolution: Resolution = SWEEP_RESOLUTION, search: KSearch = KSearch(),
           cache_dir=None, roots: bool = False, comm=None, progress: bool = True,
           xtol: float = 1e-3, only=None) -> Diagram:
     """The diagram on the grid Mt_values x Qt_values. Collective over `comm` (default
@@ -362,7 +345,7 @@ def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache
 
 
 def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
-                 resolution: Resolution = Resolution(), cache_dir=None, ranks: int = 2,
+                 resolution: Resolution = SWEEP_RESOLUTION, cache_dir=None, ranks: int = 2,
                  workdir=None, roots: bool = True) -> Diagram | None:
     """The same sweep run by `mpirun -n ranks fem-granular diagram` in a child process (for
     callers that are themselves serial, e.g. `fem-granular reproduce`); the default K search

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from types import SimpleNamespace
 
 from .errors import InputError, NoBaseStateError
@@ -72,6 +73,41 @@ _RANGES = [
 
 def _interval(lo, hi, lo_open, hi_open):
     return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Resolution:
+    """The 1D mesh and elements: `cells` Lagrange elements of `degree` on the mass coordinate
+    s in [0, 1], nodes clustered at both ends by `grading` (0 = uniform; meshes.graded_nodes).
+    Validated once, here; every solver takes one. The default serves single solves (base,
+    eig, pattern); sweeps (neutral, diagram) use SWEEP_RESOLUTION, the coarsest mesh whose
+    chief eigenvalues meet the sweeps' accuracy over the paper's range (benchmarks/
+    bench_diagram.py measures it)."""
+
+    cells: int = 48
+    degree: int = 3
+    grading: float = 3.0
+
+    def __post_init__(self):
+        for name, lo, hi in (("cells", 1, 20_000), ("degree", 1, 6)):
+            x = getattr(self, name)
+            if isinstance(x, bool) or not isinstance(x, numbers.Integral) or not lo <= x <= hi:
+                raise InputError(f"{name} must be an integer from {lo} to {hi}, got {x!r}")
+            object.__setattr__(self, name, int(x))
+        g = self.grading
+        if isinstance(g, bool) or not isinstance(g, numbers.Real) or not math.isfinite(g) \
+                or not 0.0 <= g <= 20.0:
+            raise InputError(f"grading must be a number in [0, 20], got {g!r}")
+        object.__setattr__(self, "grading", float(g))
+
+    def with_cells(self, cells: int) -> "Resolution":
+        return dataclasses.replace(self, cells=cells)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+SWEEP_RESOLUTION = Resolution(cells=16, degree=4, grading=3.0)
 
 
 def check_operating_point(Mt: float, Qt: float) -> None:

@@ -37,13 +37,13 @@ import time
 
 import numpy as np
 
-from .basestate import DEFAULT_GRADING
 from .errors import InputError, SolverError
-from .parameters import Material
+from .parameters import Material, Resolution
 
 DEFAULT_CELLS = 24
-DEFAULT_DEGREE = 3
-STABILITY_CELLS = 48  # the 1D eigenproblem's default (fem_granular.stability)
+DEFAULT_DEGREE = Resolution().degree
+DEFAULT_GRADING = Resolution().grading
+STABILITY_CELLS = Resolution().cells  # the 1D eigenproblem's default
 DEFAULT_NX = 8
 HARMONICS = 3  # 1D spectra at K = n K_x for n = 0 .. HARMONICS
 

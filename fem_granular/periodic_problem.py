@@ -37,7 +37,7 @@ from . import compat
 from .eigensolver import make_eps, subspace_size
 from .errors import InputError, SolverError
 from .meshes import PLATE, TOP, graded_nodes
-from .parameters import Material
+from .parameters import Material, Resolution
 from .stability import linearised_forms
 
 FIELDS = ("U", "V", "nu", "T")
@@ -84,7 +84,7 @@ class PeriodicPlaneProblem:
         self.K, self.nx, self.cells, self.degree = float(K), int(nx), int(cells), int(degree)
         self.length = 2.0 * math.pi / self.K
         self.material = material
-        self.base_solver = BaseStateSolver(cells, degree, material, grading, comm)
+        self.base_solver = BaseStateSolver(Resolution(cells, degree, grading), material, comm)
         msh, self.facet_tags = plane_mesh(self.length, nx, cells, grading, comm)
         self.mesh = msh
         P, Pv = compat.element(msh, degree), compat.element(msh, degree - 1)

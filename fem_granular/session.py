@@ -12,14 +12,21 @@ import dataclasses
 
 import numpy as np
 
-from .basestate import DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_GRADING, BaseState, BaseStateSolver
-from .parameters import Material
+from .basestate import BaseState, BaseStateSolver
+from .parameters import Material, Resolution
+
+
+def resolution_of(cells=None, degree=None, grading=None) -> Resolution:
+    """The Resolution of the scenes' keyword arguments, the defaults where absent."""
+    r = Resolution()
+    return Resolution(r.cells if cells is None else cells, r.degree if degree is None else degree,
+                      r.grading if grading is None else grading)
 
 
 def _key(*parts):
     out = []
     for p in parts:
-        if isinstance(p, Material):
+        if isinstance(p, (Material, Resolution)):
             out.append(dataclasses.astuple(p))
         elif isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str):
             out.append((p[0], _key(p[1])))    # a keyword argument (name, value)
@@ -40,18 +47,18 @@ class Session:
         self.stats = {"base_solves": 0, "base_hits": 0, "eigen_solves": 0, "eigen_hits": 0}
 
     # ---- base states ---------------------------------------------------------------------
-    def base_solver(self, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, grading=DEFAULT_GRADING,
+    def base_solver(self, cells=None, degree=None, grading=None,
                     material: Material = Material()) -> BaseStateSolver:
-        key = (int(cells), int(degree), float(grading))
+        key = resolution_of(cells, degree, grading)
         if key not in self._solvers:
-            self._solvers[key] = BaseStateSolver(cells, degree, material, grading)
+            self._solvers[key] = BaseStateSolver(key, material)
         return self._solvers[key]
 
-    def base(self, Mt, Qt, material: Material = Material(), cells=DEFAULT_CELLS,
-             degree=DEFAULT_DEGREE, grading=DEFAULT_GRADING) -> BaseState:
+    def base(self, Mt, Qt, material: Material = Material(), cells=None, degree=None,
+             grading=None) -> BaseState:
         """The base state at (M_t, Q_t), solved once per session (continuing from the
         solver's previous solution)."""
-        key = _key("base", Mt, Qt, material, cells, degree, grading)
+        key = _key("base", Mt, Qt, material, resolution_of(cells, degree, grading))
         if key in self._memo:
             self.stats["base_hits"] += 1
             return self._memo[key]
@@ -65,14 +72,13 @@ class Session:
         return [self.base(Mt, Qt, material, **resolution) for Mt, Qt in points]
 
     # ---- eigenproblems -------------------------------------------------------------------
-    def spectrum(self, cells=None, degree=None, grading=DEFAULT_GRADING, three_d=False):
+    def spectrum(self, cells=None, degree=None, grading=None, three_d=False):
         """A Spectrum (fine + coarse eigenproblems) per resolution, compiled once."""
         from .spectrum import Spectrum
-        from .stability import DEFAULT_CELLS as EC, DEFAULT_DEGREE as ED
 
-        key = (int(cells or EC), int(degree or ED), float(grading), bool(three_d))
+        key = (resolution_of(cells, degree, grading), bool(three_d))
         if key not in self._spectra:
-            self._spectra[key] = Spectrum(key[0], key[1], grading=key[2], three_d=key[3])
+            self._spectra[key] = Spectrum(key[0], three_d=key[1])
         return self._spectra[key]
 
     def _at_point(self, spectrum, Mt, Qt, material):

@@ -24,10 +24,8 @@ import time
 import numpy as np
 
 from .errors import InputError, SolverError
-from .parameters import Material
-from .basestate import DEFAULT_GRADING
-from .stability import (DEFAULT_CELLS, DEFAULT_DEGREE, DEFAULT_TARGET, HasOmega, Mode,
-                        StabilityProblem)
+from .parameters import Material, Resolution
+from .stability import DEFAULT_TARGET, HasOmega, Mode, StabilityProblem
 
 DEFAULT_ATOL = 1e-5
 DEFAULT_RTOL = 1e-4
@@ -54,20 +52,22 @@ class Eigenvalue(HasOmega):
 class Spectrum:
     """Eigenvalues of one operating point at any wavenumber, each with its error estimate."""
 
-    def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
-                 material: Material = Material(), grading: float = DEFAULT_GRADING, three_d: bool = False,
-                 linearisation: str = "automatic", atol: float = DEFAULT_ATOL,
-                 rtol: float = DEFAULT_RTOL, density_degree: int | None = None,
-                 refinements_left: int = MAX_REFINEMENTS):
-        if cells < 4:
+    def __init__(self, resolution: Resolution = Resolution(), material: Material = Material(),
+                 three_d: bool = False, linearisation: str = "automatic",
+                 atol: float = DEFAULT_ATOL, rtol: float = DEFAULT_RTOL,
+                 density_degree: int | None = None, refinements_left: int = MAX_REFINEMENTS):
+        if not isinstance(resolution, Resolution):
+            raise InputError(f"resolution must be a Resolution, got {resolution!r}")
+        if resolution.cells < 4:
             raise InputError(f"the eigenproblem needs at least 4 cells (it also solves on "
-                             f"cells/2 for the error estimate), got {cells}")
-        kw = dict(material=material, grading=grading, three_d=three_d,
-                  linearisation=linearisation, density_degree=density_degree)
+                             f"cells/2 for the error estimate), got {resolution.cells}")
+        kw = dict(material=material, three_d=three_d, linearisation=linearisation,
+                  density_degree=density_degree)
         self._kw = dict(kw, atol=atol, rtol=rtol)
-        self.fine = StabilityProblem(cells, degree, **kw)
-        self.coarse = StabilityProblem(cells // 2, degree, **kw)
-        self.cells, self.degree = cells, degree
+        self.resolution = resolution
+        self.fine = StabilityProblem(resolution, **kw)
+        self.coarse = StabilityProblem(resolution.with_cells(resolution.cells // 2), **kw)
+        self.cells, self.degree = resolution.cells, resolution.degree
         self.refinements_left = refinements_left
         self._refined = None
         self.atol, self.rtol = atol, rtol
@@ -111,7 +111,7 @@ class Spectrum:
     def refined(self) -> "Spectrum":
         """The same problem on twice the cells (built once), at the same operating point."""
         if self._refined is None:
-            self._refined = Spectrum(2 * self.cells, self.degree,
+            self._refined = Spectrum(self.resolution.with_cells(2 * self.cells),
                                      refinements_left=self.refinements_left - 1, **self._kw)
         if self._refined.point != self.point:
             self._refined.set_point(*self.point)

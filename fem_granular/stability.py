@@ -35,18 +35,15 @@ from forms import perturbation as pert_forms
 from forms.frames import FourierFrame
 
 from . import compat
-from .basestate import (DEFAULT_GRADING, BaseState, BaseStateSolver, quadrature_degree,
-                        solids_fraction, temperature)
+from .basestate import BaseState, BaseStateSolver, quadrature_degree, solids_fraction, temperature
 from .eigensolver import GeneralisedEigenSolver
 from .errors import InputError, SolverError
 from .meshes import PLATE
-from .parameters import Material
+from .parameters import Material, Resolution
 from .petsc_build import require_complex
 
 IN_PLANE = ("U", "V", "nu", "T")
 THREE_D = ("U", "V", "W", "nu", "T")
-DEFAULT_CELLS = 48
-DEFAULT_DEGREE = 3
 DEFAULT_TARGET = 1.0
 # Eigenvalues whose imaginary part is below this (relative to max(|Omega|, 1e-3)) are real:
 # SLEPc returns real eigenvalues of the complex problem with round-off imaginary parts.
@@ -86,22 +83,25 @@ class Mode(HasOmega):
 class StabilityProblem:
     """The eigenproblem on one mesh: compiled once; `solve` changes Constants only."""
 
-    def __init__(self, cells: int = DEFAULT_CELLS, degree: int = DEFAULT_DEGREE,
-                 material: Material = Material(), grading: float = DEFAULT_GRADING,
+    def __init__(self, resolution: Resolution = Resolution(), material: Material = Material(),
                  three_d: bool = False, linearisation: str = "automatic",
                  density_degree: int | None = None, comm=MPI.COMM_SELF):
         require_complex()
         if linearisation not in ("automatic", "appendix"):
             raise InputError(f"linearisation must be 'automatic' or 'appendix', got {linearisation!r}")
-        if not isinstance(degree, (int, np.integer)) or not 2 <= degree <= 6:
+        if not isinstance(resolution, Resolution):
+            raise InputError(f"resolution must be a Resolution, got {resolution!r}")
+        degree = resolution.degree
+        if degree < 2:
             raise InputError(f"the eigenproblem needs degree 2-6 (the solids fraction uses "
                              f"degree - 1), got {degree!r}")
         density_degree = degree - 1 if density_degree is None else int(density_degree)
-        self.cells, self.degree, self.grading = int(cells), int(degree), float(grading)
+        self.resolution = resolution
+        self.cells, self.degree, self.grading = resolution.cells, degree, resolution.grading
         self.density_degree = density_degree
         self.fields = THREE_D if three_d else IN_PLANE
         self.linearisation = linearisation
-        self.base_solver = BaseStateSolver(cells, degree, material, grading, comm)
+        self.base_solver = BaseStateSolver(resolution, material, comm)
         imesh = self.base_solver.imesh
         msh = imesh.mesh
         P = compat.element(msh, degree)
@@ -165,7 +165,7 @@ class StabilityProblem:
     # ---- solver --------------------------------------------------------------------------
     def set_base(self, state: BaseState):
         """Use `state` (solved on this problem's mesh) as the base state."""
-        if state.cells != self.cells or state.degree != self.degree or state.grading != self.grading:
+        if state.resolution != self.resolution:
             raise SolverError("base state and eigenproblem live on different meshes")
         self.base_fn.x.array[:] = state.function.x.array
         self.h.value = state.H_over_dp

@@ -15,7 +15,8 @@ does not have. In these variables
   surface force balance P(1) = (pi/6) (v(1)/v_m)^(2/3);
 * the energy balance d Phi/dY = f5 T*^(3/2) / C^2 becomes d phi/ds = M_t f5 T*^(3/2) / v with
   phi = (v/M_t) [f3 T*^(1/2) dT*/ds + f4 T*^(3/2) dv/ds] (= C Phi); the plate condition (15)
-  reads phi(0) = (1 - e_w^2) f3 f6 T*^(3/2) - Q_t and the surface condition (16) phi(1) = 0.
+  reads phi(0) = (1 - e_w^2) f3 f6 T*^(3/2) - Q_t (constitutive.plate_energy_flux) and the
+  surface condition (16) phi(1) = 0.
 
 Weak statement, for test functions z (momentum) and w (energy) in the same Lagrange space:
 
@@ -33,6 +34,7 @@ balance Q_t = wall loss + collisional dissipation exactly, to solver tolerance.
 
 import ufl
 
+from . import coefficients as cf
 from . import constitutive as law
 
 
@@ -47,10 +49,11 @@ def residual(v, T, z, w, Mt, Qt, p, dx, ds_plate, ds_top):
     momentum = (ufl.inner(P.dx(0) + Mt, z.dx(0)) * dx
                 + ufl.inner(P - law.top_pressure(v, p), z) * ds_top)
     phi = energy_flux(v, T, v.dx(0), T.dx(0), Mt, p)
+    # No mean motion: no slip heating at the plate.
     energy = (-ufl.inner(phi, w.dx(0)) * dx
               - ufl.inner(Mt * law.dissipation(v, T, p) / v, w) * dx
-              - ufl.inner(law.wall_loss(v, T, p) - Qt, w) * ds_plate)
-    return momentum + energy
+              - ufl.inner(law.plate_energy_flux(v, T, Qt, p), w) * ds_plate)
+    return cf.compilable(momentum + energy)
 
 
 def energy_flux(v, T, dv_ds, dT_ds, Mt, p):

@@ -1,18 +1,136 @@
 """Dimensionless coefficient functions of the kinetic theory (table 2 of the paper).
 
-Every function takes the solids fraction ``v`` and a parameter bundle ``p`` with the
-attributes ``e_p``, ``e_w``, ``phi``, ``alpha`` and ``v_m``. Only arithmetic and powers are
-used, so the same functions evaluate UFL expressions (with ``fem.Constant`` parameters, for
-the weak forms) and numpy arrays (with float parameters, for post-processing and the
-``scipy.integrate.solve_bvp`` cross-check). Derivatives with respect to ``v`` are obtained
-with ``ufl.diff`` in the forms; the closed forms here are those of the paper.
+Every function takes the solids fraction ``v`` and a parameter bundle ``p`` with (at least)
+the attributes ``e_p``, ``e_w``, ``phi``, ``alpha`` and ``v_m``. Only arithmetic and ``**``
+are used, so the same functions evaluate UFL expressions (with ``fem.Constant`` parameters,
+for the weak forms) and numpy arrays or floats, real or complex (with float parameters, for
+post-processing and the ``scipy.integrate.solve_bvp`` cross-check). Complex input is what
+makes the numpy derivatives exact (complex step, see `derivative`): so never ``math.sqrt``
+or ``np.abs`` of ``v`` here.
+
+Derivatives with respect to ``v`` are never written by hand: `derivative` takes them by
+automatic differentiation, so a researcher who replaces g0 (or any f) changes one
+function and every derivative follows.
 
 Units: stress in rho_p g d_p, granular temperature T* in g d_p, lengths in H.
 """
 
 import math
 
+import numpy as np
+import ufl
+from ufl.algorithms.map_integrands import map_integrand_dags
+from ufl.constantvalue import ScalarValue, Zero
+from ufl.corealg.multifunction import MultiFunction
+
 SQRT_PI = math.sqrt(math.pi)
+# Complex step: f(v + i h) = f(v) + i h f'(v) - h^2 f''(v)/2 + ..., so Im f(v + i h) / h is
+# f'(v) with a relative error ~ h^2 and no cancellation. h only has to be far below sqrt
+# of the round-off, and far above the smallest double; 1e-30 is both.
+COMPLEX_STEP = 1e-30
+
+
+def derivative(f, v, p):
+    """d f(v, p) / dv at v.
+
+    * UFL v: symbolic, ufl.diff with respect to ufl.variable(v) (so v may be any
+      expression, e.g. v_m / (1 + exp(-a)) of the solver's unknown a).
+    * real numpy array or float v: complex step, Im f(v + i h, p) / h, exact to round-off
+      for the analytic functions of this module.
+    * complex v (a derivative of a derivative, e.g. the complex step of f4, which itself
+      differentiates v^2 g0): forward-mode dual numbers on the complex values, exact too;
+      a complex step inside a complex step could not separate the two imaginary parts.
+    """
+    if isinstance(v, ufl.core.expr.Expr):
+        var = ufl.variable(v)
+        return ufl.diff(f(var, p), var)
+    if isinstance(v, _Dual):
+        raise NotImplementedError("numpy derivatives nest two deep (complex step, then dual "
+                                  "numbers); use UFL for higher derivatives")
+    if np.iscomplexobj(v):
+        return _Dual(v, 1.0).apply(f, p)
+    return np.imag(f(v + 1j * COMPLEX_STEP, p)) / COMPLEX_STEP
+
+
+class _Dual:
+    """a + b eps with eps^2 = 0 (a, b numpy values, complex allowed): f(a + eps) = f(a) +
+    f'(a) eps. Only what the coefficient functions use: + - * / and ** ."""
+
+    __array_priority__ = 1000   # numpy arrays on the left defer to our reflected operators
+
+    def __init__(self, a, b):
+        self.a, self.b = a, b
+
+    def apply(self, f, p):
+        out = f(self, p)
+        return out.b if isinstance(out, _Dual) else 0.0 * self.a
+
+    @staticmethod
+    def _parts(x):
+        return (x.a, x.b) if isinstance(x, _Dual) else (x, 0.0)
+
+    def __add__(self, o):
+        a, b = self._parts(o)
+        return _Dual(self.a + a, self.b + b)
+
+    __radd__ = __add__
+
+    def __neg__(self):
+        return _Dual(-self.a, -self.b)
+
+    def __sub__(self, o):
+        return self + (-o)
+
+    def __rsub__(self, o):
+        return (-self) + o
+
+    def __mul__(self, o):
+        a, b = self._parts(o)
+        return _Dual(self.a * a, self.a * b + self.b * a)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, o):
+        a, b = self._parts(o)
+        return _Dual(self.a / a, (self.b * a - self.a * b) / a**2)
+
+    def __rtruediv__(self, o):
+        return _Dual(o, 0.0) / self
+
+    def __pow__(self, o):
+        if isinstance(o, _Dual):  # x^y = exp(y log x)
+            val = self.a**o.a
+            return _Dual(val, val * (o.b * np.log(self.a) + o.a * self.b / self.a))
+        return _Dual(self.a**o, o * self.a ** (o - 1) * self.b)
+
+    def __rpow__(self, o):
+        val = o**self.a
+        return _Dual(val, val * np.log(o) * self.b)
+
+
+def compilable(form):
+    """`form` with every power whose exponent is not a literal number, x**e, rewritten as
+    exp(e ln x) (the same function for x > 0, the only place the closures take powers).
+
+    Why: in complex mode UFL's comparison check (ufl.algorithms.comparison_checker, run by
+    ffcx on every form) calls float() on each exponent. For an exponent containing a
+    fem.Constant, such as Lun & Savage's g0 = (1 - v/v_m)^(-2.5 v_m), ufl 2022.2's
+    Terminal.evaluate and Expr.__float__ call each other until the recursion limit, and on
+    the way back retry float and complex at every level, logging "Couldn't map 'c_6' to a
+    float" each time: effectively without end. exp and ln have no exponent to check, and
+    their derivatives (Jacobian, ufl.diff) bring no new powers. Literal exponents, the only
+    kind in the default closures, are left alone, so those forms compile exactly as written.
+    """
+    return map_integrand_dags(_ExpLnPowers(), form)
+
+
+class _ExpLnPowers(MultiFunction):
+    expr = MultiFunction.reuse_if_untouched
+
+    def power(self, o, base, exponent):
+        if isinstance(exponent, (ScalarValue, Zero)):
+            return self.reuse_if_untouched(o, base, exponent)
+        return ufl.exp(exponent * ufl.ln(base))
 
 
 def eta(p):
@@ -25,14 +143,8 @@ def g0(v, p):
     return 1 / (1 - (v / p.v_m) ** (1.0 / 3.0))
 
 
-def dg0_dv(v, p):
-    """d g0 / dv = (1/3) (v/v_m)^(-2/3) / v_m * g0^2."""
-    return (v / p.v_m) ** (-2.0 / 3.0) / (3 * p.v_m) * g0(v, p) ** 2
-
-
-def d_v2g0_dv(v, p):
-    """d/dv [v^2 g0(v)] = 2 v g0 + v^2 g0'(v)."""
-    return 2 * v * g0(v, p) + v**2 * dg0_dv(v, p)
+def _v2g0(v, p):
+    return v**2 * g0(v, p)
 
 
 def f1(v, p):
@@ -58,11 +170,12 @@ def f3(v, p):
 
 
 def f4(v, p):
-    """Density-gradient contribution to the heat flux (negative for e_p < 1)."""
+    """Density-gradient contribution to the heat flux (negative for e_p < 1); contains
+    d/dv [v^2 g0], taken by `derivative`."""
     n, g = eta(p), g0(v, p)
     return (25 * SQRT_PI / (16 * n * (41 - 33 * n))
             * (1 / (v * g) + 12.0 / 5.0 * n)
-            * 12.0 / 5.0 * n * (2 * n - 1) * (n - 1) * d_v2g0_dv(v, p))
+            * 12.0 / 5.0 * n * (2 * n - 1) * (n - 1) * derivative(_v2g0, v, p))
 
 
 def f5(v, p):
@@ -74,16 +187,6 @@ def f5(v, p):
 def f6(v, p):
     """Wall term of the plate energy condition (f3 f6 = pi sqrt(3) v g0 / (4 v_m))."""
     return math.pi * math.sqrt(3) * v * g0(v, p) / (4 * p.v_m * f3(v, p))
-
-
-def f7(v, p):
-    """Slip-heating group of the plate energy condition, table 2."""
-    return math.pi * v * g0(v, p) / (2 * math.sqrt(3) * p.v_m * f3(v, p))
-
-
-def f8(v, p):
-    """Partial-slip group of the plate momentum condition (A5)."""
-    return math.pi * v * g0(v, p) / (2 * math.sqrt(3) * p.v_m * f2(v, p))
 
 
 def f9(v, p):

@@ -6,7 +6,11 @@ the same relations serve the 1D Fourier-reduced forms and the 2D mesh. Scalars w
 ``heat_flux`` accepts the scalar derivatives of the base state.
 
 These functions are where a researcher changes the physics: every weak form of the package
-(base state, linearised operator, nonlinear residual) is assembled from them.
+(base state, linearised operator, nonlinear residual), the post-processed balances of
+fem_granular.basestate and the solve_bvp cross-check (benchmarks/bvp_reference.py) are
+assembled from them. Each boundary condition is one function here (plate energy input, wall
+loss, slip friction, slip heating, their combination `plate_energy_flux`, and the free
+surface's `top_pressure`), so changing a boundary condition is a one-place edit.
 """
 
 import ufl
@@ -45,6 +49,20 @@ def wall_loss(v, T, p):
     """Energy lost in particle-plate collisions (eq 8): (1 - e_w^2) f3 f6 T*^(3/2), in the
     units of Q_t (that is, rho_p (g d_p)^(3/2))."""
     return cf.wall_loss_group(v, p) * T**1.5
+
+
+def plate_energy_input(v, T, Qt, p):
+    """Pseudo-thermal energy fed in by the vibrated plate, in the units of Q_t: the
+    period-averaged source Q_t itself (the paper's model; v, T and p are there for models
+    whose input depends on the state at the plate)."""
+    return Qt
+
+
+def plate_energy_flux(v, T, Qt, p, heating=0):
+    """C Phi_Y at the plate (eq 8): wall loss - input - slip heating, in the units of Q_t;
+    the upward flux just above the plate is minus this. `heating` is `slip_heating` of the
+    plate's slip velocity (zero in the base state, which has no mean motion)."""
+    return wall_loss(v, T, p) - plate_energy_input(v, T, Qt, p) - heating
 
 
 def slip_friction(v, T, C, p):

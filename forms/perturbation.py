@@ -12,7 +12,7 @@ with sigma, Phi from forms.constitutive. Boundary conditions, all but one natura
 
 * plate (Y = 0): V = 0 (Dirichlet, imposed by the solver); partial slip (7),
   t.sigma.n = -k u_t, giving the boundary term k (U xi_X + W xi_Z); energy flux (8),
-  Phi_Y = (wall loss - Q_t - slip heating) / C;
+  Phi_Y = (wall loss - Q_t - slip heating) / C (constitutive.plate_energy_flux);
 * free surface, held flat at Y = 1: force balance sigma_YY = (pi/6)(v/v_m)^(2/3) (9), no
   shear (A9) and no flux (10): only the first leaves a boundary term.
 
@@ -77,22 +77,25 @@ def nonlinear_residual(frame, p, C, Qt, state, rates, tests):
                         + law.dissipation(v, T, p) / C**2, w)
               + ufl.inner(Phi, grad_w))
     k = law.slip_friction(v, T, C, p)
-    slip_sq = u[0] ** 2 + u[2] ** 2
+    heating = law.slip_heating(v, T, u[0] ** 2 + u[2] ** 2, C, p)
     plate = (ufl.inner(k * u[0], xi[0]) + ufl.inner(k * u[2], xi[2])
-             + ufl.inner((law.wall_loss(v, T, p) - Qt - law.slip_heating(v, T, slip_sq, C, p)) / C, w))
+             + ufl.inner(law.plate_energy_flux(v, T, Qt, p, heating) / C, w))
     top = ufl.inner(law.top_pressure(v, p), xi[1])
-    return frame.volume(continuity + momentum + energy) + frame.plate(plate) + frame.top(top)
+    return cf.compilable(frame.volume(continuity + momentum + energy) + frame.plate(plate)
+                         + frame.top(top))
 
 
 def _dv(f, v0, p):
-    """d f(v, p) / dv at v0, by UFL's symbolic differentiation."""
-    var = ufl.variable(v0)
-    return ufl.diff(f(var, p), var)
+    """d f(v, p) / dv at v0 (coefficients.derivative: ufl.diff here)."""
+    return cf.derivative(f, v0, p)
 
 
-def linear_operator(frame, p, C, base, pert, tests):
+def linear_operator(frame, p, C, base, pert, tests, Qt=0.0):
     """L(q'; tests): the linearised residual without its time derivatives, written out
-    (appendix A in divergence form). base = (v0, T0); pert = (u, v1, T1)."""
+    (appendix A in divergence form). base = (v0, T0); pert = (u, v1, T1). Qt reaches only
+    the linearised plate energy condition, through constitutive.plate_energy_flux; the
+    paper's input is the constant Q_t, whose linearisation is zero whatever Qt is passed
+    (an input that depends on the state at the plate needs the operating point's Qt)."""
     v0, T0 = base
     u, v1, T1 = pert
     xi, zeta, w = tests
@@ -121,12 +124,15 @@ def linear_operator(frame, p, C, base, pert, tests):
                         + (df5 * T0**1.5 * v1 + 1.5 * f5 * sqrtT0 * T1) / C**2, w)
               + ufl.inner(d_Phi, grad_w))
     k0 = law.slip_friction(v0, T0, C, p)
-    loss = cf.wall_loss_group(v0, p)
-    d_loss = _dv(cf.wall_loss_group, v0, p)
+    # (A7): the plate energy condition linearised in v' and T'; slip heating is quadratic
+    # in the slip velocity and drops out.
+    d_flux_dv = _dv(lambda v, p: law.plate_energy_flux(v, T0, Qt, p), v0, p)
+    d_flux_dT = _dv(lambda T, p: law.plate_energy_flux(v0, T, Qt, p), T0, p)
     plate = (ufl.inner(k0 * u[0], xi[0]) + ufl.inner(k0 * u[2], xi[2])                # (A5)
-             + ufl.inner((d_loss * T0**1.5 * v1 + 1.5 * loss * sqrtT0 * T1) / C, w))   # (A7)
+             + ufl.inner((d_flux_dv * v1 + d_flux_dT * T1) / C, w))                    # (A7)
     top = ufl.inner(_dv(law.top_pressure, v0, p) * v1, xi[1])                          # (A8)
-    return frame.volume(continuity + momentum + energy) + frame.plate(plate) + frame.top(top)
+    return cf.compilable(frame.volume(continuity + momentum + energy) + frame.plate(plate)
+                         + frame.top(top))
 
 
 def mass_operator(frame, C, base, rates, tests):
@@ -134,6 +140,6 @@ def mass_operator(frame, C, base, rates, tests):
     v0, _ = base
     u_t, v_t, T_t = rates
     xi, zeta, w = tests
-    return frame.volume(ufl.inner(v_t, zeta) + ufl.inner(v0 / C * u_t, xi)
-                        + ufl.inner(1.5 * v0 / C**1.5 * T_t, w))
+    return cf.compilable(frame.volume(ufl.inner(v_t, zeta) + ufl.inner(v0 / C * u_t, xi)
+                                      + ufl.inner(1.5 * v0 / C**1.5 * T_t, w)))
 

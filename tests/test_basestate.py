@@ -6,7 +6,7 @@ import pytest
 
 from fem_granular.basestate import BaseStateSolver
 from fem_granular.errors import NoBaseStateError, SolverError
-from fem_granular.parameters import Material
+from fem_granular.parameters import Material, Resolution
 
 from conftest import POINT_A
 
@@ -32,7 +32,7 @@ def _errors(degree, cells_list, ref):
     H_ref, v_ref, T_ref = ref
     out = []
     for n in cells_list:
-        b = BaseStateSolver(n, degree).solve(*POINT_A)
+        b = BaseStateSolver(Resolution(n, degree)).solve(*POINT_A)
         v, T = b.profiles(Y_DENSE)
         prof = max(np.max(np.abs(v - v_ref) / v_ref), np.max(np.abs(T - T_ref) / T_ref))
         out.append((abs(b.H_over_dp - H_ref) / H_ref, prof))
@@ -41,7 +41,7 @@ def _errors(degree, cells_list, ref):
 
 @pytest.fixture(scope="module")
 def reference():
-    b = BaseStateSolver(320, 4).solve(*POINT_A)
+    b = BaseStateSolver(Resolution(320, 4)).solve(*POINT_A)
     v, T = b.profiles(Y_DENSE)
     return b.H_over_dp, v, T
 
@@ -95,21 +95,21 @@ def test_continuation_sweep_matches_fresh_solves():
     """A path reuses each solution as the next initial guess (fewer Newton iterations) and
     lands on the same states as independent cold solves."""
     path = [(3.0, q) for q in (15.0, 20.0, 30.0, 45.0)] + [(4.0, 45.0)]
-    solver = BaseStateSolver(32, 2)
+    solver = BaseStateSolver(Resolution(32, 2))
     states = solver.solve_path(path)
     cold = []
     for (Mt, Qt), b in zip(path, states):
-        fresh = BaseStateSolver(32, 2).solve(Mt, Qt)
+        fresh = BaseStateSolver(Resolution(32, 2)).solve(Mt, Qt)
         cold.append(fresh.newton_iterations)
         assert b.H_over_dp == pytest.approx(fresh.H_over_dp, rel=1e-10)
     assert sum(b.newton_iterations for b in states[1:]) < sum(cold[1:])
 
 
 def test_continuation_in_restitution_coefficients():
-    solver = BaseStateSolver(32, 2)
+    solver = BaseStateSolver(Resolution(32, 2))
     solver.solve(3.0, 19.83)
     b = solver.solve(3.0, 19.83, Material(e_p=0.95, e_w=0.8))
-    fresh = BaseStateSolver(32, 2).solve(3.0, 19.83, Material(e_p=0.95, e_w=0.8))
+    fresh = BaseStateSolver(Resolution(32, 2)).solve(3.0, 19.83, Material(e_p=0.95, e_w=0.8))
     assert b.H_over_dp == pytest.approx(fresh.H_over_dp, rel=1e-10)
     assert b.H_over_dp > solver.solve(3.0, 19.83, Material()).H_over_dp  # less dissipation: taller
 
@@ -125,7 +125,7 @@ def test_continuation_in_restitution_coefficients():
     (3.0, 19.83, {"e_p": 0.15}),
 ])
 def test_stiff_and_extreme_cases_converge_physically(Mt, Qt, changes):
-    b = BaseStateSolver(64, 2).solve(Mt, Qt, Material(**changes))
+    b = BaseStateSolver(Resolution(64, 2)).solve(Mt, Qt, Material(**changes))
     v, T = b.profiles(np.linspace(0, 1, 21))
     m = b.material
     assert np.all((v > 0) & (v < m.v_m)) and np.all(T > 0)
@@ -136,11 +136,11 @@ def test_stiff_and_extreme_cases_converge_physically(Mt, Qt, changes):
 
 def test_no_base_state_without_dissipation():
     with pytest.raises(NoBaseStateError, match="nothing dissipates"):
-        BaseStateSolver(16, 1).solve(3.0, 19.83, Material(e_p=1.0, e_w=1.0))
+        BaseStateSolver(Resolution(16, 1)).solve(3.0, 19.83, Material(e_p=1.0, e_w=1.0))
 
 
 def test_close_packing_is_reported_not_hidden():
     """Far below any paper point (Q_t = 1e-3 at M_t = 20) the bed is at close packing to
     within round-off: the solver must say so instead of returning a garbage state."""
     with pytest.raises(SolverError, match="close packing"):
-        BaseStateSolver(32, 2).solve(20.0, 1e-3)
+        BaseStateSolver(Resolution(32, 2)).solve(20.0, 1e-3)

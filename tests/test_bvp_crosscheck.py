@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Material
+from fem_granular.parameters import Material, Resolution
 
 Y = np.linspace(0.0, 1.0, 41)
 
@@ -34,9 +34,9 @@ bvp = _load_bvp()
 ])
 def test_solve_bvp_agrees_with_fem(Mt, Qt, changes):
     material = Material(**changes)
-    fem = BaseStateSolver(80, 3, material).solve(Mt, Qt)
+    fem = BaseStateSolver(Resolution(80, 3), material).solve(Mt, Qt)
     # solve_bvp needs a rough start: a 1 %-accurate P1 solution on 10 cells.
-    seed = bvp.seed_from(BaseStateSolver(10, 1, material).solve(Mt, Qt))
+    seed = bvp.seed_from(BaseStateSolver(Resolution(10, 1), material).solve(Mt, Qt))
     ref = bvp.solve(Mt, Qt, material, seed, tol=1e-8)
     assert fem.H_over_dp == pytest.approx(ref.H_over_dp, rel=1e-7)
     v_fem, T_fem = fem.profiles(Y)

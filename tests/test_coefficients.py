@@ -32,12 +32,29 @@ def test_elastic_limit_has_no_dissipation_and_no_f4():
     assert np.all(cf.f4(V, p) == 0)
 
 
-def test_g0_derivatives_against_finite_differences():
+def test_derivatives_against_finite_differences():
+    # coefficients.derivative (complex step) against central differences, and the closed
+    # form d/dv [v^2 g0] = 2 v g0 + v^2 g0' of table 2 inside f4.
     h = 1e-6
     fd = (cf.g0(V + h, P) - cf.g0(V - h, P)) / (2 * h)
-    np.testing.assert_allclose(cf.dg0_dv(V, P), fd, rtol=1e-7)
-    fd2 = ((V + h) ** 2 * cf.g0(V + h, P) - (V - h) ** 2 * cf.g0(V - h, P)) / (2 * h)
-    np.testing.assert_allclose(cf.d_v2g0_dv(V, P), fd2, rtol=1e-7)
+    dg0 = cf.derivative(cf.g0, V, P)
+    np.testing.assert_allclose(dg0, fd, rtol=1e-7)
+    closed = (V / P.v_m) ** (-2.0 / 3.0) / (3 * P.v_m) * cf.g0(V, P) ** 2
+    np.testing.assert_allclose(dg0, closed, rtol=1e-13)
+    eta = cf.eta(P)
+    f4 = (25 * math.sqrt(math.pi) / (16 * eta * (41 - 33 * eta))
+          * (1 / (V * cf.g0(V, P)) + 12.0 / 5.0 * eta)
+          * 12.0 / 5.0 * eta * (2 * eta - 1) * (eta - 1) * (2 * V * cf.g0(V, P) + V**2 * closed))
+    np.testing.assert_allclose(cf.f4(V, P), f4, rtol=1e-13)
+
+
+def test_derivative_of_scalars_and_nested():
+    # Floats in, floats out; the derivative of f4 (which differentiates v^2 g0 itself)
+    # nests the complex step over dual numbers.
+    assert isinstance(cf.derivative(cf.f1, 0.3, P), float)
+    h = 1e-5
+    fd = (cf.f4(0.3 + h, P) - cf.f4(0.3 - h, P)) / (2 * h)
+    assert cf.derivative(cf.f4, 0.3, P) == pytest.approx(fd, rel=1e-8)
 
 
 def test_dilute_limits():

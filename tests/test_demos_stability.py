@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import POINT_A, POINT_B
 
+from fem_granular.parameters import Resolution
 from fem_granular.reproduce import load_demo
 from fem_granular.session import Session
 
@@ -101,7 +102,7 @@ def test_table_eigenvalue_error_decreases_with_cells_for_degree_3():
     data = demo.compute(points={"A": (POINT_A, (0.5,))}, degrees=(3,), cells=(12, 24, 48),
                         uniform_degree=None, reference=(4, 96))
     sK = data["points"]["A"]["K"][0.5]
-    cells, err, times = demo.series(sK, 3, demo.DEFAULT_GRADING)
+    cells, err, times = demo.series(sK, 3, Resolution().grading)
     assert cells == [12, 24, 48]
     assert np.all(np.diff(err) < 0) and err[-1] < 1e-7
     assert np.all(times > 0)

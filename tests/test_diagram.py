@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 
 from fem_granular.cli import main
-from fem_granular.diagram import Cache, Resolution, cache_inputs, sweep
+from fem_granular.diagram import Cache, cache_inputs, sweep
 from fem_granular.neutral import KSearch
-from fem_granular.parameters import Material
+from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
 
 COARSE = Resolution(cells=8, degree=4, grading=3.0)
 MT, QT = [3.0, 4.75], [20.0, 35.0, 50.0]

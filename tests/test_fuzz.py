@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from fem_granular.basestate import BaseStateSolver
 from fem_granular.cli import main
 from fem_granular.errors import InputError, SolverError
-from fem_granular.parameters import Material
+from fem_granular.parameters import Material, Resolution
 
 # Derandomised: CI explores the same examples every run (a failure reproduces); explore
 # more with `pytest tests/test_fuzz.py --hypothesis-seed=N` and a larger max_examples.
@@ -73,7 +73,7 @@ _SOLVER = {}
 
 def _solver():
     if "s" not in _SOLVER:
-        _SOLVER["s"] = BaseStateSolver(16, 2)
+        _SOLVER["s"] = BaseStateSolver(Resolution(16, 2))
     return _SOLVER["s"]
 
 

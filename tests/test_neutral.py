@@ -7,16 +7,16 @@ import json
 import pytest
 
 from fem_granular.cli import main
-from fem_granular.diagram import Resolution, make_search
+from fem_granular.diagram import make_search
 from fem_granular.neutral import KSearch, QtLine, neutral
-from fem_granular.parameters import Material
+from fem_granular.parameters import SWEEP_RESOLUTION, Material
 
 from conftest import POINT_A, POINT_B
 
 
 @pytest.fixture(scope="module")
 def search():
-    return make_search(Resolution(), Material())
+    return make_search(SWEEP_RESOLUTION, Material())
 
 
 def test_L_chief_zero_at_Mt_2_75_matches_paper(search):
@@ -165,7 +165,7 @@ def test_neutral_curve_dividing_point_and_restitution_trend():
     out = {}
     for e_w in (0.5, 0.7):
         material = Material(e_w=e_w)
-        out[e_w] = neutral_curve(make_search(Resolution(), material), [3.0, 4.0], 15.0, material)
+        out[e_w] = neutral_curve(make_search(SWEEP_RESOLUTION, material), [3.0, 4.0], 15.0, material)
     rows = out[0.5]["rows"]
     assert [r["set"] for r in rows] == ["L", "S"]
     (d,) = out[0.5]["dividing"]

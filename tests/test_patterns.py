@@ -11,6 +11,7 @@ from fem_granular import compat, patterns, periodic_check
 from fem_granular.cli import main
 from fem_granular.errors import InputError
 from fem_granular.session import Session
+from fem_granular.parameters import Resolution
 from fem_granular.spectrum import Spectrum
 
 from conftest import POINT_A, POINT_B
@@ -139,9 +140,9 @@ def test_periodic_2d_eigenvalue_equals_1d():
 # ---- 3D perturbations ---------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def spectra_A():
-    s3 = Spectrum(SMALL, three_d=True)
+    s3 = Spectrum(Resolution(SMALL), three_d=True)
     s3.set_point(*POINT_A)
-    s2 = Spectrum(SMALL)
+    s2 = Spectrum(Resolution(SMALL))
     s2.set_point(*POINT_A)
     return s2, s3
 

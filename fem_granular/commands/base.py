@@ -8,6 +8,7 @@ from ..cli import (
     add_resolution_args,
     emit_json,
     material_from,
+    resolution_from,
     unit_list,
 )
 from ..errors import SolverError
@@ -15,12 +16,10 @@ from ..errors import SolverError
 ORDER = 10
 
 def register(sub):
-    from ..basestate import DEFAULT_CELLS, DEFAULT_DEGREE
-
     p = sub.add_parser("base", help="solve the base state at (M_t, Q_t)")
     add_point_args(p)
     add_material_args(p)
-    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_resolution_args(p)
     p.add_argument("--at", type=unit_list, default=None,
                    help="comma-separated heights Y for the profiles (default: mesh nodes)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -31,13 +30,14 @@ def cmd_base(args):
     from ..basestate import BaseStateSolver, error_estimate
 
     material = material_from(args)
+    resolution = resolution_from(args)
     t0 = time.perf_counter()
-    solver = BaseStateSolver(args.cells, args.degree, material, args.grading)
+    solver = BaseStateSolver(resolution, material)
     state = solver.solve(args.Mt, args.Qt, material)
     record = state.as_dict(at=args.at)
     record["error_estimate"] = None
     if args.cells >= 2:
-        coarse = BaseStateSolver(args.cells // 2, args.degree, material, args.grading)
+        coarse = BaseStateSolver(resolution.with_cells(resolution.cells // 2), material)
         try:
             record["error_estimate"] = error_estimate(state, coarse.solve(args.Mt, args.Qt, material))
         except SolverError as exc:

@@ -4,7 +4,8 @@ stability map of fig 8, parallel under mpirun, cached and resumable)."""
 import sys
 import time
 
-from ..cli import add_material_args, add_resolution_args, emit_json, finite_float, material_from
+from ..cli import (add_material_args, add_resolution_args, emit_json, finite_float, material_from,
+                   resolution_from)
 from ..errors import InputError, SolverError
 
 ORDER = 30
@@ -34,19 +35,6 @@ def search_from(args):
     return KSearch(K_max=args.K_max, K_step=args.K_step, K_limit=max(32.0, args.K_max))
 
 
-def resolution_from(args):
-    from ..diagram import Resolution
-
-    if args.degree < 2 or args.degree > 6:
-        raise InputError(f"--degree must be 2-6 for the eigenproblem, got {args.degree}")
-    if args.cells < 4:
-        raise InputError(f"--cells must be at least 4 (the error estimate also uses cells/2), "
-                         f"got {args.cells}")
-    if not 0.0 <= args.grading <= 20.0:
-        raise InputError(f"--grading must lie in [0, 20], got {args.grading:g}")
-    return Resolution(args.cells, args.degree, args.grading)
-
-
 def qt_range(text: str):
     try:
         a, b = (float(x) for x in text.split(":"))
@@ -60,9 +48,8 @@ def qt_range(text: str):
 
 
 def register(sub):
-    from ..diagram import Resolution
+    from ..parameters import SWEEP_RESOLUTION as r
 
-    r = Resolution()
     p = sub.add_parser("neutral", help="Q_t where the dominant eigenvalue crosses zero and "
                                        "where L and S exchange dominance, at fixed M_t")
     p.add_argument("--Mt", type=finite_float, required=True, help="mass holdup M_t > 0")
@@ -73,7 +60,7 @@ def register(sub):
     p.add_argument("--xtol", type=finite_float, default=1e-4,
                    help="root-finding tolerance in Q_t (1e-4)")
     add_material_args(p)
-    add_resolution_args(p, r.cells, r.degree, r.grading)
+    add_resolution_args(p, r)
     add_search_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_neutral)
@@ -90,7 +77,7 @@ def register(sub):
                    help="skip root finding of the neutral and dividing points per row")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_material_args(p)
-    add_resolution_args(p, r.cells, r.degree, r.grading)
+    add_resolution_args(p, r)
     add_search_args(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=cmd_diagram)
@@ -126,7 +113,7 @@ def cmd_neutral(args):
     if not 0 < args.xtol < args.Qt_step:
         raise InputError("--xtol must lie between 0 and --Qt-step")
     material = material_from(args)
-    resolution = resolution_from(args)
+    resolution = resolution_from(args, eigen=True)
     search = search_from(args)
     from ..diagram import make_search
     from ..neutral import neutral
@@ -176,7 +163,7 @@ def cmd_diagram(args):
     Mt = grid(args.Mt, "--Mt")
     Qt = grid(args.Qt, "--Qt")
     material = material_from(args)
-    resolution = resolution_from(args)
+    resolution = resolution_from(args, eigen=True)
     search = search_from(args)
     out = Path(args.out)
     if out.exists() and not out.is_dir():

@@ -14,8 +14,6 @@ PATTERN_CHOICES = ("stripes", "squares", "hexagons")
 
 
 def register(sub):
-    from ..stability import DEFAULT_CELLS, DEFAULT_DEGREE
-
     p = sub.add_parser("pattern", help="one field of the leading mode in the (X, Y) plane, to PNG")
     add_point_args(p)
     p.add_argument("--K", type=finite_float, required=True, help="wavenumber K_x >= 0")
@@ -29,7 +27,7 @@ def register(sub):
     p.add_argument("--nx", type=positive_int, default=160, help="cells of the (X, Y) mesh in X (160)")
     p.add_argument("--ny", type=positive_int, default=120, help="cells of the (X, Y) mesh in Y (120)")
     add_material_args(p)
-    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_resolution_args(p)
     add_eigen_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_pattern)
@@ -46,7 +44,7 @@ def register(sub):
     p.add_argument("--radius", type=finite_float, default=4.0,
                    help="container radius in wavelengths of the mode (4)")
     add_material_args(p)
-    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_resolution_args(p)
     add_eigen_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_surface)

@@ -10,14 +10,12 @@ from ..errors import InputError, SolverError
 ORDER = 20
 
 def register(sub):
-    from ..stability import DEFAULT_CELLS, DEFAULT_DEGREE
-
     p = sub.add_parser("eig", help="leading eigenvalues at one wavenumber")
     add_point_args(p)
     p.add_argument("--K", type=finite_float, required=True, help="wavenumber K_x >= 0")
     p.add_argument("--Kz", type=finite_float, default=0.0, help="wavenumber K_z >= 0 (0)")
     add_material_args(p)
-    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_resolution_args(p)
     add_eigen_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_eig)
@@ -26,7 +24,7 @@ def register(sub):
     add_point_args(p)
     p.add_argument("--K", default="0:4:0.05", help="K grid start:stop:step or list (0:4:0.05)")
     add_material_args(p)
-    add_resolution_args(p, DEFAULT_CELLS, DEFAULT_DEGREE)
+    add_resolution_args(p)
     add_eigen_args(p)
     p.add_argument("--png", default=None, help="also plot the dispersion relation to FILE")
     p.add_argument("--json", action="store_true", help="print one JSON object")
