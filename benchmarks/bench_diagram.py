@@ -131,7 +131,9 @@ def main() -> int:
     t_par = summary["stats"]["runtime_s"]
     print(f"   wall {wall:.1f} s ({n / wall:.2f} points/s) including MPI start-up; sweep "
           f"itself {t_par:.1f} s ({n / t_par:.2f} points/s); ranks' sweep times "
-          + ", ".join(f"{x:.1f}" for x in summary["stats"]["rank_runtime_s"]) + " s")
+          + ", ".join(f"{x:.1f}" for x in summary["stats"]["rank_runtime_s"]) + " s, rows "
+          + ", ".join(str(n) for n in summary["stats"].get("rank_rows", []))
+          + " (contiguous blocks balanced by estimated cost: fem_granular.distribute)")
     diffs = [abs(p["K0"]["re"] - q["K0"]["re"]) for p, q in
              zip(serial.as_dict()["points"], par["points"])]
     diffs += [abs(p["S"]["re"] - q["S"]["re"]) for p, q in

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
-from fem_granular.dispersion import dispersion, k_grid
+from fem_granular.dispersion import k_grid
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -67,26 +67,12 @@ def _resolution(cells, degree):
     return {k: v for k, v in (("cells", cells), ("degree", degree)) if v is not None}
 
 
-def _spectrum_at(session, Mt, Qt, resolution):
-    spectrum = session.spectrum(**resolution)
-    if spectrum.point != (float(Mt), float(Qt), spectrum.material):
-        spectrum.set_point(Mt, Qt)
-    return spectrum
-
-
-# Session's memo key cannot hold resolution keywords yet (its _key flattens the
-# ("cells", n) pairs as numbers): at a non-default resolution the session's compiled
-# Spectrum is used directly, unmemoised.
 def _dispersion(session, Mt, Qt, Ks, resolution):
-    if not resolution:
-        return session.dispersion(Mt, Qt, Ks)
-    return dispersion(_spectrum_at(session, Mt, Qt, resolution), Ks)
+    return session.dispersion(Mt, Qt, Ks, **resolution)
 
 
 def _leading(session, Mt, Qt, K, resolution):
-    if not resolution:
-        return session.leading(Mt, Qt, K)
-    return _spectrum_at(session, Mt, Qt, resolution).leading(K)
+    return session.leading(Mt, Qt, K, **resolution)
 
 
 def _travelling(eigenvalue) -> bool:
@@ -145,7 +131,7 @@ def self_convergence(fine, coarse) -> dict:
     out = {}
     for name, f in fine["points"].items():
         df, dc = f["dispersion"].dominant, coarse["points"][name]["dispersion"].dominant
-        out[name] = {"dOmega": abs(df.eigenvalue.omega - dc.eigenvalue.omega),
+        out[name] = {"dOmega": abs(df.omega - dc.omega),
                      "dK": abs(df.K - dc.K), "same_set": df.set == dc.set}
     return out
 
@@ -166,9 +152,9 @@ def _panel(ax, pt, label):
     ax.axhline(0.0, color="0.4", lw=0.8)
     for c in d.chiefs:
         marker = "o" if c.set == "L" else "s"
-        ax.plot([c.K], [c.eigenvalue.re], marker, mfc="none", mec="k", mew=1.4, ms=10,
+        ax.plot([c.K], [c.re], marker, mfc="none", mec="k", mew=1.4, ms=10,
                 label=f"chief, set {c.set} ({c.kind}): $K_x$ = {c.K:.3f}, "
-                      f"$\\Omega_r$ = {c.eigenvalue.re:.4f}")
+                      f"$\\Omega_r$ = {c.re:.4f}")
     ax.set_xlabel("$K_x$")
     ax.set_ylabel(r"$\Omega_r$", color="C0")
     # A little room on the left so the set-L circle at K_x = 0 is not clipped.
@@ -212,8 +198,8 @@ def write_csv(data, out):
     io.write_csv(out / "fig09_dispersion.csv",
                  ["point", "Mt", "Qt", "K", "Omega_r", "abs_Omega_i", "error_estimate", "kind"],
                  rows)
-    rows = [[name, c.set, c.kind, c.K, c.eigenvalue.re, abs(c.eigenvalue.im),
-             "" if c.phase_velocity is None else c.phase_velocity, c.eigenvalue.error_estimate,
+    rows = [[name, c.set, c.kind, c.K, c.re, abs(c.im),
+             "" if c.phase_velocity is None else c.phase_velocity, c.error_estimate,
              c is pt["dispersion"].dominant]
             for name, pt in data["points"].items() for c in pt["dispersion"].chiefs]
     io.write_csv(out / "fig09_chiefs.csv",
@@ -223,9 +209,9 @@ def write_csv(data, out):
 
 def _chief_row(c, dominant):
     pv = "-" if c.phase_velocity is None else f"{c.phase_velocity:.3g}"
-    om = c.eigenvalue.omega
+    om = c.omega
     return (f"| {c.set} | {c.K:.4f} | {om.real:+.6f} {'+' if om.imag >= 0 else '-'} "
-            f"{abs(om.imag):.6f}i | {c.kind} | {pv} | {c.eigenvalue.error_estimate:.1e} | "
+            f"{abs(om.imag):.6f}i | {c.kind} | {pv} | {c.error_estimate:.1e} | "
             f"{'**dominant**' if c is dominant else ''} |")
 
 
@@ -244,8 +230,8 @@ def point_section(pt, conv, coarse_cells) -> list[str]:
         lines.append("Ours: **no chief eigenvalue found on this grid**.")
     else:
         lines.append(f"Ours: dominant eigenvalue at K_x = {dom.K:.4f}, set {dom.set}, "
-                     f"{dom.kind}, Omega = {dom.eigenvalue.re:+.6f}"
-                     f"{' (unstable)' if dom.eigenvalue.re > 0 else ' (stable)'}.")
+                     f"{dom.kind}, Omega = {dom.re:+.6f}"
+                     f"{' (unstable)' if dom.re > 0 else ' (stable)'}.")
     if d.notes:
         lines.append("Notes: " + "; ".join(d.notes) + ".")
     c = conv[pt["name"]]

@@ -53,17 +53,9 @@ NAMES = {"U": "horizontal velocity", "V": "vertical velocity", "nu": "solids fra
 # ## Computation
 
 def dominant_vector(session, Mt, Qt, K, Y, cells):
-    """(eigenvalue, fields at Y) of the leading converged eigenvalue with its vector.
-    The default resolution goes through the Session's memo (shared with other scenes);
-    another one uses the session's compiled Spectrum directly (Session's memo key cannot
-    hold resolution keywords yet)."""
-    if cells is None:
-        e = session.leading(Mt, Qt, K, vectors=True)
-    else:
-        spectrum = session.spectrum(cells=cells)
-        if spectrum.point != (float(Mt), float(Qt), spectrum.material):
-            spectrum.set_point(Mt, Qt)
-        e = spectrum.leading(K, vectors=True)
+    """(eigenvalue, fields at Y) of the leading eigenvalue (Spectrum.leading's policy) with
+    its vector, through the Session's memo (shared with other scenes)."""
+    e = session.leading(Mt, Qt, K, vectors=True, cells=cells)
     return e, e.mode.fields(Y)
 
 

@@ -46,15 +46,9 @@ Y_PLOT = np.linspace(0.0, 1.0, 201)
 # ## Computation
 
 def leading_vector(session, Mt, Qt, K, cells):
-    """Leading converged eigenvalue with its vector; the default resolution through the
-    Session's memo, another through the session's compiled Spectrum (Session's memo key
-    cannot hold resolution keywords yet)."""
-    if cells is None:
-        return session.leading(Mt, Qt, K, vectors=True)
-    spectrum = session.spectrum(cells=cells)
-    if spectrum.point != (float(Mt), float(Qt), spectrum.material):
-        spectrum.set_point(Mt, Qt)
-    return spectrum.leading(K, vectors=True)
+    """Leading eigenvalue (Spectrum.leading's policy) with its vector, through the
+    Session's memo."""
+    return session.leading(Mt, Qt, K, vectors=True, cells=cells)
 
 
 def curve(session, Mt, Qt, Y, cells, name):

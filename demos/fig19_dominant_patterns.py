@@ -97,11 +97,11 @@ def table(data) -> list[str]:
         e = p["eigenvalue"]
         lam = f"{2 * np.pi / p['K']:.3f}" if p["K"] > 0 else "none (K = 0)"
         L = p["chief_L"]
-        Ltext = (f"{L.eigenvalue.re:.6f} (est. {L.eigenvalue.error_estimate:.0e})"
+        Ltext = (f"{L.re:.6f} (est. {L.error_estimate:.0e})"
                  if L else "no chief")
         dom = p["dominant"]
         dtext = "this one" if dom.K == p["K"] else (
-            f"set {dom.set}, larger by {dom.eigenvalue.re - e.re:.1e}")
+            f"set {dom.set}, larger by {dom.re - e.re:.1e}")
         lines.append(f"| ({l}) | {p['Qt']:g} | {p['set']} | {p['K']:.4f} | {lam} | {e.re:.6f} | "
                      f"{e.im:+.6f} | {e.error_estimate:.1e} | {dtext} | {Ltext} | "
                      f"{patterns.cores_text(p['cores'])} |")
@@ -121,8 +121,8 @@ def comparison(data) -> list[str]:
     dom_text = ("the S-C chief is the dominant eigenvalue at every Q_t" if not not_dom else
                 "the S-C chief is dominant except at " + ", ".join(
                     f"Q_t = {p['Qt']:g} (the L-C eigenvalue exceeds it by "
-                    f"{p['dominant'].eigenvalue.re - p['eigenvalue'].re:.1e}, error estimates "
-                    f"{p['dominant'].eigenvalue.error_estimate:.0e} and "
+                    f"{p['dominant'].re - p['eigenvalue'].re:.1e}, error estimates "
+                    f"{p['dominant'].error_estimate:.0e} and "
                     f"{p['eigenvalue'].error_estimate:.0e}: the layer mode takes over there, "
                     f"before the paper's Q_tc2 = 126.45)" for p in not_dom))
     trend = (f"- The S-C wavenumber falls from {first['K']:.3f} to {last['K']:.3f} (wavelength "

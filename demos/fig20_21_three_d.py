@@ -31,6 +31,7 @@ import numpy as np
 
 from fem_granular import io
 from fem_granular.dispersion import k_grid
+from fem_granular.errors import SolverError
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
@@ -60,30 +61,18 @@ def _k(x) -> float:
     return float(np.round(x, 10))
 
 
-def _first_converged(vals):
-    good = [e for e in vals if e.converged]
-    return good[0] if good else None
-
-
 class ThreeD:
-    """Leading converged eigenvalues (or None) of the five-field problem at one point: K_z > 0
-    through the session's memo; K_z = 0 (which the session routes to the in-plane problem)
-    through the session's five-field Spectrum, memoised here."""
+    """Leading eigenvalues (Spectrum.leading's policy, or None where nothing converges) of
+    the five-field problem at one point, K_z = 0 included, through the session's memo."""
 
     def __init__(self, session, Mt, Qt):
         self.session, self.Mt, self.Qt = session, Mt, Qt
-        self._flat = {}
 
     def __call__(self, Kx, Kz):
-        Kx, Kz = _k(Kx), _k(Kz)
-        if Kz > 0.0:
-            return _first_converged(self.session.eigenvalues(self.Mt, self.Qt, Kx, Kz))
-        if Kx not in self._flat:
-            spectrum = self.session.spectrum(three_d=True)
-            if spectrum.point != (float(self.Mt), float(self.Qt), spectrum.material):
-                spectrum.set_point(self.Mt, self.Qt)
-            self._flat[Kx] = _first_converged(spectrum.eigenvalues(Kx, 0.0))
-        return self._flat[Kx]
+        try:
+            return self.session.leading(self.Mt, self.Qt, _k(Kx), _k(Kz), three_d=True)
+        except SolverError:
+            return None
 
 
 def compute(Mt=POINT_A[0], Qt=POINT_A[1], Kx=None, Kz_values=KZ_VALUES, plane=None,

@@ -51,11 +51,26 @@ INCREMENT_TOL = 1e-10
 # the dilute top layer (width ~ P_top / M_t in s) needs the grading; README "validated"
 # gives its measured accuracy.
 DEFAULT_RESOLUTION = Resolution()
-# Base-state parameters that a continuation path may vary: every fem.Constant of the form.
-PATH_KEYS = ("Mt", "Qt", "e_p", "e_w", "v_m")
+
+
+def path_keys(material) -> tuple[str, ...]:
+    """What a continuation path varies: the operating point and the Material fields marked
+    `continued` (parameters.parameter; a new field is continued unless marked otherwise)."""
+    cls = material if isinstance(material, type) else type(material)
+    return ("Mt", "Qt", *cls.continued_fields())
+
+
+# Base-state parameters that a continuation path varies, for the table-1 Material class
+# (a solver uses `path_keys` of its own material, which may be a subclass with more fields).
+PATH_KEYS = path_keys(Material)
 # Closer to close packing than this, g0 ~ 3 / (1 - v/v_m) exceeds 3e6: the closures are far
 # outside their range and lose precision, so such a state is refused, with the reason.
 CLOSE_PACKING_WARN = 1.0 - 1e-6
+# Every returned state closes its energy balance and mass constraint to these (relative)
+# tolerances: far above what converged states show even on coarse meshes (README,
+# "reliability"), far below what a non-solution gives.
+IMBALANCE_TOL = 1e-4
+MASS_TOL = 1e-6
 # Below this solids fraction a failure message points at the dilute top of the bed.
 DILUTE_WARN = 1e-6
 
@@ -231,6 +246,40 @@ class BaseState:
         integral = float(np.sum(0.5 * (b - a) * wt[None, :] * v.reshape(Yq.shape)))
         return abs(self.Mt - self.H_over_dp * integral) / self.Mt
 
+    def validate(self):
+        """A converged Newton iteration is not yet a solution: the state must close its own
+        energy balance, evaluated independently of the weak form (post-processing quadrature;
+        cheap, so every solve checks it; the mass constraint in Y is checked where profiles
+        in Y are reported, as_dict).
+        The global energy balance holds to round-off for the discrete solution up to the
+        quadrature error of coarse meshes; an iterate stuck where the equations degenerate
+        (e.g. M_t so small that every term is below round-off) fails it by O(1)."""
+        H = self.H_over_dp
+        if not (math.isfinite(H) and H > 0):
+            raise SolverError(f"the base state at (M_t, Q_t) = ({self.Mt:g}, {self.Qt:g}) has no "
+                              f"finite bed height (H/d_p = {H!r}): not a solution")
+        bal = self.energy_balance()
+        imbalance = bal["relative_imbalance"]
+        if not (math.isfinite(imbalance) and abs(imbalance) <= IMBALANCE_TOL):
+            raise SolverError(
+                f"the base state at (M_t, Q_t) = ({self.Mt:g}, {self.Qt:g}) fails its own energy "
+                f"balance: input {bal['input_flux']:.6g}, wall loss {bal['wall_loss']:.6g}, "
+                f"dissipation {bal['dissipation']:.6g} (relative imbalance {imbalance:.1e} > "
+                f"{IMBALANCE_TOL:.0e}); Newton stopped on an iterate that is not a solution "
+                "(parameters far outside the model's range, or a mesh too coarse: raise --cells)")
+
+    def _checked_mass_residual(self) -> float:
+        """The mass constraint in Y (a check of the s <-> Y map every profile in Y goes
+        through): a record whose profiles fail it is an error, not an answer."""
+        mass = self.mass_residual()
+        if not (math.isfinite(mass) and mass <= MASS_TOL):
+            raise SolverError(
+                f"the base state at (M_t, Q_t) = ({self.Mt:g}, {self.Qt:g}) fails the mass "
+                f"constraint in Y (relative residual {mass:.1e} > {MASS_TOL:.0e}): the bed is so "
+                f"dilute (H/d_p = {self.H_over_dp:.3g}) that its profiles in Y are not resolved "
+                "by this mesh (raise --cells or --grading)")
+        return mass
+
     def warnings(self) -> list[str]:
         """Where the state, although converged, lies outside the model's comfortable range."""
         out = []
@@ -259,7 +308,7 @@ class BaseState:
             "v_max": {"Y": Yc, "v": vmax},
             "top_pressure": float(law.top_pressure(v[-1] if Y[-1] == 1.0 else self.profiles([1.0])[0][0],
                                                   self._params())),
-            "mass_residual": self.mass_residual(),
+            "mass_residual": self._checked_mass_residual(),
             "warnings": self.warnings(),
             "energy_balance": self.energy_balance(),
             "solver": {"cells": self.cells, "degree": self.degree, "grading": self.grading,
@@ -311,8 +360,9 @@ class BaseStateSolver:
         self.params = material.bundle(constant)
         # The continuation parameters: the operating point and the material fields a path
         # moves through (PATH_KEYS); every other field is simply set.
+        self.path_keys = path_keys(material)
         self.const = {"Mt": constant(1.0), "Qt": constant(1.0),
-                      **{k: getattr(self.params, k) for k in PATH_KEYS[2:]}}
+                      **{k: getattr(self.params, k) for k in self.path_keys[2:]}}
         c, params = self.const, self.params
         a, theta = ufl.split(self.u)
         z, w = ufl.TestFunctions(self.space)
@@ -387,9 +437,11 @@ class BaseStateSolver:
 
     def _initial_guess(self, state: dict):
         """Uniform v = 0.3 with T* from the hydrostatic balance P = P_top + M_t (1 - s)."""
-        v_m = state["v_m"]
+        # The material's fields, those on the path at their values in `state`.
+        p = SimpleNamespace(**{**self.material.as_dict(),
+                               **{k: v for k, v in state.items() if k not in ("Mt", "Qt")}})
+        v_m = p.v_m
         vg = min(0.3, 0.5 * v_m)
-        p = SimpleNamespace(e_p=state["e_p"], e_w=state["e_w"], phi=0.0, alpha=0.0, v_m=v_m)
         a0 = math.log(vg / (v_m - vg))
         top = cf.top_pressure(vg, p)
         f1 = cf.f1(vg, p)
@@ -409,10 +461,10 @@ class BaseStateSolver:
         check_dissipative(material)
         self.material = material
         for name, value in material.as_dict().items():
-            if name not in PATH_KEYS:
+            if name not in self.path_keys:
                 getattr(self.params, name).value = value
-        target = {"Mt": float(Mt), "Qt": float(Qt), "e_p": material.e_p, "e_w": material.e_w,
-                  "v_m": material.v_m}
+        target = {"Mt": float(Mt), "Qt": float(Qt),
+                  **{k: getattr(material, k) for k in self.path_keys[2:]}}
         self._iterate_range = (np.full(2, np.inf), np.full(2, -np.inf))
         t0 = time.perf_counter()
         iterations, steps = self._continue_to(target)
@@ -424,10 +476,16 @@ class BaseStateSolver:
         visited = {"v_min": float(solids_fraction(lo[0], material.v_m)),
                    "v_max": float(solids_fraction(hi[0], material.v_m)),
                    "T_min": float(temperature(lo[1])), "T_max": float(temperature(hi[1]))}
-        return BaseState(Mt=float(Mt), Qt=float(Qt), material=material,
-                         resolution=self.resolution, function=result,
-                         evaluator=self.evaluator, newton_iterations=iterations,
-                         continuation_steps=steps, runtime_s=runtime, newton_range=visited)
+        state = BaseState(Mt=float(Mt), Qt=float(Qt), material=material,
+                          resolution=self.resolution, function=result,
+                          evaluator=self.evaluator, newton_iterations=iterations,
+                          continuation_steps=steps, runtime_s=runtime, newton_range=visited)
+        try:
+            state.validate()
+        except SolverError:
+            self._state = None  # never continue from a state that failed its checks
+            raise
+        return state
 
     def solve_path(self, points, material: Material | None = None, progress=None):
         """Solve along a list of (M_t, Q_t) or (M_t, Q_t, Material), each step starting from
@@ -450,7 +508,8 @@ class BaseStateSolver:
                 return n, 1
             # Cold start failed: start from the paper's point A with table 1's material,
             # which the crude guess is known to reach, and continue from there.
-            start = {"Mt": 3.0, "Qt": 20.0, "e_p": 0.9, "e_w": 0.5, "v_m": 0.65}
+            table1 = type(self.material)()
+            start = {"Mt": 3.0, "Qt": 20.0, **{k: getattr(table1, k) for k in self.path_keys[2:]}}
             self._set(start)
             self._initial_guess(start)
             n0, ok = self._newton()
@@ -463,7 +522,8 @@ class BaseStateSolver:
         return self._path(self._state, target)
 
     def _path(self, start: dict, target: dict) -> tuple[int, int]:
-        """Straight path start -> target in (M_t, Q_t, e_p, e_w, v_m); the step halves
+        """Straight path start -> target in self.path_keys (M_t, Q_t and the continued
+        Material fields: e_p, e_w, v_m for table 1's); the step halves
         wherever Newton fails and doubles after a success. Fails, naming where, when the
         step falls below 2^-MAX_HALVINGS of the path or after MAX_ATTEMPTS Newton solves
         (so no input can make it run without end)."""
@@ -471,7 +531,7 @@ class BaseStateSolver:
         t, dt, iterations, steps, attempts = 0.0, 1.0, 0, 0, 0
         while t < 1.0:
             dt = min(dt, 1.0 - t)
-            trial = {k: start[k] + (t + dt) * (target[k] - start[k]) for k in PATH_KEYS}
+            trial = {k: start[k] + (t + dt) * (target[k] - start[k]) for k in self.path_keys}
             self._set(trial)
             n, ok = self._newton()
             iterations += n
@@ -492,7 +552,7 @@ class BaseStateSolver:
 
     def _failure_message(self, last: dict, trial: dict, target: dict, attempts: int) -> str:
         def fmt(st):
-            return ", ".join(f"{k} = {st[k]:.6g}" for k in PATH_KEYS)
+            return ", ".join(f"{k} = {st[k]:.6g}" for k in self.path_keys)
 
         v = solids_fraction(self.u.x.array.real[0::2], last["v_m"])
         gap = 1.0 - float(np.max(v)) / last["v_m"]

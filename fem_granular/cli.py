@@ -14,6 +14,7 @@ import logging
 import math
 import os
 import sys
+import warnings
 
 from .errors import InputError, SolverError
 
@@ -66,6 +67,29 @@ def integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
+def wavenumber(text: str) -> float:
+    """A wavenumber in [0, budget.MAX_WAVENUMBER]."""
+    from .budget import check_wavenumber
+
+    x = finite_float(text)
+    try:
+        check_wavenumber(x)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return x
+
+
+def target_float(text: str) -> float:
+    from .budget import check_target
+
+    x = finite_float(text)
+    try:
+        check_target(x)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return x
+
+
 def unit_list(text: str) -> list[float]:
     """Comma-separated heights Y in [0, 1]."""
     out = []
@@ -79,31 +103,34 @@ def unit_list(text: str) -> list[float]:
     return out
 
 
-MATERIAL_FLAGS = [
-    # flag, Material field, help
-    ("--ep", "e_p", "particle-particle restitution e_p in (0, 1] (0.9)"),
-    ("--ew", "e_w", "particle-wall restitution e_w in [0, 1] (0.5)"),
-    ("--phi", "phi", "specularity coefficient phi' in [0, 1] (0.6)"),
-    ("--alpha", "alpha", "alpha of eq (4) (1.6)"),
-    ("--dp", "d_p", "particle diameter d_p in m (5e-4)"),
-    ("--rhop", "rho_p", "particle density rho_p in kg/m^3 (2500)"),
-    ("--vm", "v_m", "solids fraction at close packing v_m (0.65)"),
-    ("--g", "g", "gravity g in m/s^2 (9.81)"),
-]
+def _material_flags():
+    from .parameters import Material
+
+    return Material.cli_fields()
+
+
+# flag, Material field, help: derived from the Material fields (parameters.parameter).
+MATERIAL_FLAGS = _material_flags()
 
 
 def add_material_args(p):
     g = p.add_argument_group("material (table 1; defaults are the paper's)")
-    for flag, field, text in MATERIAL_FLAGS:
+    for flag, field, text in _material_flags():
         g.add_argument(flag, dest=field, type=finite_float, default=None, help=text)
+    # The whole Material (class and every field, flag or not) as JSON: how sweep_mpirun
+    # forwards it to its mpirun children. The flags above override its fields.
+    g.add_argument("--material-json", dest="material_json", default=None,
+                   help=argparse.SUPPRESS)
 
 
 def material_from(args):
     from .parameters import Material
 
-    changes = {field: getattr(args, field) for _, field, _ in MATERIAL_FLAGS
-               if getattr(args, field) is not None}
-    return Material().replace(**changes)
+    text = getattr(args, "material_json", None)
+    base = Material.from_json(text) if text else Material()
+    changes = {field: getattr(args, field) for _, field, _ in type(base).cli_fields()
+               if getattr(args, field, None) is not None}
+    return base.replace(**changes)
 
 
 def add_resolution_args(p, default=None):
@@ -146,7 +173,7 @@ def add_eigen_args(p):
     g = p.add_argument_group("eigenproblem")
     g.add_argument("--nev", type=bounded_int(1, 200), default=6,
                    help="eigenvalues to compute, 1-200 (6)")
-    g.add_argument("--target", type=finite_float, default=1.0,
+    g.add_argument("--target", type=target_float, default=1.0,
                    help="shift-and-invert target, right of the wanted eigenvalues (1.0)")
     g.add_argument("--linearisation", choices=("automatic", "appendix"), default="automatic",
                    help="ufl.derivative of the nonlinear residual, or appendix A written out")
@@ -155,14 +182,18 @@ def add_eigen_args(p):
     g.add_argument("--rtol", type=finite_float, default=None, help="see --atol (1e-4)")
 
 
+MIN_TOLERANCE = 1e-14
+
+
 def spectrum_from(args, three_d=False):
     from .spectrum import DEFAULT_ATOL, DEFAULT_RTOL, Spectrum
 
     material = material_from(args)
     for name in ("atol", "rtol"):
         x = getattr(args, name)
-        if x is not None and x <= 0:
-            raise InputError(f"--{name} must be positive, got {x:g}")
+        if x is not None and not MIN_TOLERANCE <= x <= 1.0:
+            raise InputError(f"--{name} must lie in [{MIN_TOLERANCE:g}, 1] (a tolerance below "
+                             f"round-off can never be met), got {x:g}")
     spectrum = Spectrum(resolution_from(args, eigen=True), material, three_d=three_d,
                         linearisation=args.linearisation,
                         atol=args.atol if args.atol is not None else DEFAULT_ATOL,
@@ -176,12 +207,18 @@ def point_record(args, state):
             "H_over_dp": state.H_over_dp}
 
 
+def _rank() -> str:
+    return os.environ.get("OMPI_COMM_WORLD_RANK", os.environ.get("PMI_RANK", "0"))
+
+
 def emit_json(record):
+    """Print the command's one JSON object (once under mpirun: rank 0)."""
     try:
         text = json.dumps(record, allow_nan=False)
     except ValueError as exc:
         raise SolverError(f"refusing to print a non-finite result ({exc})") from None
-    print(text)
+    if _rank() == "0":
+        print(text)
 
 
 def build_parser():
@@ -204,9 +241,30 @@ def build_parser():
 def _report(message: str):
     """One `error:` line for the whole run: under mpirun every rank reaches the same error
     (bad arguments are seen by all), so only rank 0 prints it."""
-    rank = os.environ.get("OMPI_COMM_WORLD_RANK", os.environ.get("PMI_RANK", "0"))
-    if rank == "0":
-        print(f"error: {message}", file=sys.stderr)
+    if _rank() == "0":
+        print(f"error: {message.splitlines()[0] if message else 'failed'}", file=sys.stderr)
+
+
+# PETSc error codes a user's input can reach, and what they mean here.
+_PETSC_CAUSES = {
+    55: "out of memory",
+    71: "zero pivot in the LU factorisation (the shift --target coincides with an "
+        "eigenvalue, or the matrix is singular): move --target",
+    72: "floating-point exception (the input overflows the operator)",
+}
+
+
+def _petsc_failure(exc) -> str | None:
+    """One line for a PETSc/SLEPc error, or None if `exc` is not one."""
+    try:
+        from petsc4py import PETSc
+    except ImportError:
+        return None
+    if not isinstance(exc, PETSc.Error):
+        return None
+    code = getattr(exc, "ierr", None)
+    cause = _PETSC_CAUSES.get(code, f"PETSc error code {code}")
+    return f"PETSc/SLEPc failed: {cause}"
 
 
 def main(argv=None):
@@ -221,7 +279,11 @@ def main(argv=None):
 
         applied = apply_user_options(args.petsc_option)
         try:
-            return args.func(args)
+            with warnings.catch_warnings():
+                # A floating-point warning means a number went bad: an error, not a remark.
+                warnings.simplefilter("error", RuntimeWarning)
+                warnings.filterwarnings("ignore", category=UserWarning, module="matplotlib")
+                return args.func(args)
         finally:
             remove_options(applied)  # main() may run many times in one process (tests)
     except InputError as exc:
@@ -232,12 +294,20 @@ def main(argv=None):
         return EXIT_NUMERICAL
     except BrokenPipeError:
         return 0
+    except (OverflowError, FloatingPointError, ZeroDivisionError, RuntimeWarning) as exc:
+        _report(f"numerical overflow or invalid value ({exc}): the input lies outside the range "
+                "in which the model can be evaluated in double precision")
+        return EXIT_NUMERICAL
     except KeyboardInterrupt:
         _report("interrupted")
         return 130
     except Exception as exc:  # an internal error still gets the one-line contract
         if os.environ.get("FEM_GRANULAR_DEBUG"):
             raise
+        petsc = _petsc_failure(exc)
+        if petsc:
+            _report(petsc)
+            return EXIT_NUMERICAL
         _report(f"internal error ({type(exc).__name__}: {exc}); rerun with "
                 "FEM_GRANULAR_DEBUG=1 for the traceback")
         return EXIT_NUMERICAL

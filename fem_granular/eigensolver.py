@@ -56,6 +56,9 @@ def subspace_size(prefix: str, nev: int, default: int) -> int:
     return default
 
 
+_RETIRED: list = []
+
+
 class GeneralisedEigenSolver:
     def __init__(self, a, b, bcs, comm=MPI.COMM_SELF, prefix: str = EPS_PREFIX):
         self.a, self.b, self.bcs = a, b, bcs
@@ -76,7 +79,11 @@ class GeneralisedEigenSolver:
         eps.setOperators(self.A, self.B)
         eps.setTarget(target)
         eps.setDimensions(nev, subspace_size(self.prefix, nev, max(2 * nev + 10, 30)))
-        eps.solve()
+        try:
+            eps.solve()
+        except PETSc.Error:
+            self._retire(eps)
+            raise
         out = []
         for i in range(eps.getConverged()):
             vr = self.A.createVecRight() if vectors else None
@@ -88,6 +95,13 @@ class GeneralisedEigenSolver:
                               f"(converged reason {eps.getConvergedReason()})")
         out.sort(key=lambda t: (-t[0].real, -t[0].imag))
         return out[:nev]
+
+    def _retire(self, eps):
+        """An EPS whose solve raised is left inconsistent inside (its DS still holds a
+        submatrix), and destroying it raises again, at exit if not before: keep it alive,
+        never destroyed (PETSc frees it with the process), and solve on a new one."""
+        _RETIRED.append(eps)
+        self.eps = make_eps(eps.getComm(), self.prefix)
 
     def dense(self):
         """All eigenvalues by a dense QZ of the same matrices (for checks and benchmarks)."""

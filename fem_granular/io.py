@@ -56,3 +56,27 @@ def save_figure(fig, path, dpi=130) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
     return Path(path)
+
+
+def check_output(path, suffixes=None, what: str = "--out", directory: bool = False) -> Path:
+    """Refuse, before any work, an output path that cannot be written: wrong extension, a
+    directory where a file goes (or a file where a directory goes), a parent that is a file
+    or is not writable. Creates nothing."""
+    from .errors import InputError
+
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise InputError(f"{what} must name a {' or '.join(suffixes)} file, got {str(path)!r}")
+    if directory:
+        if path.exists() and not path.is_dir():
+            raise InputError(f"{what} {str(path)!r} exists and is not a directory")
+    elif path.is_dir():
+        raise InputError(f"{what} {str(path)!r} is a directory, not a file")
+    parent = path if directory and path.exists() else path.parent
+    while not parent.exists():        # the nearest existing ancestor decides
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is a file, not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK) or str(parent.resolve()).startswith(("/proc", "/sys")):
+        raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is not writable")
+    return path

@@ -3,37 +3,76 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import json
 import math
 import numbers
 from types import SimpleNamespace
 
+import numpy as np
+
 from .errors import InputError, NoBaseStateError
+
+
+def parameter(default: float, flag: str | None = None, help: str = "",
+              range: tuple = (-math.inf, math.inf, True, True), continued: bool = True):
+    """A Material field with everything the rest of the code derives from it (dataclasses
+    field metadata): its CLI `flag` (None: no flag; it still reaches mpirun children, the
+    cache keys and the forms), `help` text, `range` (lower, upper, lower open, upper open),
+    and whether a base-state continuation path varies it (`continued`; otherwise it is set
+    in one jump, which is right only for fields the base state does not depend on)."""
+    lo, hi, lo_open, hi_open = range
+    return dataclasses.field(default=default, metadata={
+        "flag": flag, "help": help, "range": (float(lo), float(hi), bool(lo_open), bool(hi_open)),
+        "continued": bool(continued)})
+
+
+INF = math.inf
 
 
 @dataclasses.dataclass(frozen=True)
 class Material:
-    """Table 1 of the paper, plus v_m and g. Defaults are the paper's values. To give the
-    forms a new parameter, add a field here (with a range in _RANGES if it has one): every
-    solver passes it to the forms as a fem.Constant `p.<name>`."""
+    """Table 1 of the paper, plus v_m and g. Defaults are the paper's values.
 
-    d_p: float = 5e-4       # particle diameter, m
-    rho_p: float = 2500.0   # particle density, kg/m^3
-    e_p: float = 0.9        # particle-particle restitution
-    e_w: float = 0.5        # particle-wall restitution
-    phi: float = 0.6        # specularity coefficient phi'
-    alpha: float = 1.6      # alpha of eq (4)
-    v_m: float = 0.65       # solids fraction at close packing
-    g: float = 9.81         # gravity, m/s^2
+    The single source of the parameters: to give the forms a new one, add one line here,
+    `name: float = parameter(default, ...)` (a plain `name: float = default` works too:
+    no CLI flag, unbounded, continued). Every solver passes it to the forms as a
+    fem.Constant `p.<name>`; the CLI flags and their help (`cli_fields`), validation
+    (`range`), the base-state continuation (`continued_fields`), the cache keys (`as_dict`)
+    and the forwarding to `mpirun` children (`to_json`/`from_json`) all follow the fields."""
+
+    # Dimensional fields are bounded far beyond any granular experiment, so that every
+    # product the post-processing forms (e.g. Q_0 = Q_t rho_p (d_p g)^(3/2)) stays finite.
+    d_p: float = parameter(5e-4, "--dp", "particle diameter d_p in m", (0.0, 1.0, True, False),
+                           continued=False)
+    rho_p: float = parameter(2500.0, "--rhop", "particle density rho_p in kg/m^3",
+                             (0.0, 1e5, True, False), continued=False)
+    e_p: float = parameter(0.9, "--ep", "particle-particle restitution e_p",
+                           (0.0, 1.0, True, False))
+    e_w: float = parameter(0.5, "--ew", "particle-wall restitution e_w", (0.0, 1.0, False, False))
+    phi: float = parameter(0.6, "--phi", "specularity coefficient phi'", (0.0, 1.0, False, False),
+                           continued=False)
+    alpha: float = parameter(1.6, "--alpha", "alpha of eq (4)", (0.0, 1e3, False, False),
+                             continued=False)
+    # cannot exceed FCC packing
+    v_m: float = parameter(0.65, "--vm", "solids fraction at close packing v_m",
+                           (0.0, 0.74048, True, False))
+    g: float = parameter(9.81, "--g", "gravity g in m/s^2", (0.0, 1e4, True, False),
+                         continued=False)
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             x = getattr(self, f.name)
-            if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+            # numbers.Real admits numpy scalars; they are stored as float.
+            if not isinstance(x, numbers.Real) or isinstance(x, (bool, np.bool_)) \
+                    or not math.isfinite(x):
                 raise InputError(f"{f.name} must be a finite number, got {x!r}")
-        for name, lo, hi, lo_open, hi_open in _RANGES:
-            x = getattr(self, name)
+            x = float(x)
+            object.__setattr__(self, f.name, x)
+            lo, hi, lo_open, hi_open = _meta(f)["range"]
             if (x < lo or (lo_open and x == lo)) or (x > hi or (hi_open and x == hi)):
-                raise InputError(f"{name} = {x:g} is outside {_interval(lo, hi, lo_open, hi_open)}")
+                # repr: 1.0000001 must not print as 1 next to the interval (0, 1]
+                raise InputError(f"{f.name} = {x!r} is outside {_interval(lo, hi, lo_open, hi_open)}")
 
     @property
     def eta(self) -> float:
@@ -44,6 +83,54 @@ class Material:
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    # ---- what the rest of the code derives from the fields ----------------------------
+    @classmethod
+    def cli_fields(cls) -> list[tuple[str, str, str]]:
+        """(flag, field, help with range and default) of every field that has a flag."""
+        out = []
+        for f in dataclasses.fields(cls):
+            m = _meta(f)
+            if m["flag"]:
+                lo, hi, lo_open, hi_open = m["range"]
+                where = ("" if (lo, hi) == (-INF, INF) else
+                         f" {'>' if lo_open else '>='} {lo:g}" if hi == INF else
+                         f" in {_interval(lo, hi, lo_open, hi_open)}")
+                out.append((m["flag"], f.name, f"{m['help'] or f.name}{where} ({f.default:g})"))
+        return out
+
+    @classmethod
+    def continued_fields(cls) -> tuple[str, ...]:
+        """The fields a base-state continuation path varies (the others are set at once)."""
+        return tuple(f.name for f in dataclasses.fields(cls) if _meta(f)["continued"])
+
+    def to_json(self) -> str:
+        """The whole material, its class included (a subclass with more fields survives),
+        e.g. for `fem-granular ... --material-json` in an mpirun child."""
+        cls = type(self)
+        return json.dumps({"class": f"{cls.__module__}:{cls.__qualname__}",
+                           "fields": self.as_dict()}, allow_nan=False)
+
+    @staticmethod
+    def from_json(text: str) -> "Material":
+        try:
+            d = json.loads(text)
+            module, _, qualname = d["class"].partition(":")
+            fields = dict(d["fields"])
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
+            raise InputError(f"bad material JSON ({exc})") from None
+        try:
+            obj = importlib.import_module(module)
+            for part in qualname.split("."):
+                obj = getattr(obj, part)
+        except (ImportError, AttributeError) as exc:
+            raise InputError(f"bad material JSON: no class {d['class']} ({exc})") from None
+        if not (isinstance(obj, type) and issubclass(obj, Material)):
+            raise InputError(f"bad material JSON: {d['class']} is not a Material")
+        known = {f.name for f in dataclasses.fields(obj)}
+        if set(fields) - known:
+            raise InputError(f"bad material JSON: unknown fields {sorted(set(fields) - known)}")
+        return obj(**fields)
 
     def bundle(self, constant):
         """The parameters as the forms see them (`p.e_p`, `p.v_m`, ...): every field, each
@@ -58,17 +145,16 @@ class Material:
             getattr(bundle, f.name).value = getattr(self, f.name)
 
 
-# name, lower, upper, lower open, upper open
-_RANGES = [
-    ("d_p", 0.0, math.inf, True, True),
-    ("rho_p", 0.0, math.inf, True, True),
-    ("e_p", 0.0, 1.0, True, False),
-    ("e_w", 0.0, 1.0, False, False),
-    ("phi", 0.0, 1.0, False, False),
-    ("alpha", 0.0, math.inf, False, True),
-    ("v_m", 0.0, 0.74048, True, False),   # cannot exceed FCC packing
-    ("g", 0.0, math.inf, True, True),
-]
+_DEFAULT_META = {"flag": None, "help": "", "range": (-INF, INF, True, True), "continued": True}
+
+
+def _meta(f: dataclasses.Field) -> dict:
+    """A field's metadata; a field declared without `parameter` gets the defaults."""
+    return {**_DEFAULT_META, **f.metadata}
+
+
+# name, lower, upper, lower open, upper open (derived from the fields; kept for callers)
+_RANGES = [(f.name, *_meta(f)["range"]) for f in dataclasses.fields(Material)]
 
 
 def _interval(lo, hi, lo_open, hi_open):
@@ -113,10 +199,12 @@ SWEEP_RESOLUTION = Resolution(cells=16, degree=4, grading=3.0)
 def check_operating_point(Mt: float, Qt: float) -> None:
     """M_t > 0 and Q_t > 0, finite."""
     for name, x in (("M_t", Mt), ("Q_t", Qt)):
-        if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+        # numbers.Real admits numpy scalars (np.int64(3), np.float32(19.8)) but not bool.
+        if not isinstance(x, numbers.Real) or isinstance(x, (bool, np.bool_)) \
+                or not math.isfinite(x):
             raise InputError(f"{name} must be a finite number, got {x!r}")
         if x <= 0:
-            raise InputError(f"{name} must be positive, got {x:g}")
+            raise InputError(f"{name} must be positive, got {float(x):g}")
 
 
 def check_dissipative(material: Material) -> None:

@@ -233,19 +233,12 @@ def profile_cores(Y, phi, threshold: float = 0.1) -> list[tuple[float, float]]:
 
 # ---- modes for scenes ------------------------------------------------------------------------
 def leading_with_vector(session, Mt, Qt, K, Kz=0.0, cells=None, degree=None, material=None):
-    """The leading converged eigenvalue at (M_t, Q_t, K) with its eigenvector. At the
-    default resolution through the Session's memo (shared by every scene that asks); at
-    another, the session's compiled Spectrum directly (the memo key cannot hold resolution
-    keywords yet)."""
+    """The leading eigenvalue at (M_t, Q_t, K) (Spectrum.leading's policy) with its
+    eigenvector, through the Session's memo (shared by every scene that asks)."""
     from .parameters import Material
 
-    material = material or Material()
-    if cells is None and degree is None:
-        return session.leading(Mt, Qt, K, Kz, material, vectors=True)
-    spectrum = session.spectrum(cells=cells, degree=degree, three_d=Kz > 0)
-    if spectrum.point != (float(Mt), float(Qt), material):
-        spectrum.set_point(Mt, Qt, material)
-    return spectrum.leading(K, Kz, vectors=True)
+    return session.leading(Mt, Qt, K, Kz, material or Material(), vectors=True, cells=cells,
+                           degree=degree)
 
 
 def vertical_panels(session, Mt, Qt, Ks, field="v", nx=DEFAULT_NX, ny=DEFAULT_NY, cells=None,

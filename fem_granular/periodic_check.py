@@ -21,7 +21,7 @@ needs complex PETSc; one process holds one build, so `check` runs the 2D part in
 subprocess (FEM_GRANULAR_SCALAR=real, `python -m fem_granular.periodic_check --plane`).
 
 Run: `.venv/bin/python -m fem_granular.periodic_check --Mt 4.75 --Qt 51.31 --K 2.2`
-(about 5 s: point B at its dominant wavenumber, cells 24, nx 8 and 16).
+(point B at its dominant wavenumber, cells 24, nx 8 and 16).
 """
 
 from __future__ import annotations
@@ -43,7 +43,6 @@ from .parameters import Material, Resolution
 DEFAULT_CELLS = 24
 DEFAULT_DEGREE = Resolution().degree
 DEFAULT_GRADING = Resolution().grading
-STABILITY_CELLS = Resolution().cells  # the 1D eigenproblem's default
 DEFAULT_NX = 8
 HARMONICS = 3  # 1D spectra at K = n K_x for n = 0 .. HARMONICS
 
@@ -187,20 +186,12 @@ def check(Mt=4.75, Qt=51.31, K=2.2, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, 
     plane = run_plane_subprocess(Mt, Qt, K, [nx, 2 * nx], cells, degree, grading, material)
     session = session or Session()
     state = session.base(Mt, Qt, material, cells=cells, degree=degree, grading=grading)
-    default = (cells, degree, grading) == (STABILITY_CELLS, DEFAULT_DEGREE, DEFAULT_GRADING)
-    if not default:
-        # Session's memo key cannot hold resolution keywords: use its compiled Spectrum.
-        spectrum = session.spectrum(cells=cells, degree=degree, grading=grading)
-        if spectrum.point != (float(Mt), float(Qt), material):
-            spectrum.set_point(Mt, Qt, material)
     one_d = {}
     for n in range(harmonics + 1):
-        # The largest real part, converged or not: its error estimate is quoted either way
-        # (the flag's tolerance is stricter than this comparison needs).
-        if default:
-            e = session.eigenvalues(Mt, Qt, n * K, material=material)[0]
-        else:
-            e = spectrum.eigenvalues(n * K)[0]
+        # The leading eigenvalue on this very s-mesh (the 2D one's), converged or not: the
+        # "this_mesh" variant of Spectrum.leading; its error estimate is quoted either way.
+        e = session.leading(Mt, Qt, n * K, material=material, variant="this_mesh",
+                            cells=cells, degree=degree, grading=grading)
         one_d[n] = {"omega": e.omega, "error_estimate": e.error_estimate,
                     "converged": e.converged}
     omega_1d, error_1d = one_d[1]["omega"], one_d[1]["error_estimate"]

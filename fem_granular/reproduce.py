@@ -43,9 +43,11 @@ def load_demo(name: str):
 
 def select(only: str | None) -> list[str]:
     known = scenes()
-    if not only:
+    if only is None:
         return known
     wanted = [w.strip() for w in only.split(",") if w.strip()]
+    if not wanted:
+        raise InputError(f"--only {only!r} names no scene; scenes: {', '.join(known)}")
     chosen = []
     for w in wanted:
         hits = [s for s in known if s == w or s.startswith(w)]
@@ -62,9 +64,11 @@ def _versions() -> str:
 
 
 def reproduce(out, only=None, quick=False) -> None:
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    from .io import check_output
+
+    out = check_output(out, what="--out", directory=True)
     names = select(only)
+    out.mkdir(parents=True, exist_ok=True)
     session = Session()
     sections, failures, skipped = [], [], []
     t_all = time.perf_counter()

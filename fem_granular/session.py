@@ -28,8 +28,6 @@ def _key(*parts):
     for p in parts:
         if isinstance(p, (Material, Resolution)):
             out.append(dataclasses.astuple(p))
-        elif isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str):
-            out.append((p[0], _key(p[1])))    # a keyword argument (name, value)
         elif isinstance(p, (list, tuple, np.ndarray)):
             out.append(tuple(float(x) for x in np.ravel(p)))
         elif isinstance(p, (float, int, np.floating, np.integer)):
@@ -87,13 +85,14 @@ class Session:
 
     def eigenvalues(self, Mt, Qt, K, Kz=0.0, material: Material = Material(), nev=6,
                     vectors=False, three_d=None, **resolution):
-        """Eigenvalues (with error estimates) at one (M_t, Q_t, K, K_z); with vectors=True
-        each carries its normalised eigenvector (eigenvalue.mode.vector). three_d: the
-        five-field problem (with W); default when K_z > 0 (at K_z = 0 it adds the pure W
-        shear modes to the in-plane spectrum)."""
+        """Eigenvalues (with error estimates) at one (M_t, Q_t, K, K_z) at the default target;
+        with vectors=True each carries its normalised eigenvector (eigenvalue.mode.vector).
+        three_d: the five-field problem (with W); default when K_z > 0 (at K_z = 0 it adds
+        the pure W shear modes to the in-plane spectrum). `resolution`: cells, degree,
+        grading (the defaults where absent)."""
         three_d = Kz > 0 if three_d is None else bool(three_d)
         key = _key("eig", Mt, Qt, K, Kz, material, nev, vectors, three_d,
-                   *sorted(resolution.items()))
+                   resolution_of(**resolution))
         if key in self._memo:
             self.stats["eigen_hits"] += 1
             return self._memo[key]
@@ -105,20 +104,28 @@ class Session:
         return vals
 
     def leading(self, Mt, Qt, K, Kz=0.0, material: Material = Material(), nev=6,
-                vectors=False, three_d=None, **resolution):
+                vectors=False, three_d=None, variant="resolved", **resolution):
+        """The leading eigenvalue by the policy of fem_granular.spectrum (Spectrum.leading,
+        `variant` one of its explicit variants), starting from the memoised eigenvalues."""
+        three_d = Kz > 0 if three_d is None else bool(three_d)
+        key = _key("lead", Mt, Qt, K, Kz, material, nev, vectors, three_d, variant,
+                   resolution_of(**resolution))
+        if key in self._memo:
+            self.stats["eigen_hits"] += 1
+            return self._memo[key]
         vals = self.eigenvalues(Mt, Qt, K, Kz, material, nev, vectors, three_d, **resolution)
-        good = [e for e in vals if e.converged]
-        if not good:
-            from .errors import SolverError
-
-            raise SolverError(f"no converged eigenvalue at (M_t, Q_t, K) = ({Mt:g}, {Qt:g}, {K:g})")
-        return good[0]
+        s = self.spectrum(three_d=three_d, **resolution)
+        self._at_point(s, Mt, Qt, material)
+        lead = s.leading(K, Kz, nev=nev, vectors=vectors,
+                         vals=None if variant == "fine" else vals, variant=variant)
+        self._memo[key] = lead
+        return lead
 
     def dispersion(self, Mt, Qt, Ks, material: Material = Material(), nev=6, **resolution):
         """Dispersion relation (leading eigenvalue on the grid Ks, chiefs refined)."""
         from .dispersion import dispersion
 
-        key = _key("disp", Mt, Qt, Ks, material, nev, *sorted(resolution.items()))
+        key = _key("disp", Mt, Qt, Ks, material, nev, resolution_of(**resolution))
         if key in self._memo:
             self.stats["eigen_hits"] += 1
             return self._memo[key]
@@ -128,7 +135,3 @@ class Session:
         self.stats["eigen_solves"] += 1
         self._memo[key] = result
         return result
-
-    def problem(self, **resolution):
-        """The fine StabilityProblem of a resolution (for evaluating eigenvectors)."""
-        return self.spectrum(**resolution).fine

@@ -10,16 +10,35 @@ tests/test_stability.py). An eigenvalue is converged when that estimate is below
 atol + rtol |Omega|; unconverged ones are reported with the flag and never chosen as
 leading.
 
-When an unconverged eigenvalue lies above every converged one (a mode the coarse mesh does
-not resolve, e.g. in the thin top layer of a very dilute bed), `leading` repeats the solve
-on twice the cells, up to MAX_REFINEMENTS times. Whatever still lies unconverged above the
-leading eigenvalue then (spurious or unresolved) is counted in `unconverged_above`.
+THE LEADING-EIGENVALUE POLICY (`Spectrum.leading`, the only definition in the package:
+dispersion, chiefs, neutral, diagram, patterns, the session and every demo call it):
+
+1. Safe target. Shift-and-invert returns the eigenvalues nearest the target, so the largest
+   real part among them is the leading one only if the target lies to its right. Every
+   eigenvalue computed (converged or not) must lie at least SAFE_MARGIN left of the
+   target; otherwise the target moves right, to max(Re Omega, target) + step (step 1, 2,
+   4, ...), and the solve is repeated, at most MAX_RETARGETS times, after which
+   SolverError names the cause. A target on which the shifted operator is singular (zero
+   pivot) is moved right the same way.
+2. The leading eigenvalue is the converged one of largest real part.
+3. While an unconverged eigenvalue lies above it (a mode the coarse mesh does not
+   resolve, e.g. in the thin top layer of a very dilute bed), the solve is repeated on
+   twice the cells, up to MAX_REFINEMENTS times. Whatever still lies unconverged above
+   the leading eigenvalue then (spurious or unresolved) is counted in `unconverged_above`.
+
+Two explicit variants of the same rule (`variant=`) drop steps 2-3 and keep step 1:
+"this_mesh" (the largest real part on this mesh, converged or not, with its error
+estimate: comparisons that need this very mesh, e.g. periodic_check) and "fine" (the
+fine mesh alone, no coarse solve, error estimate NaN: the fast variant for the K scans
+and Brent iterations of the chief search, whose chiefs are then re-solved on both meshes).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
+import math
+import numbers
+import math
 
 import numpy as np
 
@@ -30,6 +49,46 @@ from .stability import DEFAULT_TARGET, HasOmega, Mode, StabilityProblem
 DEFAULT_ATOL = 1e-5
 DEFAULT_RTOL = 1e-4
 MAX_REFINEMENTS = 2
+SAFE_MARGIN = 0.5      # every computed eigenvalue must lie this far left of the target
+MAX_RETARGETS = 6      # target moves right at most this often (steps 1, 2, 4, ... )
+VARIANTS = ("resolved", "this_mesh", "fine")
+
+
+def check_request(K, Kz, nev, target):
+    """The arguments of one eigen solve, validated before PETSc sees them."""
+    from .budget import check_target, check_wavenumber
+
+    for name, x in (("K", K), ("Kz", Kz), ("target", target)):
+        if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x):
+            raise InputError(f"{name} must be a finite number, got {x!r}")
+    check_wavenumber(float(K), "K")
+    check_wavenumber(float(Kz), "Kz")
+    check_target(float(target))
+    if isinstance(nev, bool) or not isinstance(nev, numbers.Integral) or not 1 <= nev <= 200:
+        raise InputError(f"nev must be an integer from 1 to 200, got {nev!r}")
+
+
+class ShiftError(SolverError):
+    """Shift-and-invert could not be set up or kept safely right of the spectrum."""
+
+
+def _solve(problem, K, Kz, nev, target, vectors=False):
+    """problem.solve with a singular shifted operator (zero pivot) as ShiftError."""
+    from petsc4py import PETSc
+
+    try:
+        return problem.solve(K, Kz, nev=nev, target=target, vectors=vectors)
+    except PETSc.Error as exc:
+        raise ShiftError(f"shift-and-invert at target {target:g} failed (K = {K:g}): the "
+                         f"shifted operator is singular or cannot be factored "
+                         f"(PETSc error {getattr(exc, 'ierr', exc)}; a zero pivot means the "
+                         "target is an eigenvalue)") from None
+
+
+def unsafe(values, target: float) -> bool:
+    """True if an eigenvalue computed near `target` lies less than SAFE_MARGIN left of it,
+    so that larger ones may be missing from the set (see the module docstring)."""
+    return max(complex(w).real for w in values) > target - SAFE_MARGIN
 
 
 @dataclasses.dataclass
@@ -42,6 +101,7 @@ class Eigenvalue(HasOmega):
     mode: Mode | None = None
     cells: int = 0                 # mesh of the fine solve
     unconverged_above: int = 0     # set by Spectrum.leading
+    target: float = math.nan       # shift-and-invert target of the solve (Spectrum.leading)
 
     def as_dict(self) -> dict:
         return {"re": self.re, "im": self.im, "error_estimate": self.error_estimate,
@@ -61,6 +121,14 @@ class Spectrum:
         if resolution.cells < 4:
             raise InputError(f"the eigenproblem needs at least 4 cells (it also solves on "
                              f"cells/2 for the error estimate), got {resolution.cells}")
+        if not isinstance(material, Material):
+            raise InputError(f"material must be a Material, got {material!r}")
+        for name, x in (("atol", atol), ("rtol", rtol)):
+            if isinstance(x, bool) or not isinstance(x, numbers.Real) or not 0 <= x <= 1 \
+                    or not math.isfinite(x):
+                raise InputError(f"{name} must be a number in [0, 1], got {x!r}")
+        if atol + rtol <= 0:
+            raise InputError("atol + rtol must be positive: nothing could count as converged")
         kw = dict(material=material, three_d=three_d, linearisation=linearisation,
                   density_degree=density_degree)
         self._kw = dict(kw, atol=atol, rtol=rtol)
@@ -91,10 +159,12 @@ class Spectrum:
                     target: float = DEFAULT_TARGET, vectors: bool = False) -> list[Eigenvalue]:
         if self.point is None:
             raise SolverError("no operating point set: call set_point(Mt, Qt) first")
-        if not np.isfinite(K) or K < 0 or not np.isfinite(Kz) or Kz < 0:
-            raise InputError(f"wavenumbers must be finite and non-negative, got K = {K}, Kz = {Kz}")
-        fine = self.fine.solve(K, Kz, nev=nev, target=target, vectors=vectors)
-        coarse = np.array([m.omega for m in self.coarse.solve(K, Kz, nev=nev + 4, target=target)])
+        check_request(K, Kz, nev, target)
+        if Kz > 0 and "W" not in self.fine.fields:
+            raise InputError(f"K_z = {Kz:g} > 0 needs the three-dimensional problem "
+                             "(Spectrum(..., three_d=True))")
+        fine = _solve(self.fine, K, Kz, nev, target, vectors)
+        coarse = np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + 4, target)])
         out = []
         factor = 2.0**self.degree - 1.0
         for m in fine:
@@ -105,7 +175,7 @@ class Spectrum:
                 # An imaginary part below the discretisation error cannot be told from zero.
                 m.omega = complex(m.omega.real, 0.0)
             out.append(Eigenvalue(omega=m.omega, drift=drift, error_estimate=est, converged=bool(ok),
-                                  residual=m.residual, mode=m, cells=self.cells))
+                                  residual=m.residual, mode=m, cells=self.cells, target=target))
         return out
 
     def refined(self) -> "Spectrum":
@@ -118,12 +188,19 @@ class Spectrum:
         return self._refined
 
     def leading(self, K: float, Kz: float = 0.0, nev: int = 6, target: float = DEFAULT_TARGET,
-                vectors: bool = False, vals: list[Eigenvalue] | None = None) -> Eigenvalue:
-        """The converged eigenvalue of largest real part (refining the mesh while an
-        unconverged one lies above it, see the module docstring). `vals`: this
-        resolution's eigenvalues if already computed."""
-        if vals is None:
-            vals = self.eigenvalues(K, Kz, nev=nev, target=target, vectors=vectors)
+                vectors: bool = False, vals: list[Eigenvalue] | None = None,
+                variant: str = "resolved") -> Eigenvalue:
+        """The leading eigenvalue at (K, Kz) by THE policy of the module docstring: a safe
+        target, then the converged eigenvalue of largest real part, refining the mesh
+        while an unconverged one lies above it. `vals`: this resolution's eigenvalues at
+        `target` if already computed (solved again if the target must move). `variant`:
+        "resolved" (the policy), "this_mesh" or "fine" (the explicit variants of the
+        module docstring). The result's `target` is the target it was solved at."""
+        if variant not in VARIANTS:
+            raise InputError(f"variant must be one of {VARIANTS}, got {variant!r}")
+        vals, target = self._safe(K, Kz, nev, target, vectors, vals, variant)
+        if variant != "resolved":
+            return max(vals, key=lambda e: e.re)
         good = [e for e in vals if e.converged]
         above = [e for e in vals if not e.converged and (not good or e.re > good[0].re)]
         if above and self.refinements_left > 0:
@@ -136,7 +213,33 @@ class Spectrum:
         best.unconverged_above = len(above)
         return best
 
-def timed(fn, *args, **kw):
-    t0 = time.perf_counter()
-    out = fn(*args, **kw)
-    return out, time.perf_counter() - t0
+    def _safe(self, K, Kz, nev, target, vectors, vals, variant):
+        """Eigenvalues solved at a target safely right of all of them (policy step 1)."""
+        target, step, cause = float(target), 1.0, None
+        for _ in range(MAX_RETARGETS + 1):
+            if vals is None:
+                try:
+                    vals = self._solve_variant(K, Kz, nev, target, vectors, variant)
+                except ShiftError as exc:
+                    cause = str(exc)
+                    target, step = target + step, 2 * step
+                    continue
+            if not unsafe([e.omega for e in vals], target):
+                return vals, target
+            top = max(e.re for e in vals)
+            cause = (f"an eigenvalue at Re Omega = {top:g} lies less than {SAFE_MARGIN:g} left "
+                     f"of the target {target:g}, so larger ones may be missing")
+            target, step, vals = max(top, target) + step, 2 * step, None
+        raise SolverError(f"no safe shift-and-invert target for the leading eigenvalue at "
+                          f"K = {K:g} after {MAX_RETARGETS} moves to the right (last target "
+                          f"{target:g}): {cause}")
+
+    def _solve_variant(self, K, Kz, nev, target, vectors, variant):
+        if variant != "fine":
+            return self.eigenvalues(K, Kz, nev=nev, target=target, vectors=vectors)
+        if self.point is None:
+            raise SolverError("no operating point set: call set_point(Mt, Qt) first")
+        return [Eigenvalue(omega=m.omega, drift=math.nan, error_estimate=math.nan,
+                           converged=False, residual=m.residual, mode=m, cells=self.cells,
+                           target=target)
+                for m in _solve(self.fine, K, Kz, nev, target, vectors)]

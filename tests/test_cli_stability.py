@@ -13,6 +13,7 @@ def run(capsys, *argv):
     return code, out, err
 
 
+@pytest.mark.regression
 def test_eig_json_contract(capsys):
     code, out, _ = run(capsys, "eig", "--Mt", "3.0", "--Qt", "19.83", "--K", "0.5", "--nev", "6",
                        "--json")
@@ -31,6 +32,7 @@ def test_eig_json_contract(capsys):
     assert rec["leading"]["re"] == pytest.approx(-0.12386, rel=1e-2)
 
 
+@pytest.mark.consistency
 def test_eig_three_dimensional(capsys):
     code, out, _ = run(capsys, "eig", "--Mt", "3.0", "--Qt", "19.83", "--K", "0.3", "--Kz", "0.4",
                        "--cells", "24", "--json")
@@ -75,3 +77,18 @@ def test_bad_input_contract(capsys, argv):
     assert code == 2 and out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ")
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize("target", ["-10", "0"])
+def test_eig_target_left_of_the_spectrum_is_moved_right(capsys, target):
+    """With shift-and-invert the leading eigenvalue must lie left of the target: a target
+    inside the spectrum (-10) or on a singular shifted operator (0, a zero pivot at K = 0)
+    is moved right, and the true leading eigenvalue is reported (measured 0.00129040)."""
+    code, out, err = run(capsys, "eig", "--Mt", "3", "--Qt", "19.83", "--K", "0",
+                         f"--target={target}", "--json")
+    assert code == 0
+    lead = json.loads(out)["leading"]
+    assert lead["re"] == pytest.approx(0.0012904, abs=1e-6)
+    assert lead["target"] > lead["re"] + 0.5 and lead["cells"] == 48
+    assert "moved to" in err and "Traceback" not in err and "[0]" not in err

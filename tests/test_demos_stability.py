@@ -29,18 +29,20 @@ def fig09(session):
                         session=session)
 
 
+@pytest.mark.regression
 def test_fig09_point_A_layer_mode_dominant_and_unstable(fig09):
     dom = fig09["points"]["A"]["dispersion"].dominant
     assert dom.set == "L" and dom.K == 0.0
-    assert dom.eigenvalue.re > 0.0 and dom.eigenvalue.im == 0.0
+    assert dom.re > 0.0 and dom.im == 0.0
 
 
+@pytest.mark.regression
 def test_fig09_point_B_stationary_mode_dominant_near_K22(fig09):
     d = fig09["points"]["B"]["dispersion"]
     dom = d.dominant
     assert dom.set == "S" and dom.kind == "standing"
     assert 2.0 < dom.K < 2.4
-    assert d.chief("L").eigenvalue.re < dom.eigenvalue.re
+    assert d.chief("L").re < dom.re
 
 
 def test_fig09_point_A_regimes_standing_travelling_standing(fig09):

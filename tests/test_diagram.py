@@ -115,12 +115,13 @@ def test_resume_computes_only_missing_points(serial, tmp_path):
 
 
 def test_cache_key_covers_every_input(tmp_path):
-    base = cache_inputs("point", Material(), COARSE, KSearch(), Mt=3.0, Qt=20.0)
+    # A kind without a schema (as demos use): the point schema would refuse {"value": 1}.
+    base = cache_inputs("probe", Material(), COARSE, KSearch(), Mt=3.0, Qt=20.0)
     variants = [
-        cache_inputs("point", Material(e_w=0.7), COARSE, KSearch(), Mt=3.0, Qt=20.0),
-        cache_inputs("point", Material(), Resolution(8, 4, 2.0), KSearch(), Mt=3.0, Qt=20.0),
-        cache_inputs("point", Material(), COARSE, KSearch(K_max=6.0), Mt=3.0, Qt=20.0),
-        cache_inputs("point", Material(), COARSE, KSearch(), Mt=3.0, Qt=20.0 + 1e-12),
+        cache_inputs("probe", Material(e_w=0.7), COARSE, KSearch(), Mt=3.0, Qt=20.0),
+        cache_inputs("probe", Material(), Resolution(8, 4, 2.0), KSearch(), Mt=3.0, Qt=20.0),
+        cache_inputs("probe", Material(), COARSE, KSearch(K_max=6.0), Mt=3.0, Qt=20.0),
+        cache_inputs("probe", Material(), COARSE, KSearch(), Mt=3.0, Qt=20.0 + 1e-12),
     ]
     cache = Cache(tmp_path)
     cache.store(base, {"value": 1})
@@ -128,7 +129,7 @@ def test_cache_key_covers_every_input(tmp_path):
     paths = {cache._path(v) for v in variants} | {cache._path(base)}
     assert len(paths) == len(variants) + 1
     assert all(cache.load(v) is None for v in variants)
-    assert "version" in base and "accuracy" in base
+    assert "version" in base and "accuracy" in base and "physics" in base
 
 
 def test_killed_sweep_resumes(tmp_path):
@@ -197,3 +198,295 @@ def test_cli_diagram_out_is_a_file(capsys, tmp_path):
     code = main(["diagram", *GRID_ARGS, "--out", str(f), "--no-progress"])
     _, err = capsys.readouterr()
     assert code == 2 and err.startswith("error:") and len(err.strip().splitlines()) == 1
+
+
+# ---- Material as the single source of parameters (issue 10) -------------------------------------
+XI_MODULE = '''
+import dataclasses
+
+from fem_granular.parameters import Material
+
+
+@dataclasses.dataclass(frozen=True)
+class XiMaterial(Material):
+    xi: float = 1.0          # the one-line change: a new field with a default
+'''
+
+
+@pytest.fixture
+def xi_material(tmp_path, monkeypatch):
+    """A Material with one more field, importable here and in mpirun children."""
+    import importlib
+
+    pkg = tmp_path / "xi_pkg"
+    pkg.mkdir()
+    (pkg / "xi_material.py").write_text(XI_MODULE)
+    monkeypatch.syspath_prepend(str(pkg))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
+        [str(pkg)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    return importlib.import_module("xi_material").XiMaterial
+
+
+def test_new_material_field_serial_equals_mpirun(xi_material, tmp_path):
+    from fem_granular.basestate import path_keys
+    from fem_granular.cache import Cache as C
+    from fem_granular.diagram import sweep_mpirun
+
+    if shutil.which("mpirun") is None:
+        pytest.skip("mpirun not installed")
+    material = xi_material(xi=2.5)
+    assert path_keys(material)[-1] == "xi"           # continued, not set in one jump
+    assert xi_material.from_json(material.to_json()) == material
+    grid_Mt, grid_Qt = [3.0, 4.75], [20.0, 35.0]
+    serial = sweep(grid_Mt, grid_Qt, material, COARSE, cache_dir=tmp_path / "c1", progress=False)
+    par = sweep_mpirun(grid_Mt, grid_Qt, material, COARSE, cache_dir=tmp_path / "c2", ranks=2,
+                       workdir=tmp_path / "w", roots=False)
+    assert par is not None and par.stats["ranks"] == 2 and par.stats["computed"] == 4
+    assert par.material == material
+    written = json.loads((tmp_path / "w" / "diagram.json").read_text())
+    assert written["material"]["xi"] == 2.5          # not reverted to the default 1.0
+    _assert_same_points(serial.as_dict()["points"], par.as_dict()["points"])
+    # The children's cache keys carry the field; they are the serial run's keys.
+    names = lambda d: sorted(p.name for p in (d / "point").glob("*.json"))  # noqa: E731
+    assert names(tmp_path / "c1") == names(tmp_path / "c2") and len(names(tmp_path / "c1")) == 4
+    for p in (tmp_path / "c2" / "point").glob("*.json"):
+        assert json.loads(p.read_text())["inputs"]["material"]["xi"] == repr(2.5)
+    keys = {C(tmp_path)._path(cache_inputs("point", m, COARSE, KSearch(), Mt=3.0, Qt=20.0))
+            for m in (material, xi_material(), xi_material(xi=2.5 + 1e-12), Material())}
+    assert len(keys) == 4
+
+
+def test_material_fields_drive_flags_help_and_ranges():
+    import dataclasses
+
+    from fem_granular.cli import build_parser, material_from
+    from fem_granular.errors import InputError
+    from fem_granular.parameters import parameter
+
+    flags = {f: field for f, field, _ in Material.cli_fields()}
+    assert flags == {"--ep": "e_p", "--ew": "e_w", "--phi": "phi", "--alpha": "alpha",
+                     "--dp": "d_p", "--rhop": "rho_p", "--vm": "v_m", "--g": "g"}
+    args = build_parser().parse_args(["diagram", "--out", "x", "--ew", "0.7"])
+    assert material_from(args) == Material(e_w=0.7)
+    Sub = dataclasses.make_dataclass(
+        "Sub", [("zeta", float, parameter(0.5, range=(0.0, 1.0, False, True)))],
+        bases=(Material,), frozen=True)
+    assert Sub().zeta == 0.5 and Sub(zeta=0.2).replace(e_p=0.8).as_dict()["zeta"] == 0.2
+    with pytest.raises(InputError, match="zeta"):
+        Sub(zeta=1.0)
+    assert Sub(zeta=0.2).bundle(float).zeta == 0.2
+    assert Material.continued_fields() == ("e_p", "e_w", "v_m")
+
+
+# ---- the physics in the cache key (issue 10) ----------------------------------------------------
+def test_forms_hash_follows_the_sources(tmp_path):
+    from fem_granular.cache import forms_directory, forms_hash
+
+    copy = tmp_path / "forms"
+    shutil.copytree(forms_directory(), copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert forms_hash(copy) == forms_hash()
+    edited = tmp_path / "forms2"
+    shutil.copytree(copy, edited)
+    f = edited / "constitutive.py"
+    f.write_text(f.read_text() + "\n# an edit\n")
+    assert forms_hash(edited) != forms_hash()
+
+
+def test_forms_edit_recomputes(small_cache, tmp_path, monkeypatch):
+    import fem_granular.cache as cache_module
+
+    again = sweep([3.0], [20.0, 35.0], resolution=COARSE, cache_dir=small_cache / "cache",
+                  progress=False)
+    assert again.stats["cached"] == 2
+    monkeypatch.setattr(cache_module, "forms_hash", lambda directory=None: "edited-forms")
+    edited = sweep([3.0], [20.0, 35.0], resolution=COARSE, cache_dir=small_cache / "cache",
+                   progress=False)
+    assert edited.stats["computed"] == 2 and edited.stats["cached"] == 0
+
+
+# ---- balance ------------------------------------------------------------------------------------
+def test_rows_balanced_by_cost(small_cache):
+    from fem_granular.diagram import balanced_blocks, row_blocks, row_costs
+
+    assert balanced_blocks([10, 1, 1, 1, 1], 2) == [range(0, 1), range(1, 5)]
+    assert balanced_blocks([1, 1, 1, 1], 2) == row_blocks(4, 2)
+    assert balanced_blocks([1, 2], 3) == [range(0, 0), range(0, 1), range(1, 2)]
+    # Measured times are kept; a cached point costs next to nothing, an uncached point at
+    # a measured (M_t, Q_t) costs its measured time.
+    from fem_granular.diagram import Cache as C
+
+    cache = C(small_cache / "cache")
+    timing = cache.load_timing(COARSE, KSearch())
+    measured = timing[repr(3.0)]["points"]
+    assert set(measured) == {repr(20.0), repr(35.0)} and all(t > 0 for t in measured.values())
+    (cached,) = row_costs([3.0], [20.0, 35.0], Material(), COARSE, KSearch(), cache, False, 1e-3)
+    (fresh,) = row_costs([3.0], [20.0, 35.0], Material(e_w=0.6), COARSE, KSearch(), cache,
+                         False, 1e-3)
+    assert cached < 0.01 and fresh == pytest.approx(sum(measured.values()))
+
+
+# ---- cache trust (issue 11 item 3) --------------------------------------------------------------
+SMALL = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "8", "--no-roots", "--no-progress",
+         "--json"]
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("small") / "d"
+    assert main([*SMALL, "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture
+def small_cache(small_run, tmp_path):
+    """A complete cache (and outputs) of the 1 x 2 grid, a copy per test."""
+    out = tmp_path / "d"
+    shutil.copytree(small_run, out)
+    return out
+
+
+def _victim(out):
+    return sorted((out / "cache" / "point").glob("*.json"))[0]
+
+
+def _edit(out, change):
+    victim = _victim(out)
+    rec = json.loads(victim.read_text())
+    change(rec)
+    victim.write_text(json.dumps(rec))
+    return victim
+
+
+def _rerun(out, capsys):
+    code = main([*SMALL, "--out", str(out)])
+    stdout, stderr = capsys.readouterr()
+    assert code == 0, stderr
+    stats = json.loads(stdout)["stats"]
+    assert (stats["computed"], stats["cached"]) == (1, 1), stderr
+    notes = [line for line in stderr.splitlines() if line.startswith("note: cache entry")]
+    assert len(notes) == 1 and notes[0].endswith("was damaged") is False
+    assert "was damaged (" in notes[0] and notes[0].endswith("): recomputed")
+    victim = _victim(out)
+    rec = json.loads(victim.read_text())      # overwritten with a valid entry
+    assert rec["status"] == "ok" and abs(rec["K0"]["re"]) < 10
+    d = json.loads((out / "diagram.json").read_text())
+    rows = list(csv.reader((out / "diagram.csv").open()))
+    assert len(d["points"]) == 2 and len(rows) == 3
+    assert not any(cell.lower() in ("nan", "inf", "-inf") for r in rows for cell in r)
+    return rec
+
+
+def _set(path, value):
+    def change(rec):
+        *parents, last = path
+        for p in parents:
+            rec = rec[p]
+        rec[last] = value
+    return change
+
+
+@pytest.mark.parametrize("change", [
+    _set(["K0", "re"], 999.0),                  # valid JSON, matching inputs, a wrong value
+    _set(["Mt"], 99.0),                         # the record's own operating point
+    _set(["Qt"], -5.0),
+    _set(["S"], {"set": "S", "K": 99.0, "re": 0.1, "im": 0.0, "error_estimate": 1e-6,
+                 "converged": True, "kind": "standing"}),     # K outside the search range
+    _set(["K0", "error_estimate"], -1.0),
+    _set(["L_is_chief"], "yes"),                # a wrong type
+    _set(["K0"], 3),
+    lambda rec: rec.pop("H_over_dp"),           # a missing key
+    lambda rec: rec.pop("K0"),
+    lambda rec: rec.update(status="failed"),    # failed, without `error`
+], ids=["K0.re=999", "Mt=99", "Qt=-5", "K_S-out-of-range", "negative-error", "bool-as-str",
+        "K0-not-object", "missing-H", "missing-K0", "failed-no-error"])
+def test_damaged_entry_content_is_recomputed(small_cache, capsys, change):
+    _edit(small_cache, change)
+    _rerun(small_cache, capsys)
+
+
+@pytest.mark.parametrize("text", [b"[]", b"null", b"42", b"\xff\xfe{\"Mt\": 3.0}",
+                                  b'{"Mt": 3.0, "Qt"'],
+                         ids=["list", "null", "number", "invalid-utf8", "truncated"])
+def test_damaged_entry_text_is_recomputed(small_cache, capsys, text):
+    _victim(small_cache).write_bytes(text)
+    _rerun(small_cache, capsys)
+
+
+def test_nan_in_entry_is_recomputed_and_outputs_stay_whole(small_cache, capsys):
+    victim = _victim(small_cache)
+    rec = json.loads(victim.read_text())
+    rec["K0"]["im"] = float("nan")
+    victim.write_text(json.dumps(rec))            # Python writes NaN
+    assert "NaN" in victim.read_text()
+    _rerun(small_cache, capsys)
+    d = json.loads((small_cache / "diagram.json").read_text())
+    assert all(p["status"] == "ok" for p in d["points"])
+
+
+def test_directory_at_entry_path_is_recomputed(small_cache, capsys):
+    victim = _victim(small_cache)
+    victim.unlink()
+    victim.mkdir()
+    (victim / "junk").write_text("x")
+    _rerun(small_cache, capsys)
+    assert victim.is_file()
+
+
+def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
+    """A failure while writing (here the plot) leaves the previous CSV, JSON and PNG, never
+    a new CSV beside an old JSON."""
+    import fem_granular.diagram as diagram_module
+
+    names = ("diagram.csv", "diagram.json", "fig08.png")
+    before = {n: (small_cache / n).read_bytes() for n in names}
+
+    def broken(*args, **kw):
+        raise RuntimeError("plot failed")
+
+    monkeypatch.setattr(diagram_module, "plot_fig08", broken)
+    try:
+        import fem_granular.diagram_figure as figure_module
+        monkeypatch.setattr(figure_module, "plot_fig08", broken)
+    except ImportError:
+        pass
+    # A different grid: every output would change.
+    code = main([*SMALL[:4], "20,35,50", *SMALL[5:], "--out", str(small_cache)])
+    _, err = capsys.readouterr()
+    assert code == 1 and "plot failed" in err
+    assert {n: (small_cache / n).read_bytes() for n in names} == before
+    assert not list(small_cache.glob(".*"))       # no temporary file left behind
+
+
+@pytest.mark.parametrize("out", ["/proc/dg", "/proc/dg/sub", "FILE/sub"])
+def test_unwritable_out_fails_before_computing(out, tmp_path, capsys, monkeypatch):
+    import fem_granular.diagram as diagram_module
+
+    (tmp_path / "FILE").write_text("x")
+    out = out.replace("FILE", str(tmp_path / "FILE"))
+
+    def no_sweep(*args, **kw):
+        raise AssertionError("computed before checking --out")
+
+    monkeypatch.setattr(diagram_module, "sweep", no_sweep)
+    code = main(["diagram", "--Mt", "3", "--Qt", "20", "--cells", "8", "--out", out,
+                 "--no-cache", "--no-progress"])
+    _, err = capsys.readouterr()
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: --out")
+
+
+def test_row_entries_validated(serial, tmp_path):
+    from fem_granular.cache import Damaged, check_row
+
+    Qt = list(QT)
+    inputs = cache_inputs("row", Material(), COARSE, KSearch(), Mt=4.75, Qt=Qt, xtol=1e-3)
+    good = {**serial.rows[1], "inputs": inputs}
+    check_row(good, inputs)
+    bad = json.loads(json.dumps(good))
+    bad["mode_changes"][0]["Qt"] = 500.0          # outside the row
+    with pytest.raises(Damaged):
+        check_row(bad, inputs)
+    bad = {**good, "Mt": 3.0}
+    with pytest.raises(Damaged):
+        check_row(bad, inputs)

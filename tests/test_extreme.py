@@ -6,7 +6,6 @@ import math
 
 import pytest
 
-from fem_granular.errors import SolverError
 from fem_granular.reproduce import load_demo
 from fem_granular.spectrum import Spectrum
 
@@ -60,15 +59,17 @@ def test_expected_outcomes(rows):
         assert all(r["base_error"] < 1e-5 for r in by_group[group]), group
 
 
+@pytest.mark.regression
 def test_eigenvalue_at_exactly_zero_and_large_wavenumbers():
     s = Spectrum()
     s.set_point(*POINT_A)
     zero = s.leading(0.0)
     assert zero.converged and zero.im == 0.0
-    for K in (10.0, 20.0):
-        try:
-            lead = s.leading(K)
-        except SolverError as exc:      # allowed, if it says why
-            assert "no converged eigenvalue" in str(exc)
-            continue
-        assert lead.converged and math.isfinite(lead.re) and lead.re < 0  # short waves damp
+    assert zero.re == pytest.approx(0.0012904, abs=1e-6)
+    # Short waves damp, more strongly the shorter; both solves converge on the default mesh
+    # (measured: -2.81258 at K = 10 and -4.10463 at K = 20, error estimates <= 1e-5).
+    leads = [s.leading(K) for K in (10.0, 20.0)]
+    for lead, want in zip(leads, (-2.81258, -4.10463)):
+        assert lead.converged and lead.cells == s.cells and math.isfinite(lead.re)
+        assert lead.re == pytest.approx(want, abs=1e-4)
+    assert leads[1].re < leads[0].re < 0

@@ -97,12 +97,12 @@ def test_api_any_input_result_or_clear_error(Mt, Qt, e_p, e_w, v_m):
     try:
         material = Material(e_p=e_p, e_w=e_w, v_m=v_m)
         state = _solver().solve(Mt, Qt, material)
+        rec = state.as_dict()  # the record checks itself too (mass constraint in Y)
     except (InputError, SolverError) as exc:
         event(type(exc).__name__)
         assert str(exc)
         return
     event("solved")
-    rec = state.as_dict()
     v, T = np.array(rec["v"]), np.array(rec["T"])
     assert np.all((v > 0) & (v < material.v_m)) and np.all(T > 0)
     assert math.isfinite(rec["H_over_dp"]) and rec["H_over_dp"] > 0

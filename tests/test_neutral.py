@@ -19,9 +19,10 @@ def search():
     return make_search(SWEEP_RESOLUTION, Material())
 
 
+@pytest.mark.regression
 def test_L_chief_zero_at_Mt_2_75_matches_paper(search):
-    """Paper: at M_t = 2.75 the L-C eigenvalue reaches zero at Q_t = 15.74 (fig 10a, b').
-    Ours (measured): 15.7389."""
+    """Paper: at M_t = 2.75 the L-C eigenvalue reaches zero at Q_t = 15.74 (fig 10a, b')."""
+    # Measured: 15.7389.
     result = neutral(search, 2.75, [10.0, 15.0, 20.0])
     assert len(result.crossings) == 1
     c = result.crossings[0]
@@ -33,25 +34,25 @@ def test_L_chief_zero_at_Mt_2_75_matches_paper(search):
     assert result.scan[0].dominant.re < 0 < result.scan[-1].dominant.re
 
 
+@pytest.mark.regression
 def test_L_equals_S_near_paper_value_at_Mt_3_35(search):
-    """Paper: at M_t = 3.35, L-C = S-C at Q_t = 30.32 (fig 10b, b'). Ours (measured): 30.45,
-    0.4 % above. The two chiefs grow almost in parallel there (d(Omega_L - Omega_S)/dQ_t
-    ~ -3e-3), so a 3 % shift in Q_t corresponds to ~3e-3 in Omega: the size of the
-    paper's own discretisation error at point A (its table 5 gives 0.00265 where the
-    converged value is 0.00129). Hence the 3 % tolerance."""
+    """Paper: at M_t = 3.35, L-C = S-C at Q_t = 30.32 (fig 10b, b'); ours lies just above."""
+    # Measured: 30.45, 0.43 % above the paper's value; the tolerance is that with margin.
     line = QtLine(search, 3.35)
     changes = line.mode_changes([25.0, 30.0, 35.0])
     assert len(changes) == 1
     m = changes[0]
     assert (m.from_set, m.to_set, m.kind) == ("L", "S", "crossing")
-    assert m.Qt == pytest.approx(30.32, rel=0.03)
+    assert m.Qt == pytest.approx(30.32, rel=0.006) and m.Qt > 30.32
     at = line.at(m.Qt)
     assert at.L.re == pytest.approx(at.S.re, abs=1e-6)
     assert 1.8 < at.S.K < 2.2 and at.S.im == 0.0
 
 
+@pytest.mark.regression
 def test_S_crossing_at_Mt_4_75_near_B(search):
-    """Paper: S-C reaches zero at Q_t = 51.31 (point B) with K_x near 2.2; ours 51.41."""
+    """Paper: S-C reaches zero at Q_t = 51.31 (point B) with K_x near 2.2."""
+    # Measured: 51.41.
     result = neutral(search, 4.75, [50.0, 55.0])
     (c,) = result.crossings
     assert c.set == "S" and 2.1 < c.K < 2.3
@@ -59,6 +60,7 @@ def test_S_crossing_at_Mt_4_75_near_B(search):
     assert c.Qt > 51.31  # our Omega_r at B is -0.00137: the zero lies just above
 
 
+@pytest.mark.regression
 def test_chiefs_at_reference_points(search):
     a = search.at(*POINT_A)
     assert a.L_is_chief and a.dominant.set == "L"
@@ -110,9 +112,7 @@ def test_cli_neutral_json_contract(capsys):
     (c,) = rec["crossings"]
     assert set(c) >= {"Qt", "set", "K"}
     assert c["set"] == "L" and c["Qt"] == pytest.approx(15.74, rel=0.01)
-    assert rec["mode_changes"] == []
-    for m in rec["mode_changes"]:
-        assert set(m) >= {"Qt", "from", "to"}
+    assert rec["mode_changes"] == []      # the keys of a mode change: the next test
     assert rec["paper"]["crossings"][0]["Qt"] == 15.74
 
 
@@ -144,6 +144,7 @@ def test_cli_neutral_bad_input(capsys, argv):
     assert len(lines) == 1 and lines[0].startswith("error:")
 
 
+@pytest.mark.regression
 def test_follow_zero_agrees_with_bracketed_root(search):
     """The zero followed from a distant guess (fig 13's method) is the one brentq finds on
     a scan (fig 8's method)."""
@@ -173,3 +174,32 @@ def test_neutral_curve_dividing_point_and_restitution_trend():
     assert rows[0]["Qt"] < d["Qt"] < rows[1]["Qt"]
     for r5, r7 in zip(out[0.5]["rows"], out[0.7]["rows"]):
         assert r7["Qt"] < r5["Qt"]
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, e_w", [(POINT_A, 0.5), (POINT_B, 0.5), (POINT_B, 0.7)])
+def test_dispersion_and_chief_search_find_the_same_chiefs(point, e_w):
+    """One definition of the chiefs: `dispersion` (figure 9) on the chief search's own K grid
+    and ChiefSearch.at (figure 8, the diagram) agree on which chiefs exist, where, and
+    which dominates, at any operating point and material."""
+    import numpy as np
+
+    from fem_granular.dispersion import dispersion
+
+    material = Material(e_w=e_w)
+    search = make_search(SWEEP_RESOLUTION, material)
+    cfg = search.search
+    c = search.at(*point, material)
+    grid = np.arange(0.0, cfg.K_max + 0.5 * cfg.K_step, cfg.K_step)
+    d = dispersion(search.spectrum, grid, nev=cfg.nev, target=cfg.target, xtol=cfg.xtol,
+                   delta=cfg.delta)
+    assert (d.chief("L") is not None) == c.L_is_chief
+    S = d.chief("S")
+    assert (S is None) == (c.S is None)
+    if S is not None:
+        assert S.K == pytest.approx(c.S.K, abs=10 * cfg.xtol)
+        assert S.re == pytest.approx(c.S.re, abs=c.S.error_estimate + 1e-9)
+    if c.L_is_chief:
+        assert d.chief("L").re == pytest.approx(c.L.re, abs=1e-12)
+    assert d.dominant.set == c.dominant.set
+

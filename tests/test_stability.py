@@ -32,6 +32,7 @@ def _dense(M):
     return to_dense(M)
 
 
+@pytest.mark.consistency
 @pytest.mark.parametrize("K, three_d, Kz", [(0.7, False, 0.0), (0.0, False, 0.0), (1.3, True, 0.9)])
 def test_appendix_operator_equals_automatic_linearisation(K, three_d, Kz):
     """The hand-written (A1)-(A10) and ufl.derivative of the nonlinear residual give the
@@ -48,6 +49,7 @@ def test_appendix_operator_equals_automatic_linearisation(K, three_d, Kz):
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a))
 
 
+@pytest.mark.regression
 def test_table5_point_A_K05(spectrum_A):
     """Paper table 5, K_x = 0.5, n = 300: -0.12386 +- 0.07488i (not converged itself; the
     paper's sequence drifts by 5e-4 from n = 50 to 300)."""
@@ -57,14 +59,17 @@ def test_table5_point_A_K05(spectrum_A):
     assert abs(lead.im) == pytest.approx(0.07488, rel=1e-2)
 
 
+@pytest.mark.regression
 def test_point_A_layer_mode_is_weakly_unstable(spectrum_A):
-    """Paper: at A the dominant eigenvalue is at K_x = 0 and Omega_r > 0 (table 5 gives
-    0.00265 and still rising; ours converges to 0.00129)."""
+    """Paper: at A the dominant eigenvalue is at K_x = 0 and Omega_r > 0 (its table 5 is
+    still rising with n)."""
+    # Measured: 0.00129040, error estimate 1.2e-8 (the paper's table 5: 0.00265).
     lead = spectrum_A.leading(0.0)
-    assert lead.im == 0.0 and 0.0 < lead.re < 0.003
+    assert lead.im == 0.0 and lead.re == pytest.approx(0.0012904, abs=1e-6)
     assert lead.error_estimate < 1e-6
 
 
+@pytest.mark.regression
 def test_point_B_stationary_mode_near_K22():
     from fem_granular.dispersion import dispersion
 
@@ -74,10 +79,12 @@ def test_point_B_stationary_mode_near_K22():
     dom = d.dominant
     assert dom.set == "S" and dom.kind == "standing"
     assert 2.0 < dom.K < 2.4            # paper: K_x near 2.2
-    assert abs(dom.eigenvalue.re) < 5e-3  # paper: Omega_r about 0 (B is on the neutral curve)
-    assert d.chief("L").eigenvalue.re < dom.eigenvalue.re
+    # Paper: Omega_r about 0 (B is on the neutral curve); measured -0.0013707 at K = 2.18772.
+    assert dom.re == pytest.approx(-0.0013707, abs=2e-6)
+    assert d.chief("L").re < dom.re
 
 
+@pytest.mark.consistency
 def test_eigenvalue_convergence_rate():
     """The leading eigenvalue at A, K_x = 0.5, converges at least like h^p for elements
     (p, p - 1): measured P2/P1 3.5-3.8 on the graded default mesh (2.0 uniform), P3/P2 3-5."""
@@ -99,6 +106,7 @@ def test_eigenvalue_convergence_rate():
     assert np.log2(e3[0] / e3[1]) / 2 > 3.0, e3
 
 
+@pytest.mark.consistency
 def test_known_answer_heat_equation_through_the_same_path():
     """Omega T = d2T/dY2 - K^2 T on a mapped coordinate, T(0) = 0, T'(1) = 0, assembled with
     the Fourier frame (d/dX -> iK, d/dY = J d/ds, dY = ds/J) and solved by the same
@@ -161,6 +169,7 @@ def test_leading_raises_when_nothing_converges():
         bad.leading(0.5, nev=3)
 
 
+@pytest.mark.consistency
 def test_dirichlet_rows_do_not_enter_the_spectrum(spectrum_A):
     """No finite eigenvalue of the BC rows: the dense spectrum of the same matrices has as
     many finite eigenvalues as unconstrained dofs, and SLEPc's set is its right end."""
@@ -188,3 +197,24 @@ def test_eigenvector_normalisation_is_reproducible(spectrum_A):
     norm = compat.trapezoid(sum(np.abs(f1[f]) ** 2 for f in P.fields), Y)
     assert norm == pytest.approx(1.0, rel=1e-3)
     assert np.max(np.abs(f1["V"][0])) < 1e-12  # V = 0 at the plate (A6)
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point", [POINT_A, POINT_B])
+def test_unsafe_target_is_moved_or_raises_naming_the_cause(point, monkeypatch):
+    """Spectrum.leading never reports an eigenvalue unless every one computed lies
+    SAFE_MARGIN left of the target: from a target inside the spectrum it reaches the
+    leading eigenvalue of the default target, and without moves left it raises."""
+    import fem_granular.spectrum as sp
+
+    s = Spectrum(Resolution(24))
+    s.set_point(*point)
+    want = s.leading(0.0)
+    got = s.leading(0.0, target=-10.0)
+    assert got.re == pytest.approx(want.re, abs=1e-10) and got.target > got.re + sp.SAFE_MARGIN
+    fine = s.leading(0.0, target=-10.0, variant="fine")
+    assert fine.re == pytest.approx(want.re, abs=1e-10)
+    monkeypatch.setattr(sp, "MAX_RETARGETS", 0)
+    with pytest.raises(SolverError, match="larger ones may be missing"):
+        s.leading(0.0, target=-10.0)
+

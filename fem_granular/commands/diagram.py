@@ -107,8 +107,8 @@ def cmd_neutral(args):
     if args.Mt <= 0:
         raise InputError(f"--Mt must be positive, got {args.Mt:g}")
     lo, hi = qt_range(args.Qt_range)
-    if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 10000:
-        raise InputError(f"--Qt-step must be positive and give at most 10000 steps, got "
+    if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 1000:
+        raise InputError(f"--Qt-step must be positive and give at most 1000 steps, got "
                          f"{args.Qt_step:g}")
     if not 0 < args.xtol < args.Qt_step:
         raise InputError("--xtol must lie between 0 and --Qt-step")
@@ -158,17 +158,34 @@ def cmd_diagram(args):
 
     from mpi4py import MPI
 
-    from ..diagram import grid, sweep, write_outputs
+    from ..diagram import check_writable, grid, sweep, write_outputs
+
+    from ..budget import MAX_DIAGRAM_POINTS
 
     Mt = grid(args.Mt, "--Mt")
     Qt = grid(args.Qt, "--Qt")
+    if Mt.size * Qt.size > MAX_DIAGRAM_POINTS:
+        raise InputError(f"the diagram grid has {Mt.size} x {Qt.size} = {Mt.size * Qt.size:,} "
+                         f"points, above the cap of {MAX_DIAGRAM_POINTS:,} "
+                         "(fem_granular/budget.py): use a coarser grid")
     material = material_from(args)
     resolution = resolution_from(args, eigen=True)
     search = search_from(args)
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a directory")
     cache = None if args.no_cache else Path(args.cache) if args.cache else out / "cache"
+    # Unwritable outputs fail now, before any computation (exit 2). Rank 0 checks (and
+    # creates the directories); every rank raises, so none waits in the sweep.
+    problem = None
+    if MPI.COMM_WORLD.Get_rank() == 0:
+        try:
+            check_writable(out, "--out")
+            if cache is not None:
+                check_writable(cache, "--cache")
+        except InputError as exc:
+            problem = str(exc)
+    problem = MPI.COMM_WORLD.bcast(problem, root=0)
+    if problem:
+        raise InputError(problem)
     diagram = sweep(Mt, Qt, material, resolution, search, cache_dir=cache,
                     roots=not args.no_roots, progress=not args.no_progress)
     if MPI.COMM_WORLD.Get_rank() != 0:

@@ -50,9 +50,19 @@ def register(sub):
     p.set_defaults(func=cmd_surface)
 
 
-def _check_suffix(name, path, suffix):
-    if path is not None and Path(path).suffix.lower() != suffix:
-        raise InputError(f"--{name} must name a {suffix} file, got {path!r}")
+def _check_outputs(args, names):
+    """Every output path of the command, checked before any work (exit 2 if unwritable)."""
+    from ..io import check_output
+
+    suffix = {"out": ".png", "xdmf": ".xdmf", "vtx": ".bp"}
+    paths = []
+    for name in names:
+        path = getattr(args, name, None)
+        if path is not None:
+            check_output(path, (suffix[name],), what=f"--{name}", directory=name == "vtx")
+            paths.append(Path(path).resolve())
+    if len(set(paths)) < len(paths):
+        raise InputError("the output paths must differ from each other")
 
 
 def _eigen_record(e):
@@ -69,11 +79,11 @@ def _leading_with_vector(spectrum, K, args):
 def cmd_pattern(args):
     from .. import patterns
 
-    if args.K < 0:
-        raise InputError(f"--K must be >= 0, got {args.K:g}")
-    _check_suffix("out", args.out, ".png")
-    _check_suffix("xdmf", args.xdmf, ".xdmf")
-    _check_suffix("vtx", args.vtx, ".bp")
+    from ..budget import check_mesh_2d, check_wavenumber
+
+    check_wavenumber(args.K, "--K")
+    check_mesh_2d(args.nx, args.ny, "the (X, Y) pattern mesh")
+    _check_outputs(args, ("out", "xdmf", "vtx"))
     if args.vtx:
         patterns.require_vtx()
     t0 = time.perf_counter()
@@ -83,11 +93,17 @@ def cmd_pattern(args):
                                     error_estimate=e.error_estimate)
     title = (f"{pat.label} at $M_t$ = {args.Mt:g}, $Q_t$ = {args.Qt:g}, $K_x$ = {args.K:g}\n"
              f"$\\Omega$ = {e.re:.5f} {e.im:+.5f}i ({pat.kind})")
-    patterns.render_vertical([pat], args.out, titles=[title], ncols=1)
-    if args.xdmf:
-        pat.write_xdmf(args.xdmf)
-    if args.vtx:
-        patterns.write_vtx(pat, args.vtx)
+    # The ParaView files first, the image last: a failed write leaves no partial set.
+    written = []
+    try:
+        if args.xdmf:
+            written += [pat.write_xdmf(args.xdmf), Path(args.xdmf).with_suffix(".h5")]
+        if args.vtx:
+            written.append(patterns.write_vtx(pat, args.vtx))
+        patterns.render_vertical([pat], args.out, titles=[title], ncols=1)
+    except BaseException:
+        _remove(written)
+        raise
     cores = patterns.profile_cores(pat.Y, pat.profile)
     record = {**point_record(args, state), "K": args.K, "field": args.field,
               "eigenvalue": _eigen_record(e), "kind": pat.kind,
@@ -106,15 +122,29 @@ def cmd_pattern(args):
     return 0
 
 
+def _remove(paths):
+    import shutil
+
+    for path in paths:
+        path = Path(path)
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        elif path.exists():
+            path.unlink()
+
+
 def cmd_surface(args):
     from .. import patterns
+    from ..budget import check_wavenumber
     from ..dispersion import dispersion, k_grid
 
-    if args.K is not None and args.K < 0:
-        raise InputError(f"--K must be >= 0, got {args.K:g}")
-    if not args.radius > 0:
-        raise InputError(f"--radius must be positive, got {args.radius:g}")
-    _check_suffix("out", args.out, ".png")
+    if args.K is not None:
+        check_wavenumber(args.K, "--K")
+    # The container holds between a tenth and a hundred wavelengths: below, the image shows
+    # no pattern at all; above, the pattern is finer than a pixel.
+    if not 0.1 <= args.radius <= 100.0:
+        raise InputError(f"--radius must lie in [0.1, 100] wavelengths, got {args.radius:g}")
+    _check_outputs(args, ("out",))
     grid = k_grid(args.scan) if args.K is None else None
     t0 = time.perf_counter()
     spectrum, state = spectrum_from(args)

@@ -1,19 +1,22 @@
 """`fem-granular eig` and `fem-granular dispersion`: linear stability at one point."""
 
+import sys
 import time
 
 from ..cli import (add_eigen_args, add_material_args, add_point_args, add_resolution_args,
-                   emit_json, finite_float, point_record, spectrum_from)
+                   emit_json, finite_float, point_record, spectrum_from, wavenumber)
 from ..errors import InputError, SolverError
+from ..spectrum import ShiftError
 
 
 ORDER = 20
 
+
 def register(sub):
     p = sub.add_parser("eig", help="leading eigenvalues at one wavenumber")
     add_point_args(p)
-    p.add_argument("--K", type=finite_float, required=True, help="wavenumber K_x >= 0")
-    p.add_argument("--Kz", type=finite_float, default=0.0, help="wavenumber K_z >= 0 (0)")
+    p.add_argument("--K", type=wavenumber, required=True, help="wavenumber K_x in [0, 1000]")
+    p.add_argument("--Kz", type=wavenumber, default=0.0, help="wavenumber K_z in [0, 1000] (0)")
     add_material_args(p)
     add_resolution_args(p)
     add_eigen_args(p)
@@ -37,15 +40,32 @@ def cmd_eig(args):
     t0 = time.perf_counter()
     spectrum, state = spectrum_from(args, three_d=args.Kz > 0)
     t1 = time.perf_counter()
-    vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=args.target)
     try:
+        vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=args.target)
+    except ShiftError:
+        vals = None         # a singular shifted operator: the leading eigenvalue moves the target
+    lead_error = None
+    try:
+        # Spectrum.leading: the package's one leading-eigenvalue policy; it moves the target
+        # right while an eigenvalue computed lies less than SAFE_MARGIN left of it.
         lead = spectrum.leading(args.K, args.Kz, nev=args.nev, target=args.target, vals=vals)
-    except SolverError:
-        lead = None
+    except SolverError as exc:
+        if vals is None:
+            raise
+        lead, lead_error = None, exc
+    if lead_error is not None:
+        raise lead_error    # no leading eigenvalue: an error, not a record without one
+    if vals is None:
+        vals = spectrum.eigenvalues(args.K, args.Kz, nev=args.nev, target=lead.target)
+    moved = lead is not None and lead.target != args.target
+    if moved:
+        print(f"note: target {args.target:g} moved to {lead.target:g} for the leading "
+              "eigenvalue (it must lie right of every eigenvalue computed)", file=sys.stderr)
     record = {"K": args.K, "Kz": args.Kz, **point_record(args, state),
               "eigenvalues": [e.as_dict() for e in vals],
               "leading": ({"re": lead.re, "im": lead.im, "error_estimate": lead.error_estimate,
-                           "cells": lead.cells, "unconverged_above": lead.unconverged_above}
+                           "cells": lead.cells, "unconverged_above": lead.unconverged_above,
+                           "target": lead.target}
                           if lead else None),
               "runtime_s": time.perf_counter() - t1,
               "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
@@ -64,9 +84,6 @@ def cmd_eig(args):
             where = "" if lead.cells == args.cells else f", resolved on {lead.cells} cells"
             print(f"  leading: {lead.re:.8f} {lead.im:+.8f}i "
                   f"({'unstable' if lead.re > 0 else 'stable'}{where})")
-    if lead is None:
-        raise SolverError(f"no converged eigenvalue among {len(vals)} at K = {args.K:g}: "
-                          "raise --cells or --nev")
     return 0
 
 
@@ -74,6 +91,10 @@ def cmd_dispersion(args):
     from ..dispersion import dispersion, k_grid
 
     Ks = k_grid(args.K)
+    if args.png:
+        from ..io import check_output
+
+        check_output(args.png, (".png",), what="--png")
     t0 = time.perf_counter()
     spectrum, state = spectrum_from(args)
     result = dispersion(spectrum, Ks, nev=args.nev, target=args.target)
@@ -90,10 +111,9 @@ def cmd_dispersion(args):
         dom = result.dominant
         print(f"dispersion at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {len(Ks)} wavenumbers")
         for c in result.chiefs:
-            print(f"  chief ({c.set}, {c.kind}) at K = {c.K:.6f}: Omega = {c.eigenvalue.re:.8f} "
-                  f"{c.eigenvalue.im:+.8f}i")
+            print(f"  chief ({c.set}, {c.kind}) at K = {c.K:.6f}: Omega = {c.re:.8f} {c.im:+.8f}i")
         if dom:
-            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.eigenvalue.re:.8f}")
+            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.re:.8f}")
         for note in result.notes:
             print(f"  note: {note}")
     return 0
