@@ -8,25 +8,16 @@ normalised reproducibly (unit L2 norm, v' real and positive where its modulus is
 so a standing wave, whose phi_e is real, gives v' = v_e(Y) cos(K_x X): symmetric about
 x / 2 lambda_x = 0.5; a travelling wave's phase varies with Y and is not. For K_x = 0 (the
 layer mode) there is no X dependence and no wavelength: the mesh gets the fixed width
-LAYER_MODE_WIDTH. Patterns are written as XDMF (+ HDF5) for ParaView; this dolfinx build
-has no ADIOS2, so no VTX.
+LAYER_MODE_WIDTH. Patterns are written as XDMF (+ HDF5) for ParaView, and as VTX (ADIOS2)
+where dolfinx has it.
 
 Surface patterns (eq 21). The dominant mode superposed in one, two or three directions,
 p(v') = Re{v_e(1) sum_j exp(i K (X cos theta_j + Z sin theta_j))}, theta_j = 0 (stripes),
 0 and 90 degrees (squares), 0, 60 and 120 degrees (hexagons), seen from above in a round
 container: only the disc of radius `radius` carries values.
 
-Rendering: pyvista draws each field off-screen from the mesh (the dolfinx Function, or the
-clipped disc of a surface pattern) into an image whose pixels map exactly onto the drawn
-rectangle; matplotlib lays the images out with axes, titles and colour bars, and the PNG is
-written atomically. Dense = dark for v' (grey scale, as in the paper); V', T', U' use a
-diverging map (red positive, blue negative). Every panel shows its field divided by its
-largest modulus, so one colour bar serves every panel: the eigenvector's amplitude is
-arbitrary in linear theory.
-
-VTK and dolfinx both carry std::regex code; once dolfinx is loaded (it makes its symbols
-global) VTK's annotation code would bind to dolfinx's incompatible copy and abort, so VTK is
-imported with RTLD_DEEPBIND (its own symbols first): see `_pyvista`.
+Rendering (off-screen, pyvista + matplotlib) is fem_granular.rendering; its functions are
+re-exported here.
 """
 
 from __future__ import annotations
@@ -35,13 +26,12 @@ import dataclasses
 import math
 import os
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, RendererMissing, SolverError
+from .errors import InputError, SolverError
 from .io import atomic_path
 
 # Pattern field names (CLI) -> eigenvector field names (StabilityProblem).
@@ -355,204 +345,8 @@ def surface_pattern(mode, K: float, pattern: str, radius: float | None = None,
 
 
 # ---- rendering ------------------------------------------------------------------------------
-def renderer_missing_reason(exc=None) -> str:
-    py = ".".join(map(str, sys.version_info[:2]))
-    return (f"pyvista/VTK cannot be imported on Python {py} ({exc}); VTK publishes binary "
-            "wheels some time after a new Python release: the off-screen pattern images are "
-            "skipped (`.venv/bin/pip install pyvista` once a wheel exists)")
 
 
-def have_renderer() -> bool:
-    """Whether pyvista and VTK are installed and an EGL library exists (without loading
-    them): VTK's wheels render off-screen through EGL (Mesa's llvmpipe), and without libEGL
-    they crash the process instead of raising."""
-    import ctypes.util
-    import importlib.util
-
-    return (all(importlib.util.find_spec(m) is not None for m in ("pyvista", "vtkmodules"))
-            and ctypes.util.find_library("EGL") is not None)
-
-
-def _pyvista():
-    """pyvista, off-screen, with VTK's libraries bound to their own C++ symbols."""
-    import ctypes.util
-
-    if ctypes.util.find_library("EGL") is None:
-        raise RendererMissing("no EGL library for VTK's off-screen rendering (Debian: apt-get "
-                              "install libegl1 libegl-mesa0 libgl1-mesa-dri): the pattern images "
-                              "are skipped")
-    flags = sys.getdlopenflags()
-    try:
-        sys.setdlopenflags((flags & ~os.RTLD_GLOBAL) | os.RTLD_DEEPBIND)
-        import pyvista
-        import vtkmodules.all  # noqa: F401  (every VTK library loaded now, under DEEPBIND)
-    except ImportError as exc:
-        raise RendererMissing(renderer_missing_reason(exc)) from None
-    finally:
-        sys.setdlopenflags(flags)
-    pyvista.OFF_SCREEN = True
-    # No display here: go straight to EGL (Mesa llvmpipe) instead of trying X first and
-    # printing a warning for every window.
-    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    return pyvista
-
-
-def colormap(field: str) -> str:
-    return DENSE_DARK if field == "v" else DIVERGING
-
-
-def _check_png(path) -> Path:
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise InputError(f"the image file name must end in .png, got {str(path)!r}")
-    return path
-
-
-def field_image(grid, cmap: str, bounds, pixels=(480, 480)) -> np.ndarray:
-    """pyvista renders `grid` (point data "value" in [-1, 1]) off-screen, the camera framing
-    exactly the rectangle bounds = (x0, x1, y0, y1): an RGB array whose pixels map linearly
-    onto the rectangle (for imshow with extent = bounds)."""
-    pv = _pyvista()
-    x0, x1, y0, y1 = bounds
-    plotter = pv.Plotter(off_screen=True, window_size=pixels, border=False)
-    plotter.set_background("white")
-    plotter.add_mesh(grid, scalars="value", cmap=cmap, clim=(-1.0, 1.0), show_scalar_bar=False,
-                     lighting=False)
-    plotter.view_xy()
-    plotter.enable_parallel_projection()
-    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    plotter.camera.focal_point = (cx, cy, 0.0)
-    plotter.camera.position = (cx, cy, 10.0 * max(x1 - x0, y1 - y0))
-    plotter.camera.up = (0.0, 1.0, 0.0)
-    # parallel_scale is half the viewport height in world units; the window has the
-    # rectangle's aspect ratio, so the rectangle fills it.
-    plotter.camera.parallel_scale = 0.5 * (y1 - y0)
-    image = plotter.screenshot(return_img=True)
-    plotter.close()
-    return np.asarray(image)
-
-
-def _pixels(bounds, longest=480):
-    """Window size with the aspect ratio of the rectangle bounds = (x0, x1, y0, y1)."""
-    w, h = bounds[1] - bounds[0], bounds[3] - bounds[2]
-    if w >= h:
-        return (longest, max(2, int(round(longest * h / w))))
-    return (max(2, int(round(longest * w / h))), longest)
-
-
-def pattern_grid(pattern: VerticalPattern):
-    """The pattern's mesh as a pyvista grid in (x / 2 lambda_x, Y), values scaled to
-    [-1, 1] by the largest modulus; returns (grid, scale)."""
-    pv = _pyvista()
-    from . import compat
-
-    cells, types, x = compat.vtk_mesh(pattern.function.function_space)
-    x = np.array(x, dtype=float)
-    x[:, 0] /= pattern.width
-    grid = pv.UnstructuredGrid(cells, types, x)
-    f = pattern.function.x.array.real
-    scale = float(np.max(np.abs(f)))
-    grid.point_data["value"] = f / scale if scale > 0 else f
-    return grid, scale
-
-
-def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: int = 3,
-                    heading: str | None = None, pixels: int = 420) -> Path:
-    """Panels of vertical patterns (x / 2 lambda_x across, Y up) to one PNG: each field
-    rendered by pyvista from the mesh function, laid out with axes and one colour bar."""
-    import matplotlib.colors as mcolors
-    from matplotlib import cm
-
-    from .io import save_figure
-    from .plotting import close, figure
-
-    path = _check_png(path)
-    if not patterns:
-        raise InputError("nothing to render")
-    n = len(patterns)
-    ncols = min(ncols, n)
-    nrows = math.ceil(n / ncols)
-    # A lone panel gets more room: it is a figure of its own (CLI, figures 25-26).
-    width, height = (4.6, 4.2) if n == 1 else (3.0, 3.2)
-    fig, axes = figure(ncols=ncols, nrows=nrows, width=width, height=height, layout="constrained")
-    bounds = (0.0, 1.0, 0.0, 1.0)
-    for k, ax in enumerate(axes.flat):
-        if k >= n:
-            ax.set_visible(False)
-            continue
-        pat = patterns[k]
-        grid, _ = pattern_grid(pat)
-        image = field_image(grid, colormap(pat.field), bounds, _pixels(bounds, pixels))
-        ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
-        ax.set_aspect("auto")
-        ax.grid(False)
-        ax.set_xticks([0.0, 0.5, 1.0])
-        ax.set_yticks([0.0, 0.5, 1.0])
-        if k % ncols:
-            ax.set_yticklabels([])
-        ax.set_title(titles[k] if titles else f"$K_x$ = {pat.K:g}", fontsize=9 if n > 1 else 10)
-        if k + ncols >= n:  # nothing below: the bottom of its column
-            ax.set_xlabel(r"$x / 2\lambda_x$" if pat.K > 0 else f"$X$ / {pat.width:g} (no X dependence)")
-        else:
-            ax.set_xticklabels([])
-        if k % ncols == 0:
-            ax.set_ylabel("$Y$")
-    fields = sorted({p.field for p in patterns})
-    for field in fields:
-        label = LABELS[field]
-        mappable = cm.ScalarMappable(norm=mcolors.Normalize(-1.0, 1.0), cmap=colormap(field))
-        bar = fig.colorbar(mappable, ax=[a for a, p in zip(axes.flat, patterns) if p.field == field],
-                           shrink=0.8, aspect=30)
-        bar.set_label(f"{label} / max |{label}|" + ("   (dark = dense)" if field == "v" else ""))
-    if heading:
-        fig.suptitle(heading, fontsize=11)
-    save_figure(fig, path)
-    close(fig)
-    return path
-
-
-def render_surface(surface: SurfacePattern, path, title: str | None = None,
-                   pixels: int = 560) -> Path:
-    """Top view of a surface pattern in its round container to PNG; outside the container
-    nothing is drawn (blank)."""
-    import matplotlib.colors as mcolors
-    from matplotlib import cm
-
-    from .io import save_figure
-    from .plotting import close, figure
-
-    pv = _pyvista()
-    path = _check_png(path)
-    R = surface.radius
-    n = int(pixels)
-    h = 2 * R / (n - 1)
-    grid = pv.ImageData(dimensions=(n, n, 1), spacing=(h, h, 1.0), origin=(-R, -R, 0.0))
-    X, Z = grid.points[:, 0], grid.points[:, 1]
-    values = surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
-    scale = len(surface.directions) * abs(surface.amplitude)
-    grid.point_data["value"] = values / scale if scale > 0 else values
-    grid.point_data["r"] = np.hypot(X, Z)
-    disc = grid.clip_scalar(scalars="r", value=R, invert=True)
-    disc.set_active_scalars("value")
-    bounds = (-R, R, -R, R)
-    image = field_image(disc, DENSE_DARK, bounds, (pixels, pixels))
-    fig, axes = figure(width=5.2, height=4.6, layout="constrained")
-    ax = axes[0, 0]
-    ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
-    t = np.linspace(0.0, 2 * np.pi, 361)
-    ax.plot(R * np.cos(t), R * np.sin(t), color="k", lw=1.5)
-    ax.set_aspect("equal")
-    ax.grid(False)
-    ax.set_xlabel("$X$")
-    ax.set_ylabel("$Z$")
-    for side in ("top", "right"):
-        ax.spines[side].set_visible(False)
-    mappable = cm.ScalarMappable(norm=mcolors.Normalize(-1.0, 1.0), cmap=DENSE_DARK)
-    bar = fig.colorbar(mappable, ax=ax, shrink=0.8, pad=0.03)
-    n_modes = len(surface.directions)
-    bar.set_label(("p(v') / |v_e(1)|" if n_modes == 1 else f"p(v') / ({n_modes} |v_e(1)|)")
-                  + "   (dark = dense)")
-    ax.set_title(title or f"{surface.pattern}, K = {surface.K:g}", fontsize=10)
-    save_figure(fig, path)
-    close(fig)
-    return path
+# Rendering lives in its own module; imported last because it reads this module's names.
+from .rendering import (colormap, field_image, have_renderer, pattern_grid,  # noqa: E402,F401
+                        render_surface, render_vertical, renderer_missing_reason)

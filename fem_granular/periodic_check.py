@@ -214,7 +214,7 @@ def check(Mt=4.75, Qt=51.31, K=2.2, cells=DEFAULT_CELLS, degree=DEFAULT_DEGREE, 
 
 # ---- command line ----------------------------------------------------------------------
 def main(argv=None) -> int:
-    from .cli import finite_float, positive_int
+    from .argtypes import finite_float, positive_int
 
     p = argparse.ArgumentParser(prog="python -m fem_granular.periodic_check",
                                 description=__doc__.split("\n\n")[0])

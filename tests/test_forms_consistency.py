@@ -23,6 +23,8 @@ from ufl.algorithms.apply_derivatives import apply_derivatives
 from ufl.constantvalue import ScalarValue, Zero
 from ufl.corealg.traversal import unique_pre_traversal
 
+from fem_granular import compat
+
 from forms import basestate as base_forms
 from forms import coefficients as cf
 from forms import perturbation as pert_forms
@@ -51,11 +53,21 @@ def _load_bvp():
 
 # ---- (a) derivatives ------------------------------------------------------------------------
 
+def _mesh():
+    from dolfinx import mesh as dmesh
+    from mpi4py import MPI
+
+    return dmesh.create_interval(MPI.COMM_SELF, 2, [0.0, 1.0])
+
+
+def _domain():
+    return _mesh().ufl_domain()
+
+
 def _ufl_derivative_at(f, v_values, p):
     """d f / dv by ufl.diff, evaluated pointwise by UFL itself (no compiler): v is the
     coordinate of an abstract 1D mesh, evaluated at x = v."""
-    domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.interval, 1))
-    x = ufl.SpatialCoordinate(domain)[0]
+    x = ufl.SpatialCoordinate(_domain())[0]
     expr = apply_derivatives(apply_algebra_lowering(cf.derivative(f, x, p)))
     return np.array([float(expr((v,))) for v in v_values])
 
@@ -199,13 +211,15 @@ def test_constant_exponents_leave_the_compiled_forms(monkeypatch):
     # (coefficients.compilable). No such power may reach the compiler, also not after
     # differentiation (the Newton Jacobian, the automatic linearisation).
     monkeypatch.setattr(cf, "g0", lun_savage_g0)
-    domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.interval, 1))
-    V = ufl.FunctionSpace(domain, ufl.VectorElement("Lagrange", ufl.interval, 3, dim=2))
-    u = ufl.Coefficient(V)
+    from dolfinx import fem
+
+    msh = _mesh()
+    V = compat.functionspace(msh, compat.element(msh, 3, shape=(2,)))
+    u = fem.Function(V)
     a, theta = ufl.split(u)
     z, w = ufl.TestFunctions(V)
-    p = SimpleNamespace(**{k: ufl.Constant(domain) for k in vars(DEFAULT)})
-    Mt, Qt = ufl.Constant(domain), ufl.Constant(domain)
+    p = SimpleNamespace(**{k: fem.Constant(msh, 1.0) for k in vars(DEFAULT)})
+    Mt, Qt = fem.Constant(msh, 1.0), fem.Constant(msh, 1.0)
     v = p.v_m / (1 + ufl.exp(-a))
     dx, ds = ufl.dx(metadata={"quadrature_degree": 11}), ufl.ds(metadata={"quadrature_degree": 11})
     F = base_forms.residual(v, ufl.exp(theta), z, w, Mt, Qt, p, dx, ds(1), ds(2))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import ufl
 from dolfinx import fem
+from petsc4py import PETSc
 
 from fem_granular import compat
-from petsc4py import PETSc
 
 from fem_granular.eigensolver import GeneralisedEigenSolver, to_dense
 from fem_granular.errors import SolverError
