@@ -4,6 +4,16 @@ One instance owns the PETSc matrices and the EPS object of one problem; `solve` 
 (the forms' Constants may have changed) and returns the `nev` eigenvalues of largest real
 part. Dirichlet rows get 1 on the diagonal of A and 0 in B: their eigenvalues are
 infinite, so they never enter the set nearest a finite target.
+
+Polynomial operators. When A is a polynomial in a few Constants (the wavenumbers),
+A(x) = sum_k x^e_k A_k, a PolynomialOperator holds the coefficient matrices A_k, assembled
+once for the other values the forms depend on (the base state, the parameters: checked by
+value before every solve), and `assemble` only combines them (Mat.axpy on one nonzero
+pattern, that of the full form) instead of reassembling A. B is then reassembled only when
+those values change. The constant term carries A's Dirichlet diagonal 1, the others 0.
+
+Left eigenvectors. `solve(..., left=True)` runs the two-sided Krylov-Schur of SLEPc and
+also returns, for each eigenvalue, a left eigenvector a with a^H A = Omega a^H B.
 """
 
 from __future__ import annotations
@@ -59,6 +69,10 @@ def subspace_size(prefix: str, nev: int, default: int) -> int:
 _RETIRED: list = []
 
 
+class SolverFailure(SolverError):
+    """The EPS solve itself failed (factorisation of the shifted operator, orthogonalisation)."""
+
+
 class GeneralisedEigenSolver:
     def __init__(self, a, b, bcs, comm=MPI.COMM_SELF, prefix: str = EPS_PREFIX):
         self.a, self.b, self.bcs = a, b, bcs
@@ -81,9 +95,13 @@ class GeneralisedEigenSolver:
         eps.setDimensions(nev, subspace_size(self.prefix, nev, max(2 * nev + 10, 30)))
         try:
             eps.solve()
-        except PETSc.Error:
+        except (PETSc.Error, SystemError) as exc:
+            # petsc4py on Python 3.14 (Debian unstable) raises a zero pivot inside EPSSolve as
+            # SystemError ("returned a result with an exception set"); it is the same failure.
             self._retire(eps)
-            raise
+            if isinstance(exc, PETSc.Error):
+                raise
+            raise SolverFailure(f"SLEPc's solve failed at target {target:g} ({exc})") from None
         out = []
         for i in range(eps.getConverged()):
             vr = self.A.createVecRight() if vectors else None
@@ -103,11 +121,11 @@ class GeneralisedEigenSolver:
         _RETIRED.append(eps)
         self.eps = make_eps(eps.getComm(), self.prefix)
 
-    def dense(self):
+    def dense(self, full: bool = False):
         """All eigenvalues by a dense QZ of the same matrices (for checks and benchmarks)."""
         import scipy.linalg
 
-        self.assemble()
+        self.assemble(full)
         A, B = to_dense(self.A), to_dense(self.B)
         w = scipy.linalg.eigvals(A, B)
         w = w[np.isfinite(w)]

@@ -76,9 +76,11 @@ def _solve(problem, K, Kz, nev, target, vectors=False):
     """problem.solve with a singular shifted operator (zero pivot) as ShiftError."""
     from petsc4py import PETSc
 
+    from .eigensolver import SolverFailure
+
     try:
         return problem.solve(K, Kz, nev=nev, target=target, vectors=vectors)
-    except PETSc.Error as exc:
+    except (PETSc.Error, SolverFailure) as exc:
         raise ShiftError(f"shift-and-invert at target {target:g} failed (K = {K:g}): the "
                          f"shifted operator is singular or cannot be factored "
                          f"(PETSc error {getattr(exc, 'ierr', exc)}; a zero pivot means the "
