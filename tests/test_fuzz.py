@@ -5,6 +5,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -12,6 +13,8 @@ from fem_granular.basestate import BaseStateSolver
 from fem_granular.cli import main
 from fem_granular.errors import InputError, SolverError
 from fem_granular.parameters import Material, Resolution
+
+pytestmark = pytest.mark.contract
 
 # Derandomised: CI explores the same examples every run (a failure reproduces); explore
 # more with `pytest tests/test_fuzz.py --hypothesis-seed=N` and a larger max_examples.
@@ -106,3 +109,96 @@ def test_api_any_input_result_or_clear_error(Mt, Qt, e_p, e_w, v_m):
     v, T = np.array(rec["v"]), np.array(rec["T"])
     assert np.all((v > 0) & (v < material.v_m)) and np.all(T > 0)
     assert math.isfinite(rec["H_over_dp"]) and rec["H_over_dp"] > 0
+
+
+# ---- bounded flags (issue 11): out-of-range values are refused at once, with one line -------
+HUGE = st.one_of(st.floats(min_value=1e3 + 1, max_value=1e308), st.sampled_from(["1e150", "1e308"]))
+BOUNDED = [  # (command line without the bad flag, flag, strategy of values beyond its bound)
+    (["eig", "--Mt", "3", "--Qt", "19.83", "--K", "0.5"], "--target", HUGE.map(lambda x: f"{float(x) * 1e3:g}")),
+    (["eig", "--Mt", "3", "--Qt", "19.83"], "--K", HUGE.map(str)),
+    (["eig", "--Mt", "3", "--Qt", "19.83", "--K", "0.5"], "--Kz", HUGE.map(str)),
+    (["eig", "--Mt", "3", "--Qt", "19.83", "--K", "0.5"], "--atol",
+     st.floats(min_value=1e-300, max_value=1e-15).map(repr)),
+    (["dispersion", "--Mt", "3", "--Qt", "19.83"], "--K",
+     st.integers(10_001, 10**9).map(lambda n: f"0:{n}:1")),
+    (["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--out", "p.png", "--ny", "4000"],
+     "--nx", st.integers(1001, 10**6).map(str)),
+    (["surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern", "hexagons", "--out", "s.png"],
+     "--radius", st.one_of(st.floats(1e-300, 0.0999), st.floats(100.1, 1e300)).map(repr)),
+    (["neutral", "--Mt", "3", "--Qt-range", "20:30"], "--K-max", HUGE.map(str)),
+    (["neutral", "--Mt", "3"], "--Qt-step", st.floats(1e-9, 0.1).map(repr)),
+    (["diagram", "--out", "d", "--Qt", "10:140:5"], "--Mt",
+     st.integers(200, 10**6).map(lambda n: f"1:{n}:1")),
+    (["base", "--Mt", "3", "--Qt", "19.83"], "--g", st.floats(1e4 + 1, 1e308).map(repr)),
+]
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(case=st.sampled_from(range(len(BOUNDED))), data=st.data())
+def test_out_of_range_flags_are_refused_quickly(capsys, tmp_path, monkeypatch, case, data):
+    import time
+
+    monkeypatch.chdir(tmp_path)
+    base, flag, values = BOUNDED[case]
+    value = data.draw(values)
+    t0 = time.perf_counter()
+    code = main(base + [flag, value])
+    out, err = capsys.readouterr()
+    event(f"{base[0]} {flag}")
+    assert code == 2 and out == "", (base, flag, value, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert time.perf_counter() - t0 < 5.0
+    assert not list(tmp_path.iterdir())
+
+
+# ---- cache files (issue 11): no damaged entry can change or block a diagram -----------------
+DIAGRAM = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "8", "--no-roots",
+           "--no-progress", "--json"]
+_CACHE = {}
+
+
+def _reference_cache(tmp_path_factory):
+    """One complete run (outputs and cache), shared by every example."""
+    if "out" not in _CACHE:
+        out = tmp_path_factory.mktemp("fuzzcache") / "d"
+        assert main([*DIAGRAM, "--out", str(out)]) == 0
+        _CACHE["out"] = out
+        _CACHE["csv"] = (out / "diagram.csv").read_text()
+    return _CACHE["out"]
+
+
+entry_bytes = st.one_of(
+    st.binary(max_size=64),
+    st.sampled_from([b"[]", b"null", b"42", b"{}", b'{"status": "failed"}', b"\xff\xfe"]),
+    st.text(max_size=40).map(str.encode),
+)
+
+
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(damage=st.one_of(entry_bytes, st.tuples(st.sampled_from(["K0", "S", "H_over_dp", "Mt",
+                                                                "Qt", "dominant", "inputs"]),
+                                                 st.one_of(st.none(), st.floats(allow_nan=True),
+                                                           st.text(max_size=4), st.integers()))))
+def test_damaged_cache_entry_never_changes_the_result(capsys, tmp_path_factory, damage):
+    import shutil
+
+    ref = _reference_cache(tmp_path_factory)
+    out = tmp_path_factory.mktemp("fuzzrun") / "d"
+    shutil.copytree(ref, out)
+    victim = sorted((out / "cache" / "point").glob("*.json"))[0]
+    if isinstance(damage, bytes):
+        victim.write_bytes(damage)
+    else:
+        key, value = damage
+        rec = json.loads(victim.read_text())
+        rec[key] = value
+        victim.write_text(json.dumps(rec))
+    capsys.readouterr()
+    code = main([*DIAGRAM, "--out", str(out)])
+    _, err = capsys.readouterr()
+    assert code == 0, err
+    assert "Traceback" not in err and "internal error" not in err
+    assert (out / "diagram.csv").read_text() == _CACHE["csv"]

@@ -4,7 +4,9 @@ tests/data/release_reference.json holds H/d_p at A and B and the leading eigenva
 A (K_x = 0, 0.5) and B (K_x = 1.0, 2.2), computed once with the CLI defaults (its
 "provenance" says on which stack). Every release must reproduce them: H/d_p to 1e-10
 relative, the eigenvalues to 1e-8. A physics edit moves these numbers on purpose: then
-re-record the file (a regression test, not a consistency test).
+re-record the file (a regression test, not a consistency test) with
+
+    .venv/bin/python tests/test_release_reference.py --record
 """
 
 import contextlib
@@ -18,6 +20,11 @@ from fem_granular.cli import main
 
 pytestmark = pytest.mark.regression
 REFERENCE = json.loads((Path(__file__).parent / "data" / "release_reference.json").read_text())
+
+
+POINTS = [("3.0", "19.83"), ("4.75", "51.31")]
+CASES = [("3.0", "19.83", "0.0"), ("3.0", "19.83", "0.5"), ("4.75", "51.31", "1.0"),
+         ("4.75", "51.31", "2.2")]
 
 
 def cli_json(*argv):
@@ -40,3 +47,29 @@ def test_leading_eigenvalue_matches_the_stored_value(case):
     got = cli_json("eig", "--Mt", str(case["Mt"]), "--Qt", str(case["Qt"]), "--K", str(case["K"]),
                    "--json")["leading"]
     assert abs(complex(got["re"], got["im"]) - complex(case["re"], case["im"])) <= 1e-8, (got, case)
+
+
+def record(path=Path(__file__).parent / "data" / "release_reference.json"):
+    """Recompute every stored value with the CLI defaults and write the file."""
+    from fem_granular import compat
+    from fem_granular.io import write_json
+
+    out = {"provenance": f"recorded with {compat.version_string()} (CLI defaults)",
+           "base": {f"{Mt},{Qt}": cli_json("base", "--Mt", Mt, "--Qt", Qt, "--json")["H_over_dp"]
+                    for Mt, Qt in POINTS},
+           "leading": []}
+    for Mt, Qt, K in CASES:
+        lead = cli_json("eig", "--Mt", Mt, "--Qt", Qt, "--K", K, "--json")["leading"]
+        out["leading"].append({"Mt": float(Mt), "Qt": float(Qt), "K": float(K),
+                               "re": lead["re"], "im": lead["im"]})
+    write_json(path, out)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] == ["--record"]:
+        record()
+    else:
+        print("usage: python tests/test_release_reference.py --record")
