@@ -73,6 +73,17 @@ def quadrature_degree(degree: int) -> int:
     return 3 * degree + 2
 
 
+def residual_form(fn, Mt, Qt, params, imesh, degree: int):
+    """The base-state residual (forms.basestate.residual) of the unknowns (logit v/v_m,
+    log T*) held in `fn`, tested with its own space: the one statement the solver, the
+    eigenproblem's sensitivities and any other user of the base state assemble."""
+    a, theta = ufl.split(fn)
+    z, w = ufl.TestFunctions(fn.function_space)
+    dx, ds_plate, ds_top = imesh.measures(quadrature_degree(degree))
+    return base_forms.residual(solids_fraction(a, params.v_m), temperature(theta), z, w,
+                               Mt, Qt, params, dx, ds_plate, ds_top)
+
+
 # PETSc options of the base-state SNES (prefix BASE_PREFIX, so `-fem_granular_base_ksp_type
 # gmres` or --petsc-option changes them): plain Newton steps (our own step limiter is the
 # line search's pre-check) and a direct solve of the small banded Jacobian.
@@ -117,11 +128,7 @@ class BaseStateSolver:
         self.const = {"Mt": constant(1.0), "Qt": constant(1.0),
                       **{k: getattr(self.params, k) for k in self.path_keys[2:]}}
         c, params = self.const, self.params
-        a, theta = ufl.split(self.u)
-        z, w = ufl.TestFunctions(self.space)
-        dx, ds_plate, ds_top = self.imesh.measures(quadrature_degree(self.degree))
-        F = base_forms.residual(solids_fraction(a, c["v_m"]), temperature(theta), z, w,
-                                c["Mt"], c["Qt"], params, dx, ds_plate, ds_top)
+        F = residual_form(self.u, c["Mt"], c["Qt"], params, self.imesh, self.degree)
         self.problem = compat.NonlinearProblem(
             F, self.u, petsc_options_prefix=BASE_PREFIX,
             petsc_options=petsc_options(BASE_PREFIX, BASE_OPTIONS))

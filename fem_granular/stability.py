@@ -16,6 +16,12 @@ back, which the tests use to check that unconverged eigenvalues are flagged.
 
 Boundary rows. V = 0 at the plate is imposed by replacing its rows with the identity in A
 and zero in B, which moves those eigenvalues to infinity, far from any target.
+
+K-independent assembly. d/dX -> i K_x and d/dZ -> i K_z appear at most twice in any term,
+so A(K, Kz) = sum_{i+j<=2} K^i Kz^j A_ij with A_ij = d^i/dK^i d^j/dKz^j A / (i! j!) at
+K = Kz = 0, derived from the A form by ufl.diff (`wavenumber_terms`). They are assembled
+once per base state (eigensolver.PolynomialOperator; the constant term carries the
+Dirichlet diagonal), and each solve only combines them; B does not depend on K.
 """
 
 from __future__ import annotations
@@ -30,13 +36,15 @@ from mpi4py import MPI
 from petsc4py import PETSc
 from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
 from ufl.algorithms.apply_derivatives import apply_derivatives
+from ufl.algorithms.map_integrands import map_integrands
 
+from forms import coefficients as cf
 from forms import perturbation as pert_forms
 from forms.frames import FourierFrame
 
 from . import compat
 from .basestate import BaseState, BaseStateSolver, quadrature_degree, solids_fraction, temperature
-from .eigensolver import GeneralisedEigenSolver
+from .eigensolver import GeneralisedEigenSolver, PolynomialOperator
 from .errors import InputError, SolverError
 from .meshes import PLATE
 from .parameters import Material, Resolution
@@ -72,6 +80,8 @@ class Mode(HasOmega):
     vector: fem.Function | None = None
     state: BaseState | None = None
     problem: "StabilityProblem | None" = None
+    # left eigenvector a (a^H A = Omega a^H B), scaled so that a^H B q = 1 for `vector` q
+    left: fem.Function | None = None
 
     def fields(self, Y) -> dict:
         """Complex eigenvector fields (U, V, [W], nu, T) at heights Y."""
@@ -120,7 +130,7 @@ class StabilityProblem:
         self.base_fn = fem.Function(self.base_solver.space, name="base")
         a0, theta0 = ufl.split(self.base_fn)
         v0, T0 = solids_fraction(a0, p.v_m), temperature(theta0)
-        self._v0_expr = v0
+        self.v0 = v0  # the base solids fraction as a UFL expression (sensitivities)
         C = 1 / self.h
         dx, ds_plate, ds_top = imesh.measures(quadrature_degree(degree))
         frame = FourierFrame(self.K, self.Kz, J=self.h * v0 / self.Mt, dx=dx,
@@ -141,7 +151,19 @@ class StabilityProblem:
         iV = self.fields.index("V")
         dofs = fem.locate_dofs_topological(self.space.sub(iV), 0, plate)
         self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), dofs, self.space.sub(iV))]
-        self.eig = GeneralisedEigenSolver(self.a, self.b, self.bcs, comm)
+        self.wavenumbers = (self.K, self.Kz)
+        terms = wavenumber_terms(A_form, self.wavenumbers)
+        self.polynomial = None
+        if terms is not None:   # else A is not quadratic in K: reassemble it per solve
+            others = [c for c in list(A_form.constants()) + list(B_form.constants())
+                      if all(c is not k for k in self.wavenumbers)]
+            dependencies = list(dict.fromkeys(others + list(A_form.coefficients())
+                                              + list(B_form.coefficients())))
+            self.polynomial = PolynomialOperator(
+                [(fem.form(form), exps) for form, exps in terms], self.wavenumbers, self.a,
+                dependencies)
+        self.eig = GeneralisedEigenSolver(self.a, self.b, self.bcs, comm,
+                                          polynomial=self.polynomial)
         self.state: BaseState | None = None
 
     # ---- forms ---------------------------------------------------------------------------
@@ -181,22 +203,37 @@ class StabilityProblem:
         return state
 
     def solve(self, K: float, Kz: float = 0.0, nev: int = 6, target: float = DEFAULT_TARGET,
-              vectors: bool = False) -> list[Mode]:
+              vectors: bool = False, left: bool = False, full: bool = False) -> list[Mode]:
         """The `nev` eigenvalues of largest real part at wavenumber (K, Kz), sorted by real
-        part, descending."""
+        part, descending. `left`: also the left eigenvectors (two-sided solve; implies
+        `vectors`). `full`: assemble A from the full form, not from its K terms."""
         if self.state is None:
             raise SolverError("no base state set: call base() or set_base() first")
         self.K.value, self.Kz.value = K, Kz
+        vectors = vectors or left
         modes = []
-        for omega, residual, vec in self.eig.solve(nev, target, vectors):
+        for omega, residual, vec, *lvec in self.eig.solve(nev, target, vectors, left, full):
             mode = Mode(omega=_clean(omega), residual=residual, state=self.state, problem=self)
             if vectors:
                 fn = fem.Function(self.space)
                 fn.x.array[:] = vec.array
                 normalise(fn, self)
                 mode.vector = fn
+            if left:
+                mode.left = self._scaled_left(lvec[0], mode.vector)
             modes.append(mode)
         return modes
+
+    def _scaled_left(self, vl, fn: fem.Function) -> fem.Function:
+        """The left eigenvector `vl` scaled so that a^H B q = 1 for q = fn."""
+        q = vl.duplicate()
+        q.array[:] = fn.x.array
+        Bq = vl.duplicate()
+        self.eig.B.mult(q, Bq)
+        scale = Bq.dot(vl)          # PETSc VecDot(x, y) = y^H x: a^H B q
+        out = fem.Function(self.space)
+        out.x.array[:] = vl.array / np.conj(scale) if scale != 0 else vl.array
+        return out
 
     # ---- eigenvector evaluation ---------------------------------------------------------
     def fields_at(self, fn: fem.Function, Y, state: BaseState | None = None) -> dict:
@@ -210,6 +247,60 @@ class StabilityProblem:
         # dolfinx evaluates only non-mixed functions: collapse each field first.
         return {f: fn.sub(i).collapse().eval(pts, cells).ravel()
                 for i, f in enumerate(self.fields)}
+
+
+def constant_derivative(form, c):
+    """d form / d c for a fem.Constant c (scalar), by ufl.diff with respect to a
+    ufl.variable put in its place. A real parameter: conj(c) differentiates to 1 too."""
+    var = ufl.variable(c)
+    replaced = ufl.replace(form, {c: var})
+    return apply_derivatives(apply_algebra_lowering(
+        map_integrands(lambda e: ufl.diff(e, var), replaced)))
+
+
+def wavenumber_terms(form, variables, degree: int = 2):
+    """[(A_e, e)] with form = sum_e prod x^e A_e for the Constants `variables` x, of total
+    degree <= `degree`, the constant term first (empty terms left out); None if the form
+    is not such a polynomial (a derivative of order degree + 1 does not vanish)."""
+    zero = {x: ufl.as_ufl(0.0) for x in variables}
+    n = len(variables)
+    exps = [e for total in range(degree + 1) for e in _exponents(n, total)]
+    terms = []
+    for e in exps:
+        d = form
+        for x, k in zip(variables, e):
+            for _ in range(k):
+                d = constant_derivative(d, x) if not d.empty() else d
+        if d.empty():
+            if not any(e):
+                return None
+            continue
+        scale = 1.0 / float(np.prod([math.factorial(k) for k in e]))
+        d = ufl.replace(d, zero)
+        if d.empty():
+            continue
+        terms.append((cf.compilable(scale * d if scale != 1.0 else d), e))
+    for e in _exponents(n, degree + 1):
+        d = form
+        for x, k in zip(variables, e):
+            for _ in range(k):
+                if not d.empty():
+                    d = constant_derivative(d, x)
+        if not d.empty():
+            return None
+    if not terms or any(terms[0][1]):
+        return None
+    return terms
+
+
+def _exponents(n: int, total: int):
+    """All n-tuples of non-negative integers summing to `total`."""
+    if n == 1:
+        yield (total,)
+        return
+    for k in range(total, -1, -1):
+        for rest in _exponents(n - 1, total - k):
+            yield (k, *rest)
 
 
 def linearised_forms(R, q, q_t, trial, nfields):

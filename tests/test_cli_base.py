@@ -10,6 +10,7 @@ import pytest
 
 from fem_granular.cli import main
 
+pytestmark = pytest.mark.contract
 EXE = Path(sys.executable).with_name("fem-granular")
 
 
@@ -33,7 +34,7 @@ def test_json_contract(capsys):
         assert key in rec["energy_balance"]
     for key in ("cells", "degree", "newton_iterations", "runtime_s"):
         assert key in rec["solver"]
-    assert rec["H"] == pytest.approx(0.43137e-2, rel=3e-3)  # paper, table 3
+    # The paper's H (table 3) from this command: tests/test_basestate.py (a regression test).
 
 
 def test_default_profiles_at_mesh_nodes(capsys):

@@ -14,31 +14,41 @@ P = SimpleNamespace(e_p=0.9, e_w=0.5, phi=0.6, alpha=1.6, v_m=0.65)
 V = np.linspace(0.01, 0.64, 50)
 
 
+@pytest.mark.consistency
 def test_f3_f6_identity():
     lhs = cf.f3(V, P) * cf.f6(V, P)
     rhs = math.pi * math.sqrt(3) * V * cf.g0(V, P) / (4 * P.v_m)
     np.testing.assert_allclose(lhs, rhs, rtol=1e-13)
 
 
+@pytest.mark.consistency
 @pytest.mark.parametrize("e_p", [0.1, 0.5, 0.9, 0.999])
 def test_f4_negative_below_elastic(e_p):
     p = SimpleNamespace(**{**vars(P), "e_p": e_p})
     assert np.all(cf.f4(V, p) < 0)
 
 
+@pytest.mark.consistency
 def test_elastic_limit_has_no_dissipation_and_no_f4():
     p = SimpleNamespace(**{**vars(P), "e_p": 1.0})
     assert np.all(cf.f5(V, p) == 0)
     assert np.all(cf.f4(V, p) == 0)
 
 
+@pytest.mark.consistency
 def test_derivatives_against_finite_differences():
-    # coefficients.derivative (complex step) against central differences, and the closed
-    # form d/dv [v^2 g0] = 2 v g0 + v^2 g0' of table 2 inside f4.
+    # coefficients.derivative (complex step) against central differences.
     h = 1e-6
     fd = (cf.g0(V + h, P) - cf.g0(V - h, P)) / (2 * h)
+    np.testing.assert_allclose(cf.derivative(cf.g0, V, P), fd, rtol=1e-7)
+
+
+@pytest.mark.regression
+@pytest.mark.paper
+def test_table2_closed_forms():
+    # The closed forms of table 1's g0' and of f4 with d/dv [v^2 g0] = 2 v g0 + v^2 g0'
+    # (table 2): a new g0 changes them on purpose.
     dg0 = cf.derivative(cf.g0, V, P)
-    np.testing.assert_allclose(dg0, fd, rtol=1e-7)
     closed = (V / P.v_m) ** (-2.0 / 3.0) / (3 * P.v_m) * cf.g0(V, P) ** 2
     np.testing.assert_allclose(dg0, closed, rtol=1e-13)
     eta = cf.eta(P)
@@ -48,6 +58,7 @@ def test_derivatives_against_finite_differences():
     np.testing.assert_allclose(cf.f4(V, P), f4, rtol=1e-13)
 
 
+@pytest.mark.consistency
 def test_derivative_of_scalars_and_nested():
     # Floats in, floats out; the derivative of f4 (which differentiates v^2 g0 itself)
     # nests the complex step over dual numbers.
@@ -57,6 +68,7 @@ def test_derivative_of_scalars_and_nested():
     assert cf.derivative(cf.f4, 0.3, P) == pytest.approx(fd, rel=1e-8)
 
 
+@pytest.mark.consistency
 def test_dilute_limits():
     # v -> 0: pressure -> ideal gas v T, conductivity and viscosity to their Chapman-Enskog
     # dilute values (table 2 with g0 -> 1 and v -> 0).
@@ -67,6 +79,7 @@ def test_dilute_limits():
     assert cf.f2(v, P)[0] == pytest.approx((2 + P.alpha) * 5 * math.sqrt(math.pi) / (288 * eta * (2 - eta)), rel=1e-4)
 
 
+@pytest.mark.contract
 def test_forms_never_imports_dolfinx():
     code = ("import sys, forms.coefficients, forms.constitutive, forms.basestate; "
             "print('dolfinx' in sys.modules)")

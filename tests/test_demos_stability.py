@@ -30,6 +30,7 @@ def fig09(session):
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_fig09_point_A_layer_mode_dominant_and_unstable(fig09):
     dom = fig09["points"]["A"]["dispersion"].dominant
     assert dom.set == "L" and dom.K == 0.0
@@ -37,6 +38,7 @@ def test_fig09_point_A_layer_mode_dominant_and_unstable(fig09):
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_fig09_point_B_stationary_mode_dominant_near_K22(fig09):
     d = fig09["points"]["B"]["dispersion"]
     dom = d.dominant
@@ -45,6 +47,8 @@ def test_fig09_point_B_stationary_mode_dominant_near_K22(fig09):
     assert d.chief("L").re < dom.re
 
 
+@pytest.mark.regression
+@pytest.mark.paper
 def test_fig09_point_A_regimes_standing_travelling_standing(fig09):
     regs = fig09["points"]["A"]["regimes"]
     assert [r["name"] for r in regs] == ["I", "II", "III"]
@@ -65,12 +69,16 @@ def fig15(session):
     return load_demo("fig15_eigenvectors").compute(Y=Y_COARSE, cells=CELLS, session=session)
 
 
+@pytest.mark.regression
+@pytest.mark.paper
 def test_fig15_vertical_velocity_vanishes_at_plate_and_peaks_at_top(fig15):
     V = np.abs(fig15["fields"]["V"])
     assert V[0] < 1e-10 * V.max()
     assert np.argmax(V) == len(V) - 1
 
 
+@pytest.mark.regression
+@pytest.mark.paper
 def test_fig15_magnitudes_ordered_temperature_solids_velocity(fig15):
     mx = {k: np.max(np.abs(fig15["fields"][k])) for k in ("V", "nu", "T")}
     assert mx["T"] > mx["nu"] > mx["V"] > 0.0
@@ -79,12 +87,15 @@ def test_fig15_magnitudes_ordered_temperature_solids_velocity(fig15):
     assert fig15["checks"]["T_gt_v"][0] and fig15["checks"]["V_smallest"][0]
 
 
+@pytest.mark.consistency
 def test_fig15_horizontal_velocity_real_part_zero(fig15):
     f = fig15["fields"]
     assert np.max(np.abs(f["U"].real)) < 1e-10 * np.max(np.abs(f["T"]))
     assert fig15["eigenvalue"].im == 0.0 and fig15["K"] == 0.0
 
 
+@pytest.mark.regression
+@pytest.mark.paper
 def test_fig18_four_curves_peak_grows_with_energy(session):
     data = load_demo("fig18_layer_eigenvectors").compute(Y=Y_COARSE, cells=CELLS,
                                                          session=session)
@@ -99,20 +110,33 @@ def test_fig18_four_curves_peak_grows_with_energy(session):
     assert np.all(np.diff([c["drop_to_top"] for c in curves]) > 0)
 
 
-def test_table_eigenvalue_error_decreases_with_cells_for_degree_3():
+@pytest.fixture(scope="module")
+def table05():
     demo = load_demo("table05_06_eigen_resolution")
     data = demo.compute(points={"A": (POINT_A, (0.5,))}, degrees=(3,), cells=(12, 24, 48),
                         uniform_degree=None, reference=(4, 96))
-    sK = data["points"]["A"]["K"][0.5]
+    return demo, data["points"]["A"]["K"][0.5]
+
+
+@pytest.mark.consistency
+def test_table_eigenvalue_error_decreases_with_cells_for_degree_3(table05):
+    demo, sK = table05
     cells, err, times = demo.series(sK, 3, Resolution().grading)
     assert cells == [12, 24, 48]
     assert np.all(np.diff(err) < 0) and err[-1] < 1e-7
     assert np.all(times > 0)
+
+
+@pytest.mark.regression
+@pytest.mark.paper
+def test_table05_paper_within_one_percent_of_converged_value(table05):
     # Paper's table 5 (n = 300) within 1 % of our converged value, not within 1e-4.
+    _, sK = table05
     paper = sK["paper"][-1]
     assert 1e-4 < paper["error"] < 1e-2 * abs(sK["reference"])
 
 
+@pytest.mark.contract
 def test_fig09_scene_writes_its_files(tmp_path, session):
     text = load_demo("fig09_dispersion").scene(tmp_path, session, quick=True)
     assert text.startswith("## Figure 9") and not re.search(r"\b(nan|inf)\b", text.lower())

@@ -26,8 +26,8 @@ CLI = str(Path(sys.executable).parent / "fem-granular")
 MPI_ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 # Serial and parallel runs differ only in where each row's base-state continuation starts;
 # Newton converges to increments of 1e-10 either way. Measured differences: 1e-13 in
-# Omega_r, 5e-10 in K_S. Asserted: 1e-8 in Omega, 1e-5 in K (a tenth of Brent's xtol).
-OMEGA_TOL, K_TOL = 1e-8, 1e-5
+# Omega_r, 5e-10 in K_S. Asserted: 1e-12 in Omega, 5e-9 in K (were 1e-8 and 1e-5).
+OMEGA_TOL, K_TOL = 1e-12, 5e-9
 
 
 def _files(cache_dir):
@@ -54,20 +54,27 @@ def serial():
     return sweep(MT, QT, resolution=COARSE, roots=True, progress=False)
 
 
+@pytest.mark.contract
 def test_serial_diagram_structure(serial):
     assert serial.stats["ranks"] == 1 and serial.stats["computed"] == 6
     d = serial.as_dict()
     assert len(d["points"]) == 6 and d["Mt"] == MT and d["Qt"] == QT
     json.dumps(d, allow_nan=False)
+    L = serial.field("L")
+    assert L.mask.sum() + L.count() == 6
+
+
+@pytest.mark.regression
+@pytest.mark.paper
+def test_serial_diagram_finds_the_S_mode_near_B(serial):
     b = serial.chiefs(1, 2)  # (4.75, 50): near point B, set S dominant at K ~ 2.2
     assert b.dominant.set == "S" and 2.0 < b.S.K < 2.4
     # Along M_t = 4.75 the dominant set switches from L to S between Q_t = 20 and 50.
     (change,) = serial.rows[1]["mode_changes"]
     assert (change["from"], change["to"]) == ("L", "S") and 35 < change["Qt"] < 50
-    L = serial.field("L")
-    assert L.mask.sum() + L.count() == 6
 
 
+@pytest.mark.contract
 def test_mpi_two_ranks_equal_serial(serial, tmp_path):
     if shutil.which("mpirun") is None:
         pytest.skip("mpirun not installed")
@@ -87,6 +94,7 @@ def test_mpi_two_ranks_equal_serial(serial, tmp_path):
             assert m["Qt"] == pytest.approx(n["Qt"], abs=1e-6)
 
 
+@pytest.mark.contract
 def test_resume_computes_only_missing_points(serial, tmp_path):
     cache = tmp_path / "cache"
     first = {(0, 0), (0, 1), (1, 2)}
@@ -114,6 +122,7 @@ def test_resume_computes_only_missing_points(serial, tmp_path):
     json.loads(victim.read_text())
 
 
+@pytest.mark.contract
 def test_cache_key_covers_every_input(tmp_path):
     # A kind without a schema (as demos use): the point schema would refuse {"value": 1}.
     base = cache_inputs("probe", Material(), COARSE, KSearch(), Mt=3.0, Qt=20.0)
@@ -132,6 +141,7 @@ def test_cache_key_covers_every_input(tmp_path):
     assert "version" in base and "accuracy" in base and "physics" in base
 
 
+@pytest.mark.contract
 def test_killed_sweep_resumes(tmp_path):
     """A real interruption: SIGKILL the command once a few points are cached, then rerun."""
     out = tmp_path / "killed"
@@ -154,6 +164,7 @@ def test_killed_sweep_resumes(tmp_path):
     assert stats["cached"] == done and stats["computed"] == 54 - done
 
 
+@pytest.mark.contract
 def test_cli_diagram_outputs(tmp_path, capsys):
     out = tmp_path / "d"
     code = main(["diagram", *GRID_ARGS, "--out", str(out), "--no-progress", "--json"])
@@ -172,6 +183,7 @@ def test_cli_diagram_outputs(tmp_path, capsys):
     assert not list(out.glob(".*"))   # no temporary file left behind
 
 
+@pytest.mark.contract
 @pytest.mark.parametrize("argv", [
     ["diagram", "--Mt", "5:2:0.25", "--out", "X"],
     ["diagram", "--Mt", "2:5:0", "--out", "X"],
@@ -192,6 +204,7 @@ def test_cli_diagram_bad_input(capsys, argv, tmp_path, monkeypatch):
     assert not (tmp_path / "X").exists()
 
 
+@pytest.mark.contract
 def test_cli_diagram_out_is_a_file(capsys, tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
@@ -227,6 +240,7 @@ def xi_material(tmp_path, monkeypatch):
     return importlib.import_module("xi_material").XiMaterial
 
 
+@pytest.mark.contract
 def test_new_material_field_serial_equals_mpirun(xi_material, tmp_path):
     from fem_granular.basestate import path_keys
     from fem_granular.cache import Cache as C
@@ -256,6 +270,7 @@ def test_new_material_field_serial_equals_mpirun(xi_material, tmp_path):
     assert len(keys) == 4
 
 
+@pytest.mark.contract
 def test_material_fields_drive_flags_help_and_ranges():
     import dataclasses
 
@@ -279,6 +294,7 @@ def test_material_fields_drive_flags_help_and_ranges():
 
 
 # ---- the physics in the cache key (issue 10) ----------------------------------------------------
+@pytest.mark.contract
 def test_forms_hash_follows_the_sources(tmp_path):
     from fem_granular.cache import forms_directory, forms_hash
 
@@ -292,6 +308,7 @@ def test_forms_hash_follows_the_sources(tmp_path):
     assert forms_hash(edited) != forms_hash()
 
 
+@pytest.mark.contract
 def test_forms_edit_recomputes(small_cache, tmp_path, monkeypatch):
     import fem_granular.cache as cache_module
 
@@ -305,6 +322,7 @@ def test_forms_edit_recomputes(small_cache, tmp_path, monkeypatch):
 
 
 # ---- balance ------------------------------------------------------------------------------------
+@pytest.mark.contract
 def test_rows_balanced_by_cost(small_cache):
     from fem_granular.diagram import balanced_blocks, row_blocks, row_costs
 
@@ -385,6 +403,7 @@ def _set(path, value):
     return change
 
 
+@pytest.mark.contract
 @pytest.mark.parametrize("change", [
     _set(["K0", "re"], 999.0),                  # valid JSON, matching inputs, a wrong value
     _set(["Mt"], 99.0),                         # the record's own operating point
@@ -404,6 +423,7 @@ def test_damaged_entry_content_is_recomputed(small_cache, capsys, change):
     _rerun(small_cache, capsys)
 
 
+@pytest.mark.contract
 @pytest.mark.parametrize("text", [b"[]", b"null", b"42", b"\xff\xfe{\"Mt\": 3.0}",
                                   b'{"Mt": 3.0, "Qt"'],
                          ids=["list", "null", "number", "invalid-utf8", "truncated"])
@@ -412,6 +432,7 @@ def test_damaged_entry_text_is_recomputed(small_cache, capsys, text):
     _rerun(small_cache, capsys)
 
 
+@pytest.mark.contract
 def test_nan_in_entry_is_recomputed_and_outputs_stay_whole(small_cache, capsys):
     victim = _victim(small_cache)
     rec = json.loads(victim.read_text())
@@ -423,6 +444,7 @@ def test_nan_in_entry_is_recomputed_and_outputs_stay_whole(small_cache, capsys):
     assert all(p["status"] == "ok" for p in d["points"])
 
 
+@pytest.mark.contract
 def test_directory_at_entry_path_is_recomputed(small_cache, capsys):
     victim = _victim(small_cache)
     victim.unlink()
@@ -432,6 +454,7 @@ def test_directory_at_entry_path_is_recomputed(small_cache, capsys):
     assert victim.is_file()
 
 
+@pytest.mark.contract
 def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
     """A failure while writing (here the plot) leaves the previous CSV, JSON and PNG, never
     a new CSV beside an old JSON."""
@@ -443,12 +466,10 @@ def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
     def broken(*args, **kw):
         raise RuntimeError("plot failed")
 
+    import fem_granular.diagram_figure as figure_module
+
     monkeypatch.setattr(diagram_module, "plot_fig08", broken)
-    try:
-        import fem_granular.diagram_figure as figure_module
-        monkeypatch.setattr(figure_module, "plot_fig08", broken)
-    except ImportError:
-        pass
+    monkeypatch.setattr(figure_module, "plot_fig08", broken)   # where write_outputs looks it up
     # A different grid: every output would change.
     code = main([*SMALL[:4], "20,35,50", *SMALL[5:], "--out", str(small_cache)])
     _, err = capsys.readouterr()
@@ -457,6 +478,7 @@ def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
     assert not list(small_cache.glob(".*"))       # no temporary file left behind
 
 
+@pytest.mark.contract
 @pytest.mark.parametrize("out", ["/proc/dg", "/proc/dg/sub", "FILE/sub"])
 def test_unwritable_out_fails_before_computing(out, tmp_path, capsys, monkeypatch):
     import fem_granular.diagram as diagram_module
@@ -476,6 +498,7 @@ def test_unwritable_out_fails_before_computing(out, tmp_path, capsys, monkeypatc
     assert len(lines) == 1 and lines[0].startswith("error: --out")
 
 
+@pytest.mark.contract
 def test_row_entries_validated(serial, tmp_path):
     from fem_granular.cache import Damaged, check_row
 

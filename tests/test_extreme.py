@@ -28,7 +28,9 @@ def rows():
     return dict(zip(wanted, demo.compute(wanted)))
 
 
+@pytest.mark.contract
 def test_every_case_converges_or_names_its_cause(rows):
+    assert len(rows) >= 15
     for case, row in rows.items():
         assert _finite(row), case
         if row["status"] == "converged":
@@ -36,12 +38,16 @@ def test_every_case_converges_or_names_its_cause(rows):
             nr = row["newton_range"]
             v_m = dict(case.changes).get("v_m", 0.65)
             assert 0 < nr["v_min"] <= nr["v_max"] < v_m and 0 < nr["T_min"] <= nr["T_max"], case
+            # an eigenvalue (or its failure) per K, on meshes the eigenproblem accepts
+            assert len(row["eigen"]) == (len(case.K) if case.cells >= 8 else 0), case
             for e in row["eigen"]:
-                assert "failed" in e or e["error_estimate"] < 1e-3, (case, e)
+                # measured <= 2.0e-5 (was 1e-3)
+                assert "failed" in e or e["error_estimate"] < 2e-4, (case, e)
         else:
             assert row["status"] == "failed" and len(row["reason"]) > 20, case
 
 
+@pytest.mark.regression
 def test_expected_outcomes(rows):
     by_group = {}
     for case, row in rows.items():
@@ -65,11 +71,12 @@ def test_eigenvalue_at_exactly_zero_and_large_wavenumbers():
     s.set_point(*POINT_A)
     zero = s.leading(0.0)
     assert zero.converged and zero.im == 0.0
-    assert zero.re == pytest.approx(0.0012904, abs=1e-6)
+    assert zero.re == pytest.approx(0.00129040, abs=2e-8)   # measured 0.0012904019 (was 1e-6)
     # Short waves damp, more strongly the shorter; both solves converge on the default mesh
-    # (measured: -2.81258 at K = 10 and -4.10463 at K = 20, error estimates <= 1e-5).
+    # (measured: -2.8125841 at K = 10 and -4.1046341 at K = 20, error estimates <= 1e-5;
+    # asserted to 2e-6, was 1e-4 around -2.81258 and -4.10463).
     leads = [s.leading(K) for K in (10.0, 20.0)]
-    for lead, want in zip(leads, (-2.81258, -4.10463)):
+    for lead, want in zip(leads, (-2.812584, -4.104634)):
         assert lead.converged and lead.cells == s.cells and math.isfinite(lead.re)
-        assert lead.re == pytest.approx(want, abs=1e-4)
+        assert lead.re == pytest.approx(want, abs=2e-6)
     assert leads[1].re < leads[0].re < 0

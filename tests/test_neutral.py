@@ -11,7 +11,7 @@ from fem_granular.diagram import make_search
 from fem_granular.neutral import KSearch, QtLine, neutral
 from fem_granular.parameters import SWEEP_RESOLUTION, Material
 
-from conftest import POINT_A, POINT_B
+from conftest import OTHER_MATERIAL, POINT_A, POINT_B
 
 
 @pytest.fixture(scope="module")
@@ -20,14 +20,15 @@ def search():
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_L_chief_zero_at_Mt_2_75_matches_paper(search):
     """Paper: at M_t = 2.75 the L-C eigenvalue reaches zero at Q_t = 15.74 (fig 10a, b')."""
-    # Measured: 15.7389.
+    # Measured: 15.7389, 7e-5 below the paper's value (asserted 1e-3, was 1e-2).
     result = neutral(search, 2.75, [10.0, 15.0, 20.0])
     assert len(result.crossings) == 1
     c = result.crossings[0]
     assert c.set == "L" and c.K == 0.0
-    assert c.Qt == pytest.approx(15.74, rel=0.01)
+    assert c.Qt == pytest.approx(15.74, rel=1e-3)
     assert c.residual < 1e-6
     # Below it stable, above it unstable, and the L chief dominant throughout.
     assert [p.dominant.set for p in result.scan] == ["L", "L", "L"]
@@ -35,6 +36,7 @@ def test_L_chief_zero_at_Mt_2_75_matches_paper(search):
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_L_equals_S_near_paper_value_at_Mt_3_35(search):
     """Paper: at M_t = 3.35, L-C = S-C at Q_t = 30.32 (fig 10b, b'); ours lies just above."""
     # Measured: 30.45, 0.43 % above the paper's value; the tolerance is that with margin.
@@ -50,6 +52,7 @@ def test_L_equals_S_near_paper_value_at_Mt_3_35(search):
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_S_crossing_at_Mt_4_75_near_B(search):
     """Paper: S-C reaches zero at Q_t = 51.31 (point B) with K_x near 2.2."""
     # Measured: 51.41.
@@ -62,17 +65,21 @@ def test_S_crossing_at_Mt_4_75_near_B(search):
 
 @pytest.mark.regression
 def test_chiefs_at_reference_points(search):
+    # Measured (SWEEP_RESOLUTION): L 0.0012904065 (error estimate 2.2e-7), S 2.1877187,
+    # -0.0013707432 (1.5e-6). Was: abs 2e-5 around 0.00129 and -0.00137, K to 2e-3, error
+    # estimates < 1e-4. K is Brent's maximum (xtol 1e-4); Omega_r at a maximum is flat in K.
     a = search.at(*POINT_A)
     assert a.L_is_chief and a.dominant.set == "L"
-    assert a.L.re == pytest.approx(0.00129, abs=2e-5)
-    assert a.L.error_estimate < 1e-4 and a.L.converged
+    assert a.L.re == pytest.approx(0.001290407, abs=1e-8)
+    assert a.L.error_estimate < 2e-6 and a.L.converged
     b = search.at(*POINT_B)
     assert b.dominant.set == "S" and b.S.kind == "standing"
-    assert b.S.K == pytest.approx(2.1877, abs=2e-3)
-    assert b.S.re == pytest.approx(-0.00137, abs=2e-5)
-    assert b.S.error_estimate < 1e-4
+    assert b.S.K == pytest.approx(2.1877, abs=2e-4)
+    assert b.S.re == pytest.approx(-0.00137074, abs=1e-8)
+    assert b.S.error_estimate < 2e-5
 
 
+@pytest.mark.regression
 def test_S_chief_disappears_cleanly(search):
     """At M_t = 2.75 the S chief 'blends in' with the L chief at high Q_t (fig 10a, e'):
     no local maximum at K > 0 is left, which is reported as None, not as a number."""
@@ -83,6 +90,7 @@ def test_S_chief_disappears_cleanly(search):
     assert line.omega(46.65, "S") is None
 
 
+@pytest.mark.regression
 def test_L_chief_vanishes_where_only_S_exists(search):
     """At M_t = 4.75, Q_t = 99.13 there is one peak only (fig 10c, d'): K = 0 is a local
     minimum, so there is no L chief, while the leading eigenvalue at K = 0 is still kept."""
@@ -92,6 +100,7 @@ def test_L_chief_vanishes_where_only_S_exists(search):
     assert c.K0.re < c.S.re
 
 
+@pytest.mark.contract
 def test_search_settings_validated():
     from fem_granular.errors import InputError
 
@@ -102,28 +111,62 @@ def test_search_settings_validated():
 
 
 # ---- CLI ----------------------------------------------------------------------------------------
-def test_cli_neutral_json_contract(capsys):
-    code = main(["neutral", "--Mt", "2.75", "--Qt-range", "10:20", "--json"])
-    out, _ = capsys.readouterr()
+def _cli_json(*argv):
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(list(argv))
+    return code, json.loads(buf.getvalue())
+
+
+@pytest.fixture(scope="module")
+def neutral_2_75():
+    return _cli_json("neutral", "--Mt", "2.75", "--Qt-range", "10:20", "--json")
+
+
+@pytest.fixture(scope="module")
+def neutral_3_35():
+    return _cli_json("neutral", "--Mt", "3.35", "--Qt-range", "25:35", "--json")
+
+
+@pytest.mark.contract
+def test_cli_neutral_json_contract(neutral_2_75):
+    code, rec = neutral_2_75
     assert code == 0
-    rec = json.loads(out)
     assert rec["Mt"] == 2.75
     assert set(rec) >= {"Mt", "crossings", "mode_changes"}
-    (c,) = rec["crossings"]
-    assert set(c) >= {"Qt", "set", "K"}
-    assert c["set"] == "L" and c["Qt"] == pytest.approx(15.74, rel=0.01)
-    assert rec["mode_changes"] == []      # the keys of a mode change: the next test
+    assert rec["crossings"]
+    for c in rec["crossings"]:
+        assert set(c) >= {"Qt", "set", "K"} and 10 <= c["Qt"] <= 20
     assert rec["paper"]["crossings"][0]["Qt"] == 15.74
 
 
-def test_cli_neutral_mode_change_keys(capsys):
-    code = main(["neutral", "--Mt", "3.35", "--Qt-range", "25:35", "--json"])
-    out, _ = capsys.readouterr()
-    assert code == 0
-    (m,) = json.loads(out)["mode_changes"]
+@pytest.mark.regression
+@pytest.mark.paper
+def test_cli_neutral_crossing_at_Mt_2_75(neutral_2_75):
+    (c,) = neutral_2_75[1]["crossings"]
+    assert c["set"] == "L" and c["Qt"] == pytest.approx(15.74, rel=1e-3)  # was 1e-2; 7e-5
+    assert neutral_2_75[1]["mode_changes"] == []   # the keys of a mode change: the next test
+
+
+@pytest.mark.contract
+def test_cli_neutral_mode_change_keys(neutral_3_35):
+    code, rec = neutral_3_35
+    assert code == 0 and rec["mode_changes"]
+    for m in rec["mode_changes"]:
+        assert set(m) >= {"from", "to", "Qt"} and 25 <= m["Qt"] <= 35
+
+
+@pytest.mark.regression
+@pytest.mark.paper
+def test_cli_neutral_mode_change_at_Mt_3_35(neutral_3_35):
+    (m,) = neutral_3_35[1]["mode_changes"]
     assert (m["from"], m["to"]) == ("L", "S") and 29 < m["Qt"] < 32
 
 
+@pytest.mark.contract
 @pytest.mark.parametrize("argv", [
     ["neutral", "--Mt", "-1"],
     ["neutral", "--Mt", "nan"],
@@ -157,6 +200,8 @@ def test_follow_zero_agrees_with_bracketed_root(search):
     assert s.Qt == pytest.approx(51.406, abs=2e-3) and 2.1 < s.K < 2.3
 
 
+@pytest.mark.regression
+@pytest.mark.paper
 def test_neutral_curve_dividing_point_and_restitution_trend():
     """Between M_t = 3 (L reaches zero first) and 4 (S first) the neutral contour passes
     from layer to stationary mode where both zeros coincide; a more elastic plate (e_w 0.7)
@@ -177,8 +222,11 @@ def test_neutral_curve_dividing_point_and_restitution_trend():
 
 
 @pytest.mark.consistency
-@pytest.mark.parametrize("point, e_w", [(POINT_A, 0.5), (POINT_B, 0.5), (POINT_B, 0.7)])
-def test_dispersion_and_chief_search_find_the_same_chiefs(point, e_w):
+@pytest.mark.parametrize("point, material", [
+    (POINT_A, Material()), (POINT_B, Material()), (POINT_B, Material(e_w=0.7)),
+    ((2.5, 60.0), OTHER_MATERIAL), ((5.0, 27.7), OTHER_MATERIAL)],
+    ids=["A", "B", "B-ew0.7", "2.5,60-other", "5,27.7-other"])
+def test_dispersion_and_chief_search_find_the_same_chiefs(point, material):
     """One definition of the chiefs: `dispersion` (figure 9) on the chief search's own K grid
     and ChiefSearch.at (figure 8, the diagram) agree on which chiefs exist, where, and
     which dominates, at any operating point and material."""
@@ -186,7 +234,6 @@ def test_dispersion_and_chief_search_find_the_same_chiefs(point, e_w):
 
     from fem_granular.dispersion import dispersion
 
-    material = Material(e_w=e_w)
     search = make_search(SWEEP_RESOLUTION, material)
     cfg = search.search
     c = search.at(*point, material)

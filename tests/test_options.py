@@ -1,11 +1,14 @@
 """PETSc options prefixes: the defaults of fem-granular, overridden by the user's options."""
 
+import pytest
 from mpi4py import MPI
 from petsc4py import PETSc
 
 from fem_granular.cli import main
 from fem_granular.eigensolver import EPS_PREFIX, make_eps, subspace_size
 from fem_granular.options import apply_user_options, parse_user_options, remove_options
+
+pytestmark = pytest.mark.contract
 
 
 def test_defaults_configure_the_eigensolver():

@@ -14,7 +14,7 @@ from fem_granular.session import Session
 from fem_granular.parameters import Resolution
 from fem_granular.spectrum import Spectrum
 
-from conftest import POINT_A, POINT_B
+from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS
 
 SMALL = 16  # cells of the 1D eigenproblem in these tests
 # The images need pyvista/VTK, which may lack a binary wheel for a new Python: then only
@@ -41,6 +41,7 @@ def _image(path):
 
 
 # ---- vertical patterns on the 2D mesh ------------------------------------------------------
+@pytest.mark.consistency
 def test_pattern_function_is_the_mode_on_the_mesh(session):
     """The dolfinx Function holds Re{phi_e(Y) exp(i K X)} at its dof coordinates, over
     [0, 2 lambda_x] x [0, 1]."""
@@ -54,19 +55,30 @@ def test_pattern_function_is_the_mode_on_the_mesh(session):
     assert np.max(np.abs(pat.function.x.array - exact)) <= 1e-12 * np.max(np.abs(exact))
 
 
+@pytest.mark.regression
+@pytest.mark.paper
+def test_point_A_regimes_I_and_II(session):
+    """Paper, section 5: at point A, K_x = 0.1 lies in regime I (standing), 0.55 in regime
+    II (travelling)."""
+    assert mode_at(session, POINT_A, 0.1).im == 0.0 and mode_at(session, POINT_A, 0.55).im != 0.0
+
+
+@pytest.mark.consistency
 def test_standing_wave_symmetric_travelling_not(session):
-    """Paper, section 5: standing waves are symmetric about x / 2 lambda_x = 0.5,
-    travelling ones are not (point A: K_x = 0.1 regime I, 0.55 regime II)."""
+    """Standing waves (real Omega) are symmetric about x / 2 lambda_x = 0.5, travelling
+    ones are not."""
     standing = mode_at(session, POINT_A, 0.1)
     travelling = mode_at(session, POINT_A, 0.55)
-    assert standing.im == 0.0 and travelling.im != 0.0
     ps = patterns.vertical_pattern(standing.mode, 0.1, "v", nx=40, ny=30)
     pt = patterns.vertical_pattern(travelling.mode, 0.55, "v", nx=40, ny=30)
+    assert ps.kind == ("standing" if standing.im == 0.0 else "travelling")
+    assert pt.kind == ("standing" if travelling.im == 0.0 else "travelling")
     assert ps.kind == "standing" and pt.kind == "travelling"
     assert ps.asymmetry() < 1e-10
     assert pt.asymmetry() > 0.1
 
 
+@pytest.mark.consistency
 def test_layer_mode_has_no_x_dependence(session):
     e = mode_at(session, POINT_A, 0.0)
     pat = patterns.vertical_pattern(e.mode, 0.0, "v", nx=10, ny=12)
@@ -75,6 +87,7 @@ def test_layer_mode_has_no_x_dependence(session):
     assert np.max(np.abs(f - f[:, :1])) <= 1e-14 * np.max(np.abs(f))
 
 
+@pytest.mark.contract
 @needs_renderer
 def test_images_are_written_and_not_blank(session, tmp_path):
     e = mode_at(session, POINT_B, 2.2)
@@ -91,6 +104,7 @@ def test_images_are_written_and_not_blank(session, tmp_path):
     assert not list(tmp_path.glob(".*"))            # no temporary files left behind
 
 
+@pytest.mark.contract
 def test_xdmf_pair_written_atomically(session, tmp_path):
     e = mode_at(session, POINT_B, 2.2)
     pat = patterns.vertical_pattern(e.mode, 2.2, "v", nx=8, ny=6)
@@ -103,6 +117,7 @@ def test_xdmf_pair_written_atomically(session, tmp_path):
         pat.write_xdmf(tmp_path / "v.vtu")
 
 
+@pytest.mark.contract
 @pytest.mark.skipif(not compat.has_adios2(), reason="this dolfinx has no ADIOS2 (VTXWriter)")
 def test_vtx_directory_written_whole(session, tmp_path):
     e = mode_at(session, POINT_B, 2.2)
@@ -112,6 +127,7 @@ def test_vtx_directory_written_whole(session, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["v.bp"]     # no scratch left
 
 
+@pytest.mark.contract
 @pytest.mark.skipif(compat.has_adios2(), reason="this dolfinx has ADIOS2")
 def test_vtx_without_adios2_is_one_input_error(capsys, tmp_path):
     code, out, err = run(capsys, "pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
@@ -121,30 +137,53 @@ def test_vtx_without_adios2_is_one_input_error(capsys, tmp_path):
 
 
 # ---- the Fourier reduction --------------------------------------------------------------
-def test_periodic_2d_eigenvalue_equals_1d():
+_PERIODIC = {}
+
+
+def _periodic(material):
+    key = material.to_json()
+    if key not in _PERIODIC:
+        _PERIODIC[key] = periodic_check.check(*POINT_B, K=2.2, cells=SMALL, nx=6, material=material)
+    return _PERIODIC[key]
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+def test_periodic_2d_eigenvalue_equals_1d(material):
     """On a 2D (X, s) mesh periodic over one wavelength (dolfinx_mpc, real PETSc in a
     subprocess), the eigenvalue nearest the 1D one at K_x is it, twice (cos and sin), to the
     X-discretisation error, which falls at a high rate; the 2D leading eigenvalue is the
-    largest 1D one over K = n K_x."""
-    chk = periodic_check.check(*POINT_B, K=2.2, cells=SMALL, nx=6)
+    largest 1D one over K = n K_x (measured 1.2e-6 at table 1, 4e-13 where n = 0 leads)."""
+    chk = _periodic(material)
     assert chk.agrees
     assert chk.multiplicity == [2, 2]
     d = chk.difference
     assert d[1] < d[0] / 16                     # X order > 4 (Q3 in X)
     assert d[1] < 1e-5 * max(1.0, abs(chk.omega_1d)) + chk.error_1d
-    assert chk.best_n == 1
     assert chk.leading_difference[-1] < 1e-5
     assert chk.H_2d == pytest.approx(chk.H_1d, rel=1e-12)  # same base state in both builds
 
 
+@pytest.mark.regression
+def test_periodic_2d_leading_eigenvalue_is_the_first_harmonic_at_B():
+    """At B (table 1) the stationary mode at K_x, not the layer mode, leads in 2D."""
+    assert _periodic(MATERIALS[0]).best_n == 1
+
+
 # ---- 3D perturbations ---------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def spectra_A():
-    s3 = Spectrum(Resolution(SMALL), three_d=True)
-    s3.set_point(*POINT_A)
-    s2 = Spectrum(Resolution(SMALL))
-    s2.set_point(*POINT_A)
-    return s2, s3
+def spectra():
+    return Spectrum(Resolution(SMALL)), Spectrum(Resolution(SMALL), three_d=True)
+
+
+@pytest.fixture(params=[(pt, m) for m in MATERIALS for pt in POINTS],
+                ids=[f"{pt[0]:g},{pt[1]:g}-{i}" for i in MATERIAL_IDS for pt in POINTS])
+def spectra_at(request, spectra):
+    """The in-plane and 3D spectra at each consistency point and material."""
+    (Mt, Qt), material = request.param
+    for s in spectra:
+        s.set_point(Mt, Qt, material)
+    return spectra
 
 
 def _canonical(vals, n=4):
@@ -153,27 +192,33 @@ def _canonical(vals, n=4):
     return np.array(w)
 
 
+# Measured over POINTS x MATERIALS: leading eigenvalue under rotation <= 8.6e-12 (asserted
+# 1e-10, was 1e-9); the first four, rounded to 7 digits, identical (asserted one rounding unit,
+# 2e-7, was 1e-6); in-plane within 3D <= 1.8e-12 (asserted 2e-11, was 1e-8).
+@pytest.mark.consistency
 @pytest.mark.parametrize("K", [0.4, 0.9, 2.0])
-def test_three_d_eigenvalues_depend_on_modulus_of_K_only(spectra_A, K):
-    _, s3 = spectra_A
+def test_three_d_eigenvalues_depend_on_modulus_of_K_only(spectra_at, K):
+    _, s3 = spectra_at
     ref = s3.eigenvalues(K, 0.0)
     for deg in (20.0, 45.0, 70.0, 90.0):
         t = math.radians(deg)
         vals = s3.eigenvalues(K * math.cos(t), K * math.sin(t))
-        assert abs(vals[0].re - ref[0].re) < 1e-9
-        assert abs(abs(vals[0].im) - abs(ref[0].im)) < 1e-9
-        assert np.max(np.abs(_canonical(vals) - _canonical(ref))) < 1e-6
+        assert abs(vals[0].re - ref[0].re) < 1e-10
+        assert abs(abs(vals[0].im) - abs(ref[0].im)) < 1e-10
+        assert np.max(np.abs(_canonical(vals) - _canonical(ref))) < 2e-7
 
 
-def test_in_plane_spectrum_is_part_of_the_three_d_one(spectra_A):
+@pytest.mark.consistency
+def test_in_plane_spectrum_is_part_of_the_three_d_one(spectra_at):
     """At K_z = 0 the five-field problem is the in-plane one plus decoupled W modes."""
-    s2, s3 = spectra_A
+    s2, s3 = spectra_at
     three = np.array([e.omega for e in s3.eigenvalues(0.9, 0.0, nev=10)])
     for e in s2.eigenvalues(0.9, nev=3):
-        assert np.min(np.abs(three - e.omega)) < 1e-8
+        assert np.min(np.abs(three - e.omega)) < 2e-11
 
 
 # ---- surface patterns ---------------------------------------------------------------------
+@pytest.mark.consistency
 def test_surface_patterns_symmetries(session):
     e = mode_at(session, POINT_B, 2.2)
     hexa = patterns.surface_pattern(e.mode, 2.2, "hexagons")
@@ -194,6 +239,7 @@ def test_surface_patterns_symmetries(session):
     assert np.isfinite(hexa.values(np.array(0.99 * R), np.array(0.0)))
 
 
+@pytest.mark.contract
 def test_unknown_pattern_and_field_are_input_errors(session):
     e = mode_at(session, POINT_B, 2.2)
     with pytest.raises(InputError):
@@ -211,33 +257,71 @@ def run(capsys, *argv):
     return code, out, err
 
 
+def _cli_once(tmp_path_factory, *argv):
+    """One CLI run shared by its contract and its regression test: (status, record, dir)."""
+    import contextlib
+    import io
+
+    out = tmp_path_factory.mktemp(argv[0])
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main([a.replace("OUT", str(out)) for a in argv])
+    return code, json.loads(buf.getvalue()), out
+
+
+@pytest.fixture(scope="module")
+def cli_pattern_run(tmp_path_factory):
+    return _cli_once(tmp_path_factory, "pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
+                     "--field", "v", "--out", "OUT/v.png", "--xdmf", "OUT/v.xdmf",
+                     "--cells", str(SMALL), "--nx", "40", "--ny", "30", "--json")
+
+
+@pytest.mark.contract
 @needs_renderer
-def test_cli_pattern(capsys, tmp_path):
-    png, xdmf = tmp_path / "v.png", tmp_path / "v.xdmf"
-    code, out, _ = run(capsys, "pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
-                       "--field", "v", "--out", str(png), "--xdmf", str(xdmf),
-                       "--cells", str(SMALL), "--nx", "40", "--ny", "30", "--json")
+def test_cli_pattern(cli_pattern_run):
+    code, rec, out = cli_pattern_run
+    png, xdmf = out / "v.png", out / "v.xdmf"
     assert code == 0
-    rec = json.loads(out)
-    assert rec["kind"] == "standing" and rec["asymmetry"] < 1e-10
-    assert abs(rec["eigenvalue"]["re"]) < 5e-3 and rec["eigenvalue"]["converged"]
-    assert len(rec["cores"]) == 1                    # paper, fig 17(e): one core
+    assert rec["kind"] in ("standing", "travelling") and rec["asymmetry"] >= 0
+    assert rec["eigenvalue"]["converged"] and isinstance(rec["cores"], list)
     assert png.stat().st_size > 10000 and xdmf.exists() and xdmf.with_suffix(".h5").exists()
 
 
+@pytest.mark.regression
+@pytest.mark.paper
 @needs_renderer
-def test_cli_surface_scan_finds_the_dominant_wavenumber(capsys, tmp_path):
-    png = tmp_path / "hex.png"
-    code, out, _ = run(capsys, "surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern",
-                       "hexagons", "--out", str(png), "--scan", "1.8:2.6:0.2",
-                       "--cells", str(SMALL), "--json")
+def test_cli_pattern_at_B_is_one_standing_core(cli_pattern_run):
+    _, rec, _ = cli_pattern_run
+    assert rec["kind"] == "standing" and rec["asymmetry"] < 1e-10
+    assert abs(rec["eigenvalue"]["re"]) < 5e-3
+    assert len(rec["cores"]) == 1                    # paper, fig 17(e): one core
+
+
+@pytest.fixture(scope="module")
+def cli_surface_run(tmp_path_factory):
+    return _cli_once(tmp_path_factory, "surface", "--Mt", "4.75", "--Qt", "51.31", "--pattern",
+                     "hexagons", "--out", "OUT/hex.png", "--scan", "1.8:2.6:0.2",
+                     "--cells", str(SMALL), "--json")
+
+
+@pytest.mark.contract
+@needs_renderer
+def test_cli_surface_scan(cli_surface_run):
+    code, rec, out = cli_surface_run
     assert code == 0
-    rec = json.loads(out)
-    assert 2.0 < rec["K"] < 2.4 and rec["directions_deg"] == [0.0, 60.0, 120.0]
+    assert 1.8 <= rec["K"] <= 2.6 and rec["directions_deg"] == [0.0, 60.0, 120.0]
     assert rec["radius"] == pytest.approx(4 * 2 * math.pi / rec["K"])
-    assert png.stat().st_size > 10000
+    assert (out / "hex.png").stat().st_size > 10000
 
 
+@pytest.mark.regression
+@pytest.mark.paper
+@needs_renderer
+def test_cli_surface_scan_finds_the_dominant_wavenumber(cli_surface_run):
+    assert 2.0 < cli_surface_run[1]["K"] < 2.4       # paper: K_x near 2.2 at B
+
+
+@pytest.mark.contract
 @pytest.mark.parametrize("argv", [
     ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "-1", "--out", "x.png"],
     ["pattern", "--Mt", "4.75", "--Qt", "51.31", "--K", "nan", "--out", "x.png"],
@@ -268,6 +352,8 @@ def test_cli_bad_input_contract(capsys, argv, tmp_path, monkeypatch):
 
 
 # ---- scenes --------------------------------------------------------------------------------
+@pytest.mark.regression
+@pytest.mark.paper
 @needs_renderer
 def test_scene_patterns_B_panels_match_the_papers_core_description():
     """Figure 17's compute() at small resolution: (a) two cores of one sign, (d) standing
@@ -287,6 +373,7 @@ def test_scene_patterns_B_panels_match_the_papers_core_description():
     assert phases[0] < 1.0 and phases[-1] > 179.0 and np.all(np.diff(phases) > 0)
 
 
+@pytest.mark.contract
 @needs_renderer
 def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
     from fem_granular.reproduce import load_demo

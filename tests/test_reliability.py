@@ -15,7 +15,7 @@ from fem_granular.errors import InputError, SolverError
 from fem_granular.grids import parse_grid
 from fem_granular.parameters import Resolution, check_operating_point
 
-pytestmark = pytest.mark.consistency
+pytestmark = pytest.mark.contract
 
 
 def run(capsys, *argv):
@@ -40,11 +40,8 @@ def test_degenerate_holdup_is_an_error_not_an_answer(capsys, command):
     assert "energy" in one_error_line(err)
 
 
-def test_every_returned_state_closes_its_energy_balance():
-    solver = BaseStateSolver(Resolution(16, 2))
-    for Mt, Qt in ((3.0, 19.83), (2.0, 140.0), (6.0, 1.0)):
-        state = solver.solve(Mt, Qt)
-        assert abs(state.energy_balance()["relative_imbalance"]) < 1e-10
+# test_every_returned_state_closes_its_energy_balance (a consistency test) is in
+# tests/test_basestate.py.
 
 
 def test_profiles_that_fail_the_mass_constraint_are_not_reported(capsys):

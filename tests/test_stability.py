@@ -18,7 +18,7 @@ from fem_granular.spectrum import Spectrum
 from fem_granular.stability import StabilityProblem
 from forms.frames import FourierFrame
 
-from conftest import POINT_A, POINT_B
+from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS
 
 
 @pytest.fixture(scope="module")
@@ -32,24 +32,36 @@ def _dense(M):
     return to_dense(M)
 
 
+@pytest.fixture(scope="module")
+def linearisations():
+    """Both linearisations, in-plane and 3D, on 16 cells (re-based at each point)."""
+    return {(lin, three_d): StabilityProblem(Resolution(16, 3), linearisation=lin, three_d=three_d)
+            for lin in ("appendix", "automatic") for three_d in (False, True)}
+
+
 @pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+@pytest.mark.parametrize("point", POINTS, ids=lambda p: f"{p[0]:g},{p[1]:g}")
 @pytest.mark.parametrize("K, three_d, Kz", [(0.7, False, 0.0), (0.0, False, 0.0), (1.3, True, 0.9)])
-def test_appendix_operator_equals_automatic_linearisation(K, three_d, Kz):
+def test_appendix_operator_equals_automatic_linearisation(linearisations, K, three_d, Kz, point,
+                                                          material):
     """The hand-written (A1)-(A10) and ufl.derivative of the nonlinear residual give the
-    same matrices to round-off (same quadrature, same base state)."""
+    same matrices to round-off (same quadrature, same base state), at every point and
+    material. Measured: <= 2.6e-17 of max|A| (B: identical); asserted 1e-15 (was 1e-12)."""
     mats = {}
     for lin in ("appendix", "automatic"):
-        P = StabilityProblem(Resolution(16, 3), linearisation=lin, three_d=three_d)
-        P.base(*POINT_A)
+        P = linearisations[lin, three_d]
+        P.base(*point, material)
         P.K.value, P.Kz.value = K, Kz
         P.eig.assemble()
         mats[lin] = (_dense(P.eig.A), _dense(P.eig.B))
     for i in range(2):
         a, b = mats["appendix"][i], mats["automatic"][i]
-        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a))
+        assert np.max(np.abs(a - b)) <= 1e-15 * np.max(np.abs(a))
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_table5_point_A_K05(spectrum_A):
     """Paper table 5, K_x = 0.5, n = 300: -0.12386 +- 0.07488i (not converged itself; the
     paper's sequence drifts by 5e-4 from n = 50 to 300)."""
@@ -63,13 +75,14 @@ def test_table5_point_A_K05(spectrum_A):
 def test_point_A_layer_mode_is_weakly_unstable(spectrum_A):
     """Paper: at A the dominant eigenvalue is at K_x = 0 and Omega_r > 0 (its table 5 is
     still rising with n)."""
-    # Measured: 0.00129040, error estimate 1.2e-8 (the paper's table 5: 0.00265).
+    # Measured: 0.0012904019, error estimate 1.2e-8 (the paper's table 5: 0.00265).
     lead = spectrum_A.leading(0.0)
-    assert lead.im == 0.0 and lead.re == pytest.approx(0.0012904, abs=1e-6)
-    assert lead.error_estimate < 1e-6
+    assert lead.im == 0.0 and lead.re == pytest.approx(0.00129040, abs=2e-8)  # was abs=1e-6
+    assert lead.error_estimate < 1e-7                                           # was 1e-6
 
 
 @pytest.mark.regression
+@pytest.mark.paper
 def test_point_B_stationary_mode_near_K22():
     from fem_granular.dispersion import dispersion
 
@@ -87,8 +100,13 @@ def test_point_B_stationary_mode_near_K22():
 @pytest.mark.consistency
 def test_eigenvalue_convergence_rate():
     """The leading eigenvalue at A, K_x = 0.5, converges at least like h^p for elements
-    (p, p - 1): measured P2/P1 3.5-3.8 on the graded default mesh (2.0 uniform), P3/P2 3-5."""
-    ref = -0.1243953886 + 0.0752641888j  # P4 on 96 graded cells (drift < 1e-9)
+    (p, p - 1): measured P2/P1 3.5-3.8 on the graded default mesh (2.0 uniform), P3/P2 3-5.
+    The reference is computed, not stored (P4 on 96 graded cells, drift < 1e-9; at table 1
+    -0.1243953886 + 0.0752641888i), so the rates hold for any physics."""
+    P = StabilityProblem(Resolution(96, 4))
+    P.base(*POINT_A)
+    m = P.solve(0.5)[0]
+    ref = complex(m.re, abs(m.im))
 
     def errors(degree, cells):
         out = []
@@ -132,6 +150,7 @@ def test_known_answer_heat_equation_through_the_same_path():
     assert np.max(np.abs(got.imag)) < 1e-8
 
 
+@pytest.mark.consistency
 def test_unconverged_eigenvalues_are_flagged_and_never_leading():
     """Equal-order elements (v' of degree p) produce spurious eigenvalues creeping toward 0:
     they drift between resolutions, get flagged, and the leading converged eigenvalue is
@@ -147,9 +166,10 @@ def test_unconverged_eigenvalues_are_flagged_and_never_leading():
     spurious = [e for e in vals if e.re > true.re + 1e-3]
     assert len(spurious) >= 2 and not any(e.converged for e in spurious)
     lead = bad.leading(0.5, nev=8)
-    assert abs(lead.omega.real - true.omega.real) < 1e-5
+    assert abs(lead.omega.real - true.omega.real) < 2e-8   # measured 1.9e-9 (was 1e-5)
 
 
+@pytest.mark.regression
 def test_unresolved_top_eigenvalue_triggers_refinement():
     """A very dilute bed (2, 140) on a coarse, weakly graded mesh: its leading eigenvalue
     (in the thin top layer) is not resolved on 12 cells, so the leading eigenvalue comes
@@ -162,6 +182,7 @@ def test_unresolved_top_eigenvalue_triggers_refinement():
     assert lead.re == pytest.approx(0.085580, abs=2e-4)  # 192 cells, grading 3: 0.0855801
 
 
+@pytest.mark.contract
 def test_leading_raises_when_nothing_converges():
     bad = Spectrum(density_degree=3, atol=1e-6, refinements_left=1)
     bad.set_point(*POINT_A)
@@ -185,18 +206,21 @@ def test_dirichlet_rows_do_not_enter_the_spectrum(spectrum_A):
     np.testing.assert_allclose(np.sort(slepc.real), np.sort(dense[:4].real), rtol=1e-7)
 
 
+@pytest.mark.contract
 def test_eigenvector_normalisation_is_reproducible(spectrum_A):
     P = spectrum_A.fine
     Y = np.linspace(0, 1, 101)
     f1 = P.fields_at(P.solve(0.0, vectors=True)[0].vector, Y)
     f2 = P.fields_at(P.solve(0.0, vectors=True)[0].vector, Y)
+    # Measured: repeat solves differ by 3.2e-14 (was atol=1e-10), Im nu at its maximum 7e-16
+    # (was 1e-12), V at the plate 3.4e-16 (was 1e-12); the norm by trapezoid on 101 heights 2e-4.
     for f in P.fields:
-        np.testing.assert_allclose(f1[f], f2[f], atol=1e-10)
+        np.testing.assert_allclose(f1[f], f2[f], atol=1e-12)
     k = np.argmax(np.abs(f1["nu"]))
-    assert abs(f1["nu"][k].imag) < 1e-12 and f1["nu"][k].real > 0
+    assert abs(f1["nu"][k].imag) < 1e-14 and f1["nu"][k].real > 0
     norm = compat.trapezoid(sum(np.abs(f1[f]) ** 2 for f in P.fields), Y)
     assert norm == pytest.approx(1.0, rel=1e-3)
-    assert np.max(np.abs(f1["V"][0])) < 1e-12  # V = 0 at the plate (A6)
+    assert np.max(np.abs(f1["V"][0])) < 1e-14  # V = 0 at the plate (A6)
 
 
 @pytest.mark.consistency

@@ -20,6 +20,9 @@ def register(sub):
     add_material_args(p)
     add_resolution_args(p)
     add_eigen_args(p)
+    p.add_argument("--sensitivity", action="store_true",
+                   help="also dOmega/dp of the leading eigenvalue for K_x, M_t, Q_t and the "
+                        "material (exact: left eigenvectors and the base state's tangent)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_eig)
 
@@ -71,6 +74,12 @@ def cmd_eig(args):
               "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
                          "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
                          "setup_s": t1 - t0}}
+    if getattr(args, "sensitivity", False):
+        from ..sensitivity import sensitivity
+
+        derivs = sensitivity(spectrum, args.K, Kz=args.Kz, nev=args.nev, target=lead.target)
+        record["sensitivity"] = {k: {"re": v.real, "im": v.imag} for k, v in derivs.items()}
+        record["runtime_s"] = time.perf_counter() - t1
     if args.json:
         emit_json(record)
     else:
@@ -84,6 +93,8 @@ def cmd_eig(args):
             where = "" if lead.cells == args.cells else f", resolved on {lead.cells} cells"
             print(f"  leading: {lead.re:.8f} {lead.im:+.8f}i "
                   f"({'unstable' if lead.re > 0 else 'stable'}{where})")
+        for name, d in record.get("sensitivity", {}).items():
+            print(f"  dOmega/d{name}: {d['re']:.8g} {d['im']:+.8g}i")
     return 0
 
 
