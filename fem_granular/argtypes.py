@@ -47,27 +47,32 @@ def integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
+def _checked_float(check):
+    """A finite float that also passes `check` (a budget check raising InputError)."""
+
+    def parse(text: str) -> float:
+        x = finite_float(text)
+        try:
+            check(x)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        return x
+
+    return parse
+
+
 def wavenumber(text: str) -> float:
     """A wavenumber in [0, budget.MAX_WAVENUMBER]."""
     from .budget import check_wavenumber
 
-    x = finite_float(text)
-    try:
-        check_wavenumber(x)
-    except InputError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return x
+    return _checked_float(check_wavenumber)(text)
 
 
 def target_float(text: str) -> float:
+    """A shift target within budget.MAX_TARGET."""
     from .budget import check_target
 
-    x = finite_float(text)
-    try:
-        check_target(x)
-    except InputError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return x
+    return _checked_float(check_target)(text)
 
 
 def unit_list(text: str) -> list[float]:

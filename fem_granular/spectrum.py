@@ -38,7 +38,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import math
 
 import numpy as np
 

@@ -9,6 +9,13 @@
 A consistency or contract failure is a bug in the edit, never an expected change.
 Shared fixtures: solvers are expensive to set up, so tests share them."""
 
+import contextlib
+import importlib.util
+import io
+import json
+import sys
+from pathlib import Path
+
 import pytest
 
 from fem_granular.basestate import BaseStateSolver
@@ -31,3 +38,26 @@ def base_solver():
 @pytest.fixture(scope="session")
 def state_A(base_solver):
     return base_solver.solve(*POINT_A)
+
+
+def load_benchmark(name: str):
+    """A module of benchmarks/ (not a package), e.g. bvp_reference, registered in sys.modules
+    (its dataclasses look their module up there)."""
+    if name in sys.modules:
+        return sys.modules[name]
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def cli_json(*argv):
+    """Run the CLI in-process, expect exit 0, return its one JSON object."""
+    from fem_granular.cli import main
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main([str(a) for a in argv]) == 0
+    return json.loads(buf.getvalue())

@@ -2,9 +2,6 @@
 same equations (benchmarks/bvp_reference.py: collocation on the first-order system, no
 finite elements, no weak form) agrees with the FEM base state."""
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,12 +17,9 @@ Y = np.linspace(0.0, 1.0, 41)
 
 
 def _load_bvp():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bvp_reference.py"
-    spec = importlib.util.spec_from_file_location("bvp_reference", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module      # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    from conftest import load_benchmark
+
+    return load_benchmark("bvp_reference")
 
 
 bvp = _load_bvp()

@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from conftest import cli_json
 
 from fem_granular.cli import main
 
@@ -13,14 +14,6 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def cli_json(*argv):
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert main(list(argv)) == 0
-    return json.loads(buf.getvalue())
 
 
 @pytest.mark.contract

@@ -9,10 +9,7 @@
     quickly and gives the same base state as solve_bvp, and both linearisations agree.
 """
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -43,12 +40,9 @@ def lun_savage_g0(v, p):
 
 
 def _load_bvp():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bvp_reference.py"
-    spec = importlib.util.spec_from_file_location("bvp_reference", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module      # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    from conftest import load_benchmark
+
+    return load_benchmark("bvp_reference")
 
 
 # ---- (a) derivatives ------------------------------------------------------------------------

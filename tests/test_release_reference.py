@@ -9,14 +9,12 @@ re-record the file (a regression test, not a consistency test) with
     .venv/bin/python tests/test_release_reference.py --record
 """
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
 import pytest
+from conftest import cli_json
 
-from fem_granular.cli import main
 
 pytestmark = pytest.mark.regression
 REFERENCE = json.loads((Path(__file__).parent / "data" / "release_reference.json").read_text())
@@ -27,11 +25,6 @@ CASES = [("3.0", "19.83", "0.0"), ("3.0", "19.83", "0.5"), ("4.75", "51.31", "1.
          ("4.75", "51.31", "2.2")]
 
 
-def cli_json(*argv):
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert main(list(argv)) == 0
-    return json.loads(buf.getvalue())
 
 
 @pytest.mark.parametrize("point", sorted(REFERENCE["base"]))

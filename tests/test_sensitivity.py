@@ -8,14 +8,11 @@
 * `fem-granular eig --sensitivity --json` adds exactly the documented keys.
 """
 
-import contextlib
-import io
-import json
 
 import numpy as np
 import pytest
+from conftest import cli_json
 
-from fem_granular.cli import main
 from fem_granular.eigensolver import to_dense
 from fem_granular.parameters import Material, Resolution
 from fem_granular.sensitivity import MATERIAL_FIELDS, PARAMS, sensitivity
@@ -161,11 +158,6 @@ def test_sensitivity_of_a_spectrum_uses_its_leading_eigenvalue(exact):
         assert abs(got[k] - want[k]) <= 1e-9 * abs(want[k])
 
 
-def cli_json(*argv):
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert main(list(argv)) == 0
-    return json.loads(buf.getvalue())
 
 
 @pytest.mark.contract
