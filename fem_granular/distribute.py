@@ -6,8 +6,8 @@ for odd i (serpentine: consecutive rows join end to end), each base state contin
 the previous one, and the S search of a point starts from the previous point's K_S in the
 same row. The K hint is reset at every row, so a row's computation is the same whichever
 rank runs it: serial and parallel runs differ only through the base-state start (Newton
-converges to ~1e-10 from either). Measured: 1e-12 in Omega_r and 5e-10 in K_S on the
-15 x 27 map; tests/test_diagram.py asserts 1e-8 and 1e-5.
+converges to increments of 1e-10 from either; README gives the measured differences and
+tests/test_diagram.py bounds them).
 
 Balance. A rank takes a contiguous block of whole rows (so its continuation stays short),
 and the blocks are chosen to minimise the largest block's *estimated cost* (an exact linear
