@@ -118,6 +118,15 @@ def assemble_matrix(A, form, bcs, diagonal: float):
     return A
 
 
+def create_vector(form):
+    """A PETSc vector for the linear form `form` (0.10 and later take its function space)."""
+    import dolfinx.fem.petsc
+
+    if _BEFORE_0_10:
+        return dolfinx.fem.petsc.create_vector(form)
+    return dolfinx.fem.petsc.create_vector(form.function_spaces[0])
+
+
 def create_matrix(form):
     import dolfinx.fem.petsc
 

@@ -103,7 +103,7 @@ class SensitivityForms:
         import dolfinx.fem.petsc as fpetsc
 
         self._fpetsc = fpetsc
-        self.dF_vec = fpetsc.create_vector(self.dF)
+        self.dF_vec = compat.create_vector(self.dF)
         self.ksp = PETSc.KSP().create(msh.comm)
         self.ksp.setType("preonly")
         self.ksp.getPC().setType("lu")
@@ -114,7 +114,10 @@ class SensitivityForms:
         self.dh = fem.form(_seeded(h_form, self.constants, self.seeds, P.base_fn, self.du0))
 
     def base_residual(self) -> np.ndarray:
-        vec = self._fpetsc.assemble_vector(self.F)
+        vec = compat.create_vector(self.F)
+        with vec.localForm() as local:
+            local.set(0.0)
+        self._fpetsc.assemble_vector(vec, self.F)
         return vec.array.copy()
 
     def set_direction(self, name: str):

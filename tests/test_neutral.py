@@ -247,6 +247,7 @@ def test_dispersion_and_chief_search_find_the_same_chiefs(point, material):
         assert S.K == pytest.approx(c.S.K, abs=10 * cfg.xtol)
         assert S.re == pytest.approx(c.S.re, abs=c.S.error_estimate + 1e-9)
     if c.L_is_chief:
-        assert d.chief("L").re == pytest.approx(c.L.re, abs=1e-12)
+        # the same eigenproblem solved twice (its LU and Krylov start differ): round-off
+        assert d.chief("L").re == pytest.approx(c.L.re, abs=1e-10)
     assert d.dominant.set == c.dominant.set
 
