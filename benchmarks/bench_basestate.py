@@ -114,6 +114,7 @@ FIRST_SOLVE = """
 import json, time
 t0 = time.perf_counter()
 from fem_granular.basestate import BaseStateSolver
+from fem_granular.parameters import Resolution
 t1 = time.perf_counter()
 solver = BaseStateSolver(Resolution({cells}, {degree}))
 t2 = time.perf_counter()
