@@ -90,7 +90,10 @@ def compute(Mt=POINT_A[0], Qt=POINT_A[1], Kx=None, Kz_values=KZ_VALUES, plane=No
     rays = []
     for K in ray_K:
         ref = at(K, 0.0)
-        flat = _first_converged(session.eigenvalues(Mt, Qt, _k(K)))
+        try:   # the in-plane problem's leading eigenvalue (the same policy)
+            flat = session.leading(Mt, Qt, _k(K), three_d=False)
+        except SolverError:
+            flat = None
         for th in ray_angles:
             t = np.radians(th)
             rays.append({"K": K, "angle": th, "ref": ref, "in_plane": flat,

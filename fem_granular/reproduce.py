@@ -10,6 +10,7 @@ command exits with status 1.
 from __future__ import annotations
 
 import importlib.util
+import os
 import platform
 import sys
 import time
@@ -86,6 +87,13 @@ def reproduce(out, only=None, quick=False) -> None:
             text = f"## {name}\n\n**FAILED**: {exc}\n"
             status = "FAILED"
             failures.append(f"{name}: {exc}")
+        except Exception as exc:  # a bug in one scene: reported as failed, the others still run
+            if os.environ.get("FEM_GRANULAR_DEBUG"):
+                raise
+            reason = f"internal error ({type(exc).__name__}: {exc})"
+            text = f"## {name}\n\n**FAILED**: {reason}\n"
+            status = "FAILED"
+            failures.append(f"{name}: {reason}")
         dt = time.perf_counter() - t0
         print(f"reproduce: {name} {status} in {dt:.1f} s", file=sys.stderr, flush=True)
         sections.append(text.rstrip() + f"\n\n*Scene run time: {dt:.1f} s.*\n")

@@ -147,3 +147,17 @@ def test_fig09_scene_writes_its_files(tmp_path, session):
             rows = list(csv.reader(f))
         assert len(rows) > 2 and all(len(r) == len(rows[0]) for r in rows)
     assert not list(tmp_path.glob(".*"))            # no temporary files left behind
+
+
+@pytest.mark.consistency
+def test_fig20_21_rays_are_isotropic_and_contain_the_in_plane_mode():
+    """Figure 20-21's compute() on a tiny grid: along a ray |K| = 1 the leading 3D
+    eigenvalue does not depend on the direction, and with W included it is at least the
+    in-plane problem's leading eigenvalue (the in-plane spectrum is part of the 3D one)."""
+    data = load_demo("fig20_21_three_d").compute(Kx=[0.5], Kz_values=(0.0,), plane=[0.5],
+                                                   ray_K=(1.0,), ray_angles=(0.0, 45.0))
+    rays = data["rays"]
+    assert len(rays) == 2 and all(r["eig"] is not None and r["in_plane"] is not None for r in rays)
+    for r in rays:
+        assert abs(r["eig"].omega - r["ref"].omega) < 1e-8
+        assert r["eig"].re >= r["in_plane"].re - 1e-9
