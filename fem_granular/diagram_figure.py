@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -23,16 +21,11 @@ OUTPUT_NAMES = ("diagram.csv", "diagram.json", "fig08.png")
 
 
 def check_writable(directory, what="--out"):
-    """Create `directory` if needed and check a file can be written there (InputError if
-    not): called before any computation, so an unwritable output fails at once."""
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"{what} {directory} exists and is not a directory")
+    """Check (io.check_output) and create `directory` before any computation, so an
+    unwritable output fails at once (InputError)."""
+    directory = io.check_output(directory, what=what, directory=True)
     try:
         directory.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".write-test.", dir=directory)
-        os.close(fd)
-        os.unlink(tmp)
     except OSError as exc:
         raise InputError(f"{what} {directory} is not writable ({exc.strerror or exc})") from None
 

@@ -77,6 +77,13 @@ def check_output(path, suffixes=None, what: str = "--out", directory: bool = Fal
         parent = parent.parent
     if not parent.is_dir():
         raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is a file, not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK) or str(parent.resolve()).startswith(("/proc", "/sys")):
-        raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is not writable")
+    # A real probe (created and removed at once): permission bits say nothing to root, and
+    # /proc or a read-only mount refuse only the write itself.
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is not writable "
+                         f"({exc.strerror or exc})") from None
     return path
