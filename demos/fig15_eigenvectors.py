@@ -99,9 +99,11 @@ def checks(f, Y) -> dict:
                               f"|V_e(0)| = {mod['V'][0]:.1e} (max {mx['V']:.4g})")
     out["V_max_at_top"] = (kV == len(Y) - 1, f"max|V_e| at Y = {Y[kV]:.3f}")
     re_u = float(np.max(np.abs(f["U"].real)))
+    absent = mx["U"] <= 1e-10 * max(mx.values())
     out["U_real_zero"] = (re_u <= 1e-10 * max(mx.values()),
-                          (f"max|Re U_e| = {re_u:.1e} (and max|U_e| = {mx['U']:.1e}: at K_x = 0 "
-                          "the horizontal velocity decouples and is absent from this mode)"))
+                          f"max|Re U_e| = {re_u:.1e} (and max|U_e| = {mx['U']:.1e}"
+                          + (": U_e is absent from this mode; at K_x = 0 the horizontal "
+                             "velocity decouples)" if absent else ")"))
     return out
 
 

@@ -87,21 +87,26 @@ def self_convergence(fine, coarse) -> dict:
 def plot(data, path):
     Y = data["Y"]
     fig, axes = figure(ncols=2, width=5.6, height=4.4)
-    for c in data["curves"]:
+    for i, c in enumerate(data["curves"]):
         lab = f"({c['name']}) $Q_t$ = {c['Qt']:g}, $\\Omega$ = {c['eigenvalue'].re:.4f}"
         axes[0, 0].plot(Y, c["v"].real, label=lab)
         line, = axes[0, 1].plot(Y, c["v"].real / c["v_max"], label=lab)
-        axes[0, 1].plot([c["Y_max"]], [1.0], "o", color=line.get_color(), ms=4)
+        # The maxima lie within a few hundredths in Y: rings of growing size keep each visible.
+        axes[0, 1].plot([c["Y_max"]], [1.0], "o", color=line.get_color(), mfc="none", mew=1.2,
+                        ms=4 + 3 * i)
     axes[0, 0].set_ylabel("$v_e$ (unit L2 norm over all fields)")
     axes[0, 0].set_title("(a) $v_e$ as normalised")
     axes[0, 1].set_ylabel(r"$v_e / \max|v_e|$")
-    axes[0, 1].set_title(r"(b) scaled to its maximum (dots: $\max|v_e|$)")
+    axes[0, 1].set_title(r"(b) scaled to its maximum (rings: $\max|v_e|$)")
     for ax in axes[0]:
         ax.set_xlabel("$Y$")
-        ax.legend()
+    # One legend for both panels, below them: inside either panel it would cover curves.
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9,
+               frameon=False, bbox_to_anchor=(0.5, 0.0))
     fig.suptitle(f"Figure 18: solids-fraction eigenvector of the layer mode ($K_x$ = 0), "
                  f"$M_t$ = {data['Mt']:g}")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
     io.save_figure(fig, path)
     close(fig)
 

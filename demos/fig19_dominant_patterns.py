@@ -21,6 +21,12 @@
 # bed to three cores along Y: two of one sign in the lower part and one of the other sign at
 # the surface. The report lists the dominant wavenumber, eigenvalue and cores per panel.
 #
+# Each panel shown over two of its own wavelengths would look alike (one core, stripes of
+# the same shape): what changes with Q_t is the wavelength and the profile along Y. So the
+# panels share one X range (two wavelengths of the longest), and a second figure overlays
+# the profiles v_e(Y) / max |v_e|. Each panel title names the set whose chief the
+# computation finds dominant at that Q_t, and the mode drawn.
+#
 # Run: `.venv/bin/python demos/fig19_dominant_patterns.py [--out results/]` (about 20 s: six
 # dispersion scans of 81 wavenumbers on two meshes, chiefs refined). Part of
 # `fem-granular reproduce`; a scan another scene made at the same point is reused.
@@ -34,6 +40,7 @@ import numpy as np
 from fem_granular import io, patterns
 from fem_granular.dispersion import k_grid
 from fem_granular.errors import SolverError
+from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.parameters import Resolution
@@ -50,7 +57,7 @@ LETTERS = "abcdef"
 # A dispersion scan per Q_t (memoised by the Session), then the eigenvector at the dominant
 # wavenumber.
 
-def compute(Mt=MT, Qt_values=QT_VALUES, Ks=None, nx=patterns.DEFAULT_NX,
+def compute(Mt=MT, Qt_values=QT_VALUES, Ks=None, nx=2 * patterns.DEFAULT_NX,
             ny=patterns.DEFAULT_NY, session=None):
     session = session or Session()
     Ks = k_grid(K_GRID) if Ks is None else np.asarray(Ks, dtype=float)
@@ -66,26 +73,61 @@ def compute(Mt=MT, Qt_values=QT_VALUES, Ks=None, nx=patterns.DEFAULT_NX,
         # the layer mode is (slightly) larger, and the report says by how much.
         shown = d.chief("S") or dom
         e = patterns.leading_with_vector(session, Mt, Qt, shown.K)
-        pat = patterns.vertical_pattern(e.mode, shown.K, "v", nx=nx, ny=ny,
+        pat = patterns.vertical_pattern(e.mode, shown.K, "v", nx=nx // 2, ny=ny,
                                         error_estimate=e.error_estimate)
-        panels.append({"Qt": Qt, "K": shown.K, "set": shown.set, "eigenvalue": e,
+        panels.append({"Qt": Qt, "K": shown.K, "set": shown.set, "eigenvalue": e, "mode": e.mode,
                        "pattern": pat, "kind": pat.kind, "asymmetry": pat.asymmetry(),
                        "cores": patterns.profile_cores(pat.Y, pat.profile), "notes": d.notes,
                        "dominant": dom, "chief_L": d.chief("L")})
+    # One X range for every panel: two wavelengths of the longest (K = 0 has none).
+    finite = [2 * np.pi / p["K"] for p in panels if p["K"] > 0]
+    width = 2 * max(finite) if finite else patterns.LAYER_MODE_WIDTH
+    for p in panels:
+        p["wide"] = patterns.vertical_pattern(p["mode"], p["K"], "v", nx=nx, ny=ny,
+                                              error_estimate=p["eigenvalue"].error_estimate,
+                                              width=width)
     return {"Mt": Mt, "panels": panels, "Ks": Ks, "cells": Resolution().cells,
-            "runtime_s": time.perf_counter() - t0}
+            "width": width, "runtime_s": time.perf_counter() - t0}
 
 
 # ## Figure
 
-def plot(data, path):
+def dominates(p) -> str:
+    """Which set's chief dominates at this Q_t, and by how much over the one drawn."""
+    dom = p["dominant"]
+    if dom.K == p["K"]:
+        return f"{dom.set} dominates"
+    return f"{dom.set} dominates (by {dom.re - p['eigenvalue'].re:.1e})"
+
+
+def plot(data, path, path_profiles):
     titles = []
     for l, p in zip(LETTERS, data["panels"]):
         e = p["eigenvalue"]
-        titles.append(f"({l}) $Q_t$ = {p['Qt']:g}, $K_x$ = {p['K']:.3f} ({p['set']})\n"
-                      f"$\\Omega$ = {e.re:.4f} {e.im:+.4f}i")
-    patterns.render_vertical([p["pattern"] for p in data["panels"]], path, titles=titles,
-                             heading=f"Figure 19: dominant $v'$ at $M_t$ = {data['Mt']:g}")
+        titles.append(f"({l}) $Q_t$ = {p['Qt']:g}: {dominates(p)}\n"
+                      f"drawn: {p['set']}-C, $K_x$ = {p['K']:.3f}, $\\Omega_r$ = {e.re:.4f}")
+    patterns.render_vertical([p["wide"] for p in data["panels"]], path, titles=titles,
+                             x_physical=True,
+                             heading=f"Figure 19: dominant $v'$ at $M_t$ = {data['Mt']:g}, "
+                                     f"one $X$ range for all panels (two wavelengths of the "
+                                     f"longest)")
+    fig, axes = figure(width=6.4, height=4.4)
+    ax = axes[0, 0]
+    for i, (l, p) in enumerate(zip(LETTERS, data["panels"])):
+        pat = p["pattern"]
+        v = pat.profile.real
+        top = float(np.max(np.abs(v)))
+        line, = ax.plot(pat.Y, v / top, color=f"C{i}",
+                        label=f"({l}) $Q_t$ = {p['Qt']:g}, $K_x$ = {p['K']:.3f}")
+        for y, val in p["cores"]:
+            ax.plot([y], [val / top], "o", color=line.get_color(), mfc="none", ms=5 + 2 * i)
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("$Y$")
+    ax.set_ylabel(r"$v_e / \max|v_e|$")
+    ax.set_title("Figure 19: profiles of the drawn modes (rings: cores)", fontsize=10)
+    ax.legend(loc="lower center", fontsize=8)
+    io.save_figure(fig, path_profiles)
+    close(fig)
 
 
 # ## Comparison with the paper's description
@@ -129,7 +171,18 @@ def comparison(data) -> list[str]:
              f"{2 * np.pi / first['K']:.2f} to {2 * np.pi / last['K']:.2f}): the wavelength "
              "grows with Q_t, as in the paper's figure 14."
              if first["K"] > 0 and last["K"] > 0 else "")
+    W = data["width"]
+    main = [max(p["cores"], key=lambda c: abs(c[1]))[0] if p["cores"] else float("nan")
+            for p in P]
+    surface = [p["pattern"].profile[-1].real / float(np.max(np.abs(p["pattern"].profile)))
+               for p in P]
+    differs = (f"- What differs between the panels: over their common X range (0 to {W:.2f}) "
+               "they hold " + ", ".join(f"{p['K'] * W / (2 * np.pi):.1f}" for p in P)
+               + " wavelengths; the strongest core lies at Y = "
+               + ", ".join(f"{y:.2f}" for y in main) + "; v_e at the surface / max |v_e| = "
+               + ", ".join(f"{v:.2f}" for v in surface) + " (second figure).")
     return [
+        differs,
         f"- Shown: stationary (set S) standing modes throughout: {'yes' if standing else 'NO'} "
         f"(sets {', '.join(p['set'] for p in P)}); {dom_text}.",
         f"- Number of cores along Y from (a) to (f): {', '.join(map(str, counts))}.",
@@ -148,7 +201,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     res = dict(nx=80, ny=60, Ks=k_grid("0:4:0.2")) if quick else {}
     data = compute(session=session, **res)
     t0 = time.perf_counter()
-    plot(data, out / "fig19_dominant_patterns.png")
+    plot(data, out / "fig19_dominant_patterns.png", out / "fig19_profiles.png")
     t_render = time.perf_counter() - t0
     rows = [[p["Qt"]] + r for p in data["panels"] for r in patterns.profiles_rows([p])]
     io.write_csv(out / "fig19_profiles.csv", ["Qt", "K", "Y", "re_v_e", "im_v_e"], rows)
@@ -158,7 +211,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     return "\n".join([
         "## Figure 19: dominant density patterns along M_t = 4.75",
         "",
-        "![fig19](fig19_dominant_patterns.png)",
+        "![fig19](fig19_dominant_patterns.png) ![fig19 profiles](fig19_profiles.png)",
         "",
         f"Dominant mode at each Q_t from a dispersion scan of {len(Ks)} wavenumbers in "
         f"[{Ks[0]:g}, {Ks[-1]:g}] (chiefs refined to 1e-6 in K_x), P3/P2 on {data['cells']} "

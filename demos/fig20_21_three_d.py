@@ -16,10 +16,14 @@
 # the $\Omega_r$-$K_x$ curves, but the contours are circles about the origin: $\Omega$ depends
 # on $|K|$ only, as it must for a layer that is unbounded and isotropic in $(X, Z)$. The
 # report measures that isotropy directly, eigenvalues along rays at several angles against
-# the in-plane eigenvalue at the same $|K|$, and the dotted lines of figure 20 show the
-# $K_z = 0$ curve evaluated at $\sqrt{K_x^2 + K_z^2}$.
+# the in-plane eigenvalue at the same $|K|$, and the dotted lines of figure 20 are the
+# $K_z = 0$ eigenvalue computed at $|K| = \sqrt{K_x^2 + K_z^2}$ for every point of the
+# curves, so the largest difference between a curve and its dotted line is measured. The
+# paper's conclusion that $K_z$ "does not change the nature of the stability diagram" is
+# checked at A: the largest $\Omega_r$ over every computed $K_z > 0$ against the largest
+# over $K_z = 0$, and the sign of each.
 #
-# Run: `.venv/bin/python demos/fig20_21_three_d.py [--out results/]` (about 25 s: some 1300
+# Run: `.venv/bin/python demos/fig20_21_three_d.py [--out results/]` (about 35 s: some 1600
 # eigenproblems with five fields on two meshes). Part of `fem-granular reproduce`; the
 # $K_z = 0$ curve is the dispersion scan of figure 9 at A, reused from the session.
 
@@ -84,6 +88,8 @@ def compute(Mt=POINT_A[0], Qt=POINT_A[1], Kx=None, Kz_values=KZ_VALUES, plane=No
     at = ThreeD(session, Mt, Qt)
     in_plane = session.dispersion(Mt, Qt, Kx).leading
     curves = {kz: [at(kx, kz) for kx in Kx] for kz in Kz_values}
+    # The K_z = 0 eigenvalue at the same |K| as every point of the K_z > 0 curves.
+    at_radius = {kz: [at(np.hypot(kx, kz), 0.0) for kx in Kx] for kz in Kz_values if kz > 0}
     t1 = time.perf_counter()
     grid = [[at(kx, kz) for kx in plane] for kz in plane]
     t2 = time.perf_counter()
@@ -99,7 +105,8 @@ def compute(Mt=POINT_A[0], Qt=POINT_A[1], Kx=None, Kz_values=KZ_VALUES, plane=No
             rays.append({"K": K, "angle": th, "ref": ref, "in_plane": flat,
                          "eig": at(K * np.cos(t), K * np.sin(t))})
     t3 = time.perf_counter()
-    return {"Mt": Mt, "Qt": Qt, "Kx": Kx, "curves": curves, "in_plane": in_plane,
+    return {"Mt": Mt, "Qt": Qt, "Kx": Kx, "curves": curves, "at_radius": at_radius,
+            "in_plane": in_plane,
             "plane": plane, "grid": grid, "rays": rays, "cells": Resolution().cells,
             "times": {"curves": t1 - t0, "plane": t2 - t1, "rays": t3 - t2}}
 
@@ -128,20 +135,41 @@ def isotropy(data) -> dict:
             "n": len(diffs), "missing": missing}
 
 
-def deviation_from_flat(data) -> float:
-    """Largest |Omega_r(K_x, K_z) - Omega_r(sqrt(K_x^2 + K_z^2), 0)| over figure 20's
-    curves, the second by linear interpolation of the K_z = 0 row."""
-    Kx = data["Kx"]
-    base = _re(data["curves"][0.0])
-    worst, where = 0.0, 0.0
+def deviation_from_flat(data) -> dict:
+    """Largest |Omega_r(K_x, K_z) - Omega_r(sqrt(K_x^2 + K_z^2), 0)| over figure 20's K_z > 0
+    curves (both computed), where, and the largest error estimate of the pairs."""
+    worst, where, est, n = 0.0, None, 0.0, 0
     for kz, vals in data["curves"].items():
-        r = np.hypot(Kx, kz)
-        inside = r <= Kx[-1]
-        d = np.abs(_re(vals)[inside] - np.interp(r[inside], Kx, base))
-        if d.size and np.nanmax(d) > worst:
-            k = int(np.nanargmax(d))
-            worst, where = float(d[k]), float(r[inside][k])
-    return worst, where
+        if kz == 0:
+            continue
+        for kx, e, ref in zip(data["Kx"], vals, data["at_radius"][kz]):
+            if e is None or ref is None:
+                continue
+            n += 1
+            d = abs(e.re - ref.re)
+            est = max(est, e.error_estimate, ref.error_estimate)
+            if where is None or d > worst:
+                worst, where = d, (float(kx), float(kz))
+    return {"max_diff": worst, "at": where, "max_estimate": est, "n": n}
+
+
+def stability(data) -> dict:
+    """The largest Omega_r over every computed point with K_z > 0 (figure 20's curves and
+    figure 21's grid) and over K_z = 0, with where they are."""
+    flat, deep = [], []
+    for kz, vals in data["curves"].items():
+        for kx, e in zip(data["Kx"], vals):
+            if e is not None:
+                (deep if kz > 0 else flat).append((e.re, float(kx), float(kz), e.error_estimate))
+    for kz, row in zip(data["plane"], data["grid"]):
+        for kx, e in zip(data["plane"], row):
+            if e is not None:
+                (deep if kz > 0 else flat).append((e.re, float(kx), float(kz), e.error_estimate))
+    return {"flat": max(flat) if flat else None, "three_d": max(deep) if deep else None}
+
+
+def _growing(re: float) -> str:
+    return "growing" if re > 0 else "damped" if re < 0 else "neutral"
 
 
 def _re(vals):
@@ -154,14 +182,13 @@ def plot(data, path20, path21):
     Kx = data["Kx"]
     fig, axes = figure(height=4.6)
     ax = axes[0, 0]
-    base = _re(data["curves"][0.0]) if 0.0 in data["curves"] else None
     ax.plot(Kx, _re(data["in_plane"]), color="0.6", lw=3.0, alpha=0.5,
             label="in-plane problem (fig. 9), $K_z$ = 0")
     for i, (kz, vals) in enumerate(data["curves"].items()):
         ax.plot(Kx, _re(vals), color=f"C{i}", label=f"$K_z$ = {kz:g}")
-        if base is not None and kz > 0:
-            ax.plot(Kx, np.interp(np.hypot(Kx, kz), Kx, base, right=np.nan), ":", color="k",
-                    lw=0.9, label=r"$K_z = 0$ curve at $|K|$" if i == 1 else None)
+        if kz > 0:
+            ax.plot(Kx, _re(data["at_radius"][kz]), ":", color="k", lw=0.9,
+                    label=r"$K_z = 0$ at $|K| = (K_x^2 + K_z^2)^{1/2}$" if i == 1 else None)
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("$K_x$")
     ax.set_ylabel(r"leading $\Omega_r$")
@@ -175,11 +202,14 @@ def plot(data, path20, path21):
     fig, axes = figure(width=5.6, height=5.0)
     ax = axes[0, 0]
     cf = ax.contourf(P, P, Z, levels=20, cmap="viridis")
-    cs = ax.contour(P, P, Z, levels=10, colors="k", linewidths=0.6)
-    ax.clabel(cs, fmt="%.2f", fontsize=7)
     t = np.linspace(0.0, np.pi / 2, 100)
+    # The |K| circles first, dotted near-white, so the contours (circles themselves) stay
+    # visible on top; contours all solid (matplotlib would dash the negative ones).
     for r in (1.0, 2.0, 3.0):
-        ax.plot(r * np.cos(t), r * np.sin(t), "w--", lw=0.8)
+        ax.plot(r * np.cos(t), r * np.sin(t), ls=(0, (1, 2)), color="0.92", lw=1.3, zorder=2)
+    cs = ax.contour(P, P, Z, levels=10, colors="k", linewidths=0.6, linestyles="solid",
+                    zorder=3)
+    ax.clabel(cs, fmt="%.2f", fontsize=7)
     ax.set_aspect("equal")
     ax.set_xlim(P[0], P[-1])
     ax.set_ylim(P[0], P[-1])
@@ -187,10 +217,51 @@ def plot(data, path20, path21):
     ax.set_ylabel("$K_z$")
     ax.grid(False)
     fig.colorbar(cf, ax=ax, label=r"leading $\Omega_r$", shrink=0.85)
-    ax.set_title("Figure 21: $\\Omega_r$ in the $(K_x, K_z)$ plane at A\n(dashed: $|K|$ = 1, 2, 3)",
-                 fontsize=10)
+    ax.set_title("Figure 21: $\\Omega_r$ in the $(K_x, K_z)$ plane at A\n(black: contours of "
+                 "$\\Omega_r$; dotted white: circles $|K|$ = 1, 2, 3)", fontsize=10)
     io.save_figure(fig, path21)
     close(fig)
+
+
+def _follow_text(dev) -> str:
+    if dev["at"] is None:
+        return "No K_z > 0 point has a converged K_z = 0 partner at its |K|."
+    holds = dev["max_diff"] <= dev["max_estimate"]
+    kx, kz = dev["at"]
+    return (f"Against the dotted lines, the K_z = 0 eigenvalue computed at |K| = "
+            f"sqrt(K_x^2 + K_z^2) for each of the {dev['n']} points of the K_z > 0 curves, the "
+            f"largest |difference of Omega_r| is {dev['max_diff']:.1e} (at K_x = {kx:g}, K_z = "
+            f"{kz:g}), against error estimates up to {dev['max_estimate']:.1e}: "
+            + ("each curve is the K_z = 0 curve read off at a larger |K|, which is all that "
+               "changes its shape." if holds else
+               "the curves do NOT follow the K_z = 0 curve at |K| within the error estimates."))
+
+
+def _stability_text(st) -> str:
+    """The paper's 'K_z does not change the stability diagram', checked at this point: the
+    stability is decided by the largest Omega_r over every wave vector, so K_z changes it
+    only if some K_z > 0 grows faster than the best K_z = 0 mode."""
+    flat, deep = st["flat"], st["three_d"]
+    if flat is None or deep is None:
+        return "Stability with K_z > 0: not enough converged points to compare."
+    tol = max(flat[3], deep[3])
+    overall = max(flat, deep)
+    if deep[0] <= flat[0] + tol:
+        verdict = (f"no K_z > 0 grows faster than the K_z = 0 maximum, so the dominant growth "
+                   f"rate at A, {flat[0]:.5f} ({_growing(flat[0])}), and with it A's place in "
+                   "the stability diagram are those of K_z = 0, as the paper "
+                   "concludes (checked here at A only)")
+    else:
+        verdict = (f"a K_z > 0 mode grows faster than every K_z = 0 mode, so the dominant "
+                   f"growth rate at A becomes {overall[0]:.5f} ({_growing(overall[0])}), "
+                   "NOT as the paper concludes")
+    return (f"Stability (paper: K_z 'does not change the nature of the stability diagram'): "
+            f"the largest Omega_r over the computed K_z = 0 points is {flat[0]:.5f} at K_x = "
+            f"{flat[1]:g} ({_growing(flat[0])}); over the computed K_z > 0 points (figure 20's "
+            f"curves and figure 21's grid) it is {deep[0]:.5f} at (K_x, K_z) = ({deep[1]:g}, "
+            f"{deep[2]:g}) ({_growing(deep[0])}), {abs(deep[0] - flat[0]):.1e} "
+            f"{'below' if deep[0] <= flat[0] else 'above'} the K_z = 0 maximum (error estimates "
+            f"up to {tol:.0e}): {verdict}.")
 
 
 # ## Scene
@@ -228,16 +299,24 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         maxima.append(f"K_z = {kz:g}: max Omega_r = {re[k]:.5f} at K_x = {data['Kx'][k]:g}")
     t = data["times"]
     dev = deviation_from_flat(data)
+    st = stability(data)
     shear = shear_leads(data)
     top = max((e.re for k, e in zip(data["Kx"], curves.get(0.0, [])) if float(k) in shear),
               default=None)
-    shear_text = (f"On the K_z = 0 row the five-field leading eigenvalue lies above the in-plane "
-                  f"one at K_x = {', '.join(f'{k:g}' for k in shear)}: there a transverse shear "
-                  "mode (W only; at K_z = 0 the W equation decouples, so it carries no density, "
-                  "temperature or in-plane velocity) is the least damped. It is damped there "
-                  f"(Omega_r <= {top:.4f}), so it does not change the stability of A."
-                  if shear else "On the K_z = 0 row the five-field and the in-plane leading "
-                  "eigenvalues coincide at every K_x.")
+    if shear:
+        state = _growing(top)
+        shear_text = (
+            f"On the K_z = 0 row the five-field leading eigenvalue lies above the in-plane one "
+            f"at K_x = {', '.join(f'{k:g}' for k in shear)}: there a transverse shear mode (W "
+            "only; at K_z = 0 the W equation decouples, so it carries no density, temperature "
+            "or in-plane velocity) is the least damped. Its largest Omega_r there is "
+            f"{top:.4f}: it is {state}, "
+            + (f"below the row's maximum {st['flat'][0]:.5f}, so it does not decide the "
+               "stability of A." if st["flat"] and top < st["flat"][0] else
+               "and it is the row's maximum: it decides the stability of A."))
+    else:
+        shear_text = ("On the K_z = 0 row the five-field and the in-plane leading eigenvalues "
+                      "coincide at every K_x.")
     iso_text = (f"largest |Omega(K cos theta, K sin theta) - Omega(K, 0)| (five fields both) = "
                 f"{iso['max_diff']:.1e} over "
                 f"{iso['n']} points (|K| = {', '.join(f'{k:g}' for k in RAY_K)}, theta = "
@@ -261,17 +340,12 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "Data: `fig20_kz_curves.csv`, `fig21_plane.csv`.",
         "",
         "- Figure 20 (paper: K_z changes the shape of the Omega_r-K_x curves): "
-        + "; ".join(maxima) + f". Each curve follows the dotted K_z = 0 curve taken at "
-        f"sqrt(K_x^2 + K_z^2): the shape changes only because the curve is read off at a "
-        f"larger |K|. (The dotted curve interpolates the K_z = 0 row linearly; it deviates by "
-        f"up to {dev[0]:.1e}, at |K| = {dev[1]:.3f}, next to a kink of that row where two real "
-        "eigenvalues merge into a travelling pair. The exact check is the next item.)",
+        + "; ".join(maxima) + ". " + _follow_text(dev),
         f"- Isotropy (paper: contours symmetric about the origin, Omega depends on |K| only): "
         f"{iso_text}. On the plane grid, {shared} radii carry more than one point; the largest "
         f"spread of Omega_r among points of one radius is {spread:.1e}.",
         f"- {shear_text}",
-        "- So the three-dimensional perturbations do not change the stability diagram: the "
-        "leading Omega at (K_x, K_z) is the one at (|K|, 0), as the paper concludes.",
+        f"- {_stability_text(st)}",
     ])
 
 

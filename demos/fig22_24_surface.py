@@ -18,10 +18,16 @@
 # as in the paper. By isotropy (figures 20-21) the mode is the same in every direction, so one
 # eigenvector serves all three patterns: $v_e$ at the free surface $Y = 1$.
 #
+# Each figure has the paper's two panels: (a) the directions of the superposed perturbations,
+# drawn as their wave vectors $\pm K_j$ in the $(K_x, K_z)$ plane (a standing wave is the sum of
+# both), and (b) the pattern. The colour bar spans the values $p(v') / |v_e(1)|$ takes in the
+# container: $\pm 1$ for stripes, $\pm 2$ for squares, but $-1.5$ to $3$ for hexagons (three
+# cosines cannot all be $-1$ at once), so it is fitted to the data, not symmetric.
+#
 # The report checks the symmetries the superpositions must have (stripes: uniform along Z;
 # squares: four-fold; hexagons: six-fold, and not twelve-fold) on the computed fields.
 #
-# Run: `.venv/bin/python demos/fig22_24_surface.py [--out results/]` (about 4 s; the
+# Run: `.venv/bin/python demos/fig22_24_surface.py [--out results/]` (about 5 s; the
 # eigenvector is shared with figures 17 and 25-26 in `fem-granular reproduce`).
 
 # +
@@ -31,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import patterns
+from fem_granular import patterns, rendering
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 from fem_granular.parameters import Resolution
@@ -102,8 +108,9 @@ def plot(data, out: Path):
         a = surf.amplitude
         amp = (f"{a.real:.4f}" if abs(a.imag) <= 1e-10 * abs(a) else
                f"{a.real:.4f} {a.imag:+.4f}i")
-        title = (f"Figure {FIGURE[name]}: {name} ({angles} deg), B, $K$ = {data['K']:g}\n"
-                 f"$\\Omega$ = {e.re:.5f} {e.im:+.5f}i, $v_e(1)$ = {amp}")
+        title = (f"Figure {FIGURE[name]}: {name} ({angles} deg) at B, "
+                 f"$(M_t, Q_t)$ = ({data['Mt']:g}, {data['Qt']:g}), $K$ = {data['K']:g}\n"
+                 f"$\\Omega$ = {e.re:.5f} {e.im:+.5f}i, $v_e(Y{{=}}1)$ = {amp}")
         patterns.render_surface(surf, out / FILES[name], title=title)
 
 
@@ -128,6 +135,8 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
                          f"{'' if ok else ', UNEXPECTED'})")
         lines.append(f"- {name} (figure {FIGURE[name]}): " + "; ".join(parts) + ".")
     lam = 2 * math.pi / data["K"]
+    ranges = "; ".join(f"{name} {lo:.3f} to {hi:.3f}" for name, (lo, hi) in
+                       ((n, rendering.surface_range(s)) for n, s in data["surfaces"].items()))
     return "\n".join([
         "## Figures 22-24: surface patterns at point B",
         "",
@@ -147,6 +156,14 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"{data['runtime_s']:.2f} s (shared with figures 17 and 25-26 in one session), "
         f"rendering {t_render:.2f} s.",
         "",
+        "Panels (a) draw the superposed directions as wave vectors +-K_j in the (K_x, K_z) "
+        "plane, theta_j = " + "; ".join(
+            f"{n}: {', '.join(f'{a:g}' for a in s.directions)} deg"
+            for n, s in data["surfaces"].items())
+        + ". (The paper's caption of figure 22(a) calls the stripes' perturbation one 'in the "
+        "Z-direction'; here its wave vector is along X and its crests run along Z.) Colour "
+        f"bars span the computed range of p(v') / |v_e(1)| over the container: {ranges}.",
+        "",
         "Symmetries of the computed patterns (relative change of the field under the "
         "operation, over the inner half of the container):",
         "",
@@ -154,7 +171,8 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "",
         ("All symmetries are as the superpositions require" if all_ok else
          "Some symmetries are NOT as required (see above)")
-        + ". As in the paper, dark (dense) and bright (dilute) zones alternate at the surface: "
+        + (". As in the paper, " if all_ok else ". Where they hold, ")
+        + "dark (dense) and bright (dilute) zones alternate at the surface: "
         "parallel stripes, a checkerboard of squares, and a hexagonal lattice of "
         + ("dense spots in a dilute network" if amp.real > 0 else "dilute spots in a dense network")
         + f" (v_e(1) {'> 0' if amp.real > 0 else '< 0'}; the sign of a linear mode is arbitrary, "

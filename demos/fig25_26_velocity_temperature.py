@@ -66,7 +66,7 @@ def plot(data, out: Path):
     e = data["eigenvalue"]
     for f, name, fig in (("V", "fig25_velocity.png", 25), ("T", "fig26_temperature.png", 26)):
         pat = data["fields"][f]
-        title = (f"Figure {fig}: {pat.label} at B, $K_x$ = {data['K']:g}\n"
+        title = (f"Figure {fig}: ${pat.label}$ at B, $K_x$ = {data['K']:g}\n"
                  f"$\\Omega$ = {e.re:.5f} {e.im:+.5f}i ({pat.kind})")
         patterns.render_vertical([pat], out / name, titles=[title], ncols=1)
 
@@ -106,19 +106,22 @@ def checks(data) -> list[str]:
         f"- T_e changes {'monotonically' if mono else 'NON-monotonically'} in Y, from "
         f"{T.real[0]:.4f} at the plate to {T.real[-1]:.4f} at the surface (paper: monotonic).",
         f"- U_e: max |Re U_e| / max |U_e| = {re_u:.1e} (paper: purely imaginary for the standing "
-        f"wave: {'yes' if re_u <= ZERO else 'NO'}); U' is then in quadrature with v', V', T'.",
+        f"wave: {'yes' if re_u <= ZERO else 'NO'})"
+        + ("; U' is then in quadrature with v', V', T'." if re_u <= ZERO else "."),
         f"- Dense columns move {'down' if down > 0.5 else 'up'}: V_e has the opposite sign of v_e "
         f"over {100 * down:.0f} % of the bed (weighted by |v_e|) (paper: particles move "
         f"downwards where the solid fraction becomes denser: {'yes' if down > 0.5 else 'NO'}).",
         f"- Dense columns are {'hotter' if hot > 0.5 else 'cooler'}: T_e has the sign of v_e over "
         f"{100 * hot:.0f} % of the bed (weighted by |v_e|) (paper: the temperature increases "
         f"where the solid fraction becomes denser: {'yes' if hot > 0.5 else 'NO'}"
-        + ("" if hot > 0.5 else "; ours cools where it is denser, where collisions dissipate "
-           "more") + ").",
+        + ("" if hot > 0.5 else "; ours cools where it is denser") + ").",
     ]
+    standing = data["eigenvalue"].im == 0.0
     for f, pat in data["fields"].items():
+        a = pat.asymmetry()
         out.append(f"- {pat.label} on the 2D mesh: asymmetry about x / 2 lambda_x = 0.5 is "
-                   f"{pat.asymmetry():.1e} (standing wave: symmetric).")
+                   f"{a:.1e} ({'standing' if standing else 'travelling'} wave; "
+                   f"{'symmetric' if a <= ZERO else 'NOT symmetric'}).")
     return out
 
 

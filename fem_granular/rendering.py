@@ -128,9 +128,12 @@ def pattern_grid(pattern: VerticalPattern):
 
 
 def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: int = 3,
-                    heading: str | None = None, pixels: int = 420) -> Path:
+                    heading: str | None = None, pixels: int = 420,
+                    x_physical: bool = False) -> Path:
     """Panels of vertical patterns (x / 2 lambda_x across, Y up) to one PNG: each field
-    rendered by pyvista from the mesh function, laid out with axes and one colour bar."""
+    rendered by pyvista from the mesh function, laid out with axes and one colour bar.
+    With x_physical the x axis is X itself, 0 to each pattern's width (patterns made with
+    one common width show their different wavelengths side by side)."""
     import matplotlib.colors as mcolors
     from matplotlib import cm
 
@@ -154,16 +157,19 @@ def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: i
         pat = patterns[k]
         grid, _ = pattern_grid(pat)
         image = field_image(grid, colormap(pat.field), bounds, _pixels(bounds, pixels))
-        ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
+        extent = (0.0, pat.width, 0.0, 1.0) if x_physical else bounds
+        ax.imshow(image, extent=extent, origin="upper", interpolation="bilinear")
         ax.set_aspect("auto")
         ax.grid(False)
-        ax.set_xticks([0.0, 0.5, 1.0])
+        if not x_physical:
+            ax.set_xticks([0.0, 0.5, 1.0])
         ax.set_yticks([0.0, 0.5, 1.0])
         if k % ncols:
             ax.set_yticklabels([])
         ax.set_title(titles[k] if titles else f"$K_x$ = {pat.K:g}", fontsize=9 if n > 1 else 10)
         if k + ncols >= n:  # nothing below: the bottom of its column
-            ax.set_xlabel(r"$x / 2\lambda_x$" if pat.K > 0 else f"$X$ / {pat.width:g} (no X dependence)")
+            ax.set_xlabel("$X$" if x_physical else r"$x / 2\lambda_x$" if pat.K > 0
+                          else f"$X$ / {pat.width:g} (no X dependence)")
         else:
             ax.set_xticklabels([])
         if k % ncols == 0:
@@ -174,7 +180,7 @@ def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: i
         mappable = cm.ScalarMappable(norm=mcolors.Normalize(-1.0, 1.0), cmap=colormap(field))
         bar = fig.colorbar(mappable, ax=[a for a, p in zip(axes.flat, patterns) if p.field == field],
                            shrink=0.8, aspect=30)
-        bar.set_label(f"{label} / max |{label}|" + ("   (dark = dense)" if field == "v" else ""))
+        bar.set_label(f"${label}\\,/\\max|{label}|$" + ("   (dark = dense)" if field == "v" else ""))
     if heading:
         fig.suptitle(heading, fontsize=11)
     save_figure(fig, path)
@@ -182,10 +188,67 @@ def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: i
     return path
 
 
+def _range(values) -> tuple[float, float]:
+    lo, hi = float(np.min(values)), float(np.max(values))
+    if not hi > lo:   # a uniform field (zero amplitude): any range shows it
+        lo, hi = lo - 1.0, hi + 1.0
+    return lo, hi
+
+
+def surface_range(surface: SurfacePattern, pixels: int = 560) -> tuple[float, float]:
+    """The range of p(v') / |v_e(1)| over the container on render_surface's pixel grid:
+    the span of its colour bar."""
+    R = surface.radius
+    x = np.linspace(-R, R, int(pixels))
+    X, Z = np.meshgrid(x, x)
+    inside = np.hypot(X, Z) <= R
+    scale = abs(surface.amplitude) or 1.0
+    return _range(surface_field(surface.amplitude, surface.K, surface.pattern,
+                                X[inside], Z[inside]) / scale)
+
+
+def directions_panel(ax, surface: SurfacePattern) -> None:
+    """Panel (a) of figures 22-24: the wave vectors K_j = K (cos theta_j, sin theta_j) of the
+    superposed modes in the (K_x, K_z) plane, on the circle |K| = K (dashed). A standing
+    wave is the sum of +K_j and -K_j: both arrows are drawn."""
+    K = surface.K
+    t = np.linspace(0.0, 2 * np.pi, 361)
+    ax.plot(K * np.cos(t), K * np.sin(t), color="0.7", lw=0.8, ls="--", zorder=1)
+    for j, theta in enumerate(surface.directions):
+        c, s = math.cos(math.radians(theta)), math.sin(math.radians(theta))
+        color = f"C{j}"
+        for sign in (1.0, -1.0):
+            ax.annotate("", xy=(sign * K * c, sign * K * s), xytext=(0.0, 0.0),
+                        arrowprops=dict(arrowstyle="-|>", color=color, lw=1.6,
+                                        shrinkA=0, shrinkB=0), zorder=3)
+        label = f"$\\theta_{j + 1}$ = {theta:g}\N{DEGREE SIGN}"
+        if abs(s) < 0.3:   # along K_x: above the shaft, clear of the arrow head and frame
+            ax.text(0.55 * K * c, 0.06 * K, label, color=color, fontsize=8, ha="center",
+                    va="bottom")
+        else:
+            ax.text(1.06 * K * c, 1.06 * K * s, label, color=color, fontsize=8, va="bottom",
+                    ha="left" if c > 0.3 else "right" if c < -0.3 else "center")
+    lim = 1.55 * K
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.axhline(0.0, color="0.85", lw=0.6, zorder=0)
+    ax.axvline(0.0, color="0.85", lw=0.6, zorder=0)
+    ax.grid(False)
+    ax.set_xlabel("$K_x$")
+    ax.set_ylabel("$K_z$")
+    n = len(surface.directions)
+    ax.set_title(("(a) one direction: wave vectors" if n == 1 else
+                  f"(a) the {n} superposed directions: wave vectors") + "\n"
+                 f"$\\pm K_j$ on the circle $|K|$ = {K:g} (dashed)", fontsize=9)
+
+
 def render_surface(surface: SurfacePattern, path, title: str | None = None,
                    pixels: int = 560) -> Path:
-    """Top view of a surface pattern in its round container to PNG; outside the container
-    nothing is drawn (blank)."""
+    """Figures 22-24: (a) the directions of the superposed modes (directions_panel), (b) the
+    top view of the surface pattern in its round container (outside it nothing is drawn).
+    The colour bar spans the values the pattern takes, p(v') / |v_e(1)|: -1 to 1 for
+    stripes, -2 to 2 for squares, -1.5 to 3 for hexagons."""
     import matplotlib.colors as mcolors
     from matplotlib import cm
 
@@ -199,16 +262,22 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     h = 2 * R / (n - 1)
     grid = pv.ImageData(dimensions=(n, n, 1), spacing=(h, h, 1.0), origin=(-R, -R, 0.0))
     X, Z = grid.points[:, 0], grid.points[:, 1]
+    scale = abs(surface.amplitude)
     values = surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
-    scale = len(surface.directions) * abs(surface.amplitude)
-    grid.point_data["value"] = values / scale if scale > 0 else values
-    grid.point_data["r"] = np.hypot(X, Z)
+    values = values / scale if scale > 0 else values
+    r = np.hypot(X, Z)
+    lo, hi = _range(values[r <= R])
+    # field_image draws [-1, 1]; the colour bar below carries the true range [lo, hi].
+    grid.point_data["value"] = 2.0 * (values - lo) / (hi - lo) - 1.0
+    grid.point_data["r"] = r
     disc = grid.clip_scalar(scalars="r", value=R, invert=True)
     disc.set_active_scalars("value")
     bounds = (-R, R, -R, R)
     image = field_image(disc, DENSE_DARK, bounds, (pixels, pixels))
-    fig, axes = figure(width=5.2, height=4.6, layout="constrained")
-    ax = axes[0, 0]
+    fig, axes = figure(ncols=2, width=4.4, height=4.4, layout="constrained",
+                       gridspec_kw={"width_ratios": [0.8, 1.25]})
+    directions_panel(axes[0, 0], surface)
+    ax = axes[0, 1]
     ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
     t = np.linspace(0.0, 2 * np.pi, 361)
     ax.plot(R * np.cos(t), R * np.sin(t), color="k", lw=1.5)
@@ -218,12 +287,11 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     ax.set_ylabel("$Z$")
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
-    mappable = cm.ScalarMappable(norm=mcolors.Normalize(-1.0, 1.0), cmap=DENSE_DARK)
+    mappable = cm.ScalarMappable(norm=mcolors.Normalize(lo, hi), cmap=DENSE_DARK)
     bar = fig.colorbar(mappable, ax=ax, shrink=0.8, pad=0.03)
-    n_modes = len(surface.directions)
-    bar.set_label(("p(v') / |v_e(1)|" if n_modes == 1 else f"p(v') / ({n_modes} |v_e(1)|)")
-                  + "   (dark = dense)")
-    ax.set_title(title or f"{surface.pattern}, K = {surface.K:g}", fontsize=10)
+    bar.set_label(r"$p(v')\,/\,|v_e(Y{=}1)|$   (dark = dense)")
+    ax.set_title("(b) surface pattern, eq (21)", fontsize=9)
+    fig.suptitle(title or f"{surface.pattern}, K = {surface.K:g}", fontsize=10)
     save_figure(fig, path)
     close(fig)
     return path

@@ -5,12 +5,31 @@ A scene is a module demos/fig*.py or demos/table*.py with `scene(out: Path, sess
 writes its PNG/CSV files into `out` and returns its section of the report (Markdown). A
 scene that fails is reported as failed in the report, the others still run, and the
 command exits with status 1.
+
+Scene files. Every file a scene writes is one its section links, and every file it links
+it wrote in this run: `out` is listed before and after each scene (recursively; a file
+counts as written when it is new or its size or modification time changed), and the
+written set is compared with the section's references. A mismatch (a stray file, or a
+dangling or stale link) makes that scene FAILED, with a one-line reason. The rules:
+
+- A reference is a Markdown link or image target, `[text](path)` / `![alt](path)`, or an
+  inline code span that is a relative file path with an output extension (OUTPUT_SUFFIXES,
+  e.g. `fig09_dispersion.csv`), relative to `out`.
+- An XDMF file names its HDF5 side file: a linked `X.xdmf` also accounts for `X.h5`.
+- A scene may write files it does not link, if it declares them: a module-level
+  `HELPER_OUTPUTS` tuple of glob patterns relative to `out` (e.g. a work directory a
+  distributed computation resumes from, `"fig08_diagram/*"`), each with a comment saying
+  why. Such files may be written or not; they are never required.
+- `out/cache/` (CACHE_DIR) is the on-disk result cache several scenes share (keyed by all
+  inputs, reused across runs): it is not listed at all.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import importlib.util
 import os
+import re
 import platform
 import sys
 import time
@@ -21,7 +40,71 @@ from .io import write_text
 from .session import Session
 
 DEMOS = Path(__file__).resolve().parents[1] / "demos"
+CACHE_DIR = "cache"
+OUTPUT_SUFFIXES = (".png", ".csv", ".json", ".xdmf", ".h5", ".bp", ".txt", ".svg", ".pdf",
+                   ".npz", ".vtu", ".pvd")
+_LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
+_CODE = re.compile(r"`([^`\s]+)`")
 
+
+def listing(out: Path) -> dict[str, tuple[int, int]]:
+    """Every file under `out` except the shared cache, as {relative path: (size, mtime_ns)}."""
+    out = Path(out)
+    found = {}
+    for root, dirs, files in os.walk(out):
+        rel_root = Path(root).relative_to(out)
+        if rel_root == Path("."):
+            dirs[:] = [d for d in dirs if d != CACHE_DIR]
+        for f in files:
+            st = os.stat(os.path.join(root, f))
+            found[(rel_root / f).as_posix()] = (st.st_size, st.st_mtime_ns)
+    return found
+
+
+def written(before: dict, after: dict) -> set[str]:
+    """Files new or changed between two listings."""
+    return {f for f, sig in after.items() if before.get(f) != sig}
+
+
+def references(section: str) -> set[str]:
+    """The files a report section refers to (see the module docstring), as paths relative
+    to the output directory."""
+    refs = set()
+    for target in _LINK.findall(section):
+        if "://" in target or target.startswith("#"):
+            continue  # a web address or an anchor, not a file of this run
+        refs.add(target.split("#", 1)[0])
+    for span in _CODE.findall(section):
+        if span.lower().endswith(OUTPUT_SUFFIXES) and not span.startswith(("/", "~")):
+            refs.add(span)
+    return {Path(r).as_posix() for r in refs if r}
+
+
+def check_scene_files(section: str, wrote: set[str], helpers=()) -> str | None:
+    """None when the files a scene wrote are exactly the ones its section refers to (plus
+    the HDF5 side files of linked XDMF and the declared helper patterns); otherwise a
+    one-line reason."""
+    refs = references(section)
+    allowed = refs | {r[:-len(".xdmf")] + ".h5" for r in refs if r.endswith(".xdmf")}
+    stray = sorted(f for f in wrote if f not in allowed
+                   and not any(fnmatch.fnmatchcase(f, pat) for pat in helpers))
+    dangling = sorted(refs - set(wrote))
+    if not stray and not dangling:
+        return None
+    parts = []
+    if stray:
+        parts.append("written but not linked: " + ", ".join(stray))
+    if dangling:
+        parts.append("linked but not written by this run: " + ", ".join(dangling))
+    return "scene files do not match the report's links (" + "; ".join(parts) + ")"
+
+
+def _mark_failed(section: str, reason: str) -> str:
+    """The section with a FAILED line under its heading."""
+    head, sep, rest = section.partition("\n")
+    if head.startswith("#"):
+        return f"{head}\n\n**FAILED**: {reason}\n{sep}{rest}"
+    return f"**FAILED**: {reason}\n\n{section}"
 
 
 def scenes() -> list[str]:
@@ -76,9 +159,17 @@ def reproduce(out, only=None, quick=False) -> None:
     for name in names:
         t0 = time.perf_counter()
         print(f"reproduce: {name} ...", file=sys.stderr, flush=True)
+        before = listing(out)
         try:
-            text = load_demo(name).scene(out, session, quick)
+            module = load_demo(name)
+            text = module.scene(out, session, quick)
             status = "ok"
+            reason = check_scene_files(text, written(before, listing(out)),
+                                       getattr(module, "HELPER_OUTPUTS", ()))
+            if reason:
+                text = _mark_failed(text, reason)
+                status = "FAILED"
+                failures.append(f"{name}: {reason}")
         except RendererMissing as exc:
             text = f"## {name}\n\n**SKIPPED**: {exc}\n"
             status = "skipped"
