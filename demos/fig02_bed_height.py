@@ -10,8 +10,10 @@
 # # Figure 2: bed height against energy input
 #
 # The expanded height $H$ of the layer as a function of the energy input $Q_t$ for several
-# mass holdups $M_t$ (paper, section 3, figure 2). A higher holdup gives a taller bed at
-# small $Q_t$; at large $Q_t$ the curves draw together.
+# mass holdups $M_t$ (paper, section 3, figure 2). The paper: a higher holdup gives a taller
+# bed at small $Q_t$, and at large $Q_t$ the heights are almost the same. The report measures
+# both from the computed curves (`trends`): the order of the curves at the smallest $Q_t$,
+# and their spread at the smallest and the largest $Q_t$ (converging or fanning out).
 #
 # Run: `.venv/bin/python demos/fig02_bed_height.py [--out results/]` (about 2 s; most of it
 # is loading dolfinx). Part of `fem-granular reproduce`.
@@ -54,6 +56,59 @@ def compute(Mt_values=MT_VALUES, Qt_values=QT_VALUES, cells=Resolution().cells,
             "cells": cells, "degree": degree, "runtime_s": time.perf_counter() - t0}
 
 
+def trends(data):
+    """What the report says about the curves, measured: whether H grows with Q_t on every
+    curve, whether the taller bed at the smallest Q_t is the one of larger M_t, and the
+    relative spread (max - min) / min of H over the M_t values at each Q_t."""
+    H = np.asarray(data["H_over_dp"], float)
+    Mt, Qt = np.asarray(data["Mt"], float), np.asarray(data["Qt"], float)
+    spread = (H.max(axis=0) - H.min(axis=0)) / H.min(axis=0)
+    order = np.argsort(Mt)
+    k = int(np.argmin(spread))
+    return {
+        "rising": bool(np.all(np.diff(H, axis=1) > 0)),
+        "ordered_small": bool(np.all(np.diff(H[order, 0]) > 0)),
+        "ordered_large": bool(np.all(np.diff(H[order, -1]) > 0)),
+        "tallest_large_Mt": float(Mt[int(np.argmax(H[:, -1]))]),
+        "Qt_small": float(Qt[0]), "Qt_large": float(Qt[-1]),
+        "range_small": (float(H[:, 0].min()), float(H[:, 0].max())),
+        "range_large": (float(H[:, -1].min()), float(H[:, -1].max())),
+        "spread_small": float(spread[0]), "spread_large": float(spread[-1]),
+        "Qt_closest": float(Qt[k]), "spread_closest": float(spread[k]),
+    }
+
+
+# The paper's "almost the same" heights, read as a relative spread below this.
+ALMOST_SAME = 0.1
+
+
+def claims(t) -> str:
+    """The comparison with the paper's section 3, every verdict taken from `trends`."""
+    converge = t["spread_large"] < t["spread_small"]
+    same = t["spread_large"] < ALMOST_SAME
+    s = [
+        f"Paper: H rises with Q_t at every M_t. Ours: {'yes' if t['rising'] else 'not on every curve'}.",
+        f"Paper: a higher M_t gives a taller bed at small Q_t. Ours at Q_t = {t['Qt_small']:g}: "
+        f"{'yes' if t['ordered_small'] else 'not (the heights are not ordered by M_t)'} "
+        f"(H/d_p {t['range_small'][0]:.3f}-{t['range_small'][1]:.3f}).",
+        f"Paper: at large Q_t the heights for different M_t are almost the same. Ours: "
+        + ("yes" if same else "not")
+        + f"; the relative spread (max - min) / min of H/d_p over M_t is "
+        f"{100 * t['spread_small']:.0f} % at Q_t = {t['Qt_small']:g} and "
+        f"{100 * t['spread_large']:.0f} % at Q_t = {t['Qt_large']:g} "
+        f"(H/d_p {t['range_large'][0]:.2f}-{t['range_large'][1]:.2f}): the curves "
+        + ("converge" if converge else "diverge (fan out)")
+        + f" at large Q_t. They come closest at Q_t = {t['Qt_closest']:g} "
+        f"(spread {100 * t['spread_closest']:.1f} %)",
+    ]
+    if t["ordered_large"]:
+        s[-1] += f", and at Q_t = {t['Qt_large']:g} the larger M_t still gives the taller bed."
+    else:
+        s[-1] += (f"; at Q_t = {t['Qt_large']:g} the order is not that of small Q_t: the tallest "
+                  f"bed is the one of M_t = {t['tallest_large_Mt']:g}.")
+    return " ".join(s[:2]) + "\n" + s[2] + " The paper's figure gives no numbers to compare."
+
+
 def plot(data, path, d_p=5e-4):
     fig, axes = figure()
     ax = axes[0, 0]
@@ -78,7 +133,6 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     rows = [[Mt, Qt, H] for Mt, Hs in zip(data["Mt"], data["H_over_dp"])
             for Qt, H in zip(data["Qt"], Hs)]
     io.write_csv(out / "fig02_bed_height.csv", ["Mt", "Qt", "H_over_dp"], rows)
-    lo, hi = data["H_over_dp"][:, 0], data["H_over_dp"][:, -1]
     return "\n".join([
         "## Figure 2: bed height against energy input",
         "",
@@ -91,9 +145,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"Self-convergence: largest relative change of H against {data['cells'] // 2} cells: "
         f"{err:.1e}.",
         "",
-        f"At Q_t = {data['Qt'][0]:g}, H/d_p ranges over {lo.min():.3f}-{lo.max():.3f} (higher M_t, "
-        f"taller bed); at Q_t = {data['Qt'][-1]:g} over {hi.min():.2f}-{hi.max():.2f}. The paper "
-        "shows the same trend (its figure gives no numbers to compare).",
+        claims(trends(data)),
     ])
 
 

@@ -103,19 +103,20 @@ def plot(data, path_v, path_T):
     Y = data["Y"]
     a_title = f"$M_t$ = {data['Mt_fixed']:g}"
     b_title = f"$Q_t$ = {data['Qt_fixed']:g}"
-    fig, axes = figure(ncols=2)
+    fig, axes = figure(ncols=2, layout="constrained")
     _panel(axes[0, 0], Y, data["a"], "v", "Qt", f"(a) {a_title}", maxima=True)
     _panel(axes[0, 1], Y, data["b"], "v", "Mt", f"(b) {b_title}", maxima=True)
-    axes[0, 0].set_ylabel("solids fraction $v$")
+    for ax in axes[0]:
+        ax.set_ylabel("solids fraction $v$")
     fig.suptitle("Figure 3: solids fraction up the bed (dashed: line of the maxima)")
     io.save_figure(fig, path_v)
     close(fig)
-    fig, axes = figure(ncols=2)
+    fig, axes = figure(ncols=2, layout="constrained")
     _panel(axes[0, 0], Y, data["a"], "T", "Qt", f"(a) {a_title}", maxima=False)
     _panel(axes[0, 1], Y, data["b"], "T", "Mt", f"(b) {b_title}", maxima=False)
     for ax in axes[0]:
         ax.set_yscale("log")
-    axes[0, 0].set_ylabel("granular temperature $T^*$ (log scale)")
+        ax.set_ylabel("granular temperature $T^*$ (log scale)")
     fig.suptitle("Figure 4: granular temperature up the bed")
     io.save_figure(fig, path_T)
     close(fig)
@@ -154,19 +155,60 @@ def maxima_table(data) -> list[str]:
     return lines
 
 
+def _ordered(curves, field, sign) -> float:
+    """Fraction of the heights at which `field` moves with the family's parameter in the
+    direction `sign` (+1 rising, -1 falling) between every pair of neighbouring curves."""
+    d = np.diff(np.array([c[field] for c in curves]), axis=0) * sign
+    return float(np.mean(np.all(d > 0, axis=0)))
+
+
+def _verdict(ok: bool) -> str:
+    return "yes" if ok else "not"
+
+
 def comparison(data) -> str:
-    Yc = [c["Yc"] for panel in ("a", "b") for c in data[panel]]
-    inside = all(0.7 <= y <= 0.9 for y in Yc)
+    """The paper's statements on figures 3 and 4 (section 3), each with a verdict from data."""
     a, b = data["a"], data["b"]
-    rise_b = b[-1]["Yc"] - b[0]["Yc"]
-    rise_a = a[-1]["Yc"] - a[0]["Yc"]
-    return (f"Paper: Y_c = 0.7-0.9, rising with Q_t and slightly with M_t. Ours: Y_c spans "
-            f"{min(Yc):.3f}-{max(Yc):.3f} ({'inside' if inside else 'NOT inside'} 0.7-0.9); "
-            f"along Q_t (a) Y_c {trend(a)} (by {rise_a:+.3f} from Q_t = {a[0]['Qt']:g} to "
-            f"{a[-1]['Qt']:g}); along M_t (b) it {trend(b)} (by {rise_b:+.3f} from M_t = "
-            f"{b[0]['Mt']:g} to {b[-1]['Mt']:g}). The maximum v_max {trend(a, 'v_max')} with Q_t "
-            f"and {trend(b, 'v_max')} with M_t (paper: more energy gives a lower solids "
-            "fraction, more mass a higher one).")
+    Yc = [c["Yc"] for c in a + b]
+    inside = all(0.7 <= y <= 0.9 for y in Yc)
+    peaked = all(c["v"][0] < c["v_max"] and c["v"][-1] < c["v_max"] for c in a + b)
+    rise_a, rise_b = a[-1]["Yc"] - a[0]["Yc"], b[-1]["Yc"] - b[0]["Yc"]
+    lower_v = _ordered(a, "v", -1)
+    higher_v = _ordered(b, "v", +1)
+    T_falls = all(np.all(np.diff(c["T"]) < 0) for c in a + b)
+    hot_a = _ordered(a, "T", +1)
+    cold_b = _ordered(b, "T", -1)
+    qa = f"Q_t = {a[0]['Qt']:g} to {a[-1]['Qt']:g}"
+    mb = f"M_t = {b[0]['Mt']:g} to {b[-1]['Mt']:g}"
+    items = [
+        ("v rises from the plate to a peak and falls towards the surface",
+         _verdict(peaked) + " (every curve)" if peaked else "not on every curve"),
+        ("the peak lies at Y_c = 0.7-0.9",
+         f"{_verdict(inside)}: Y_c spans {min(Yc):.3f}-{max(Yc):.3f}"),
+        ("(a) more energy lowers the solids fraction",
+         f"{_verdict(lower_v == 1.0)}: v falls with Q_t at {100 * lower_v:.0f} % of the heights "
+         f"(v_max {trend(a, 'v_max')}, {a[0]['v_max']:.4f} to {a[-1]['v_max']:.4f})"),
+        ("(a) Y_c shifts to a higher value with Q_t",
+         f"{_verdict(trend(a) == 'rises monotonically')}: Y_c {trend(a)} ({rise_a:+.3f} from {qa})"),
+        ("(b) more mass raises the solids fraction",
+         f"{_verdict(higher_v == 1.0)}: v rises with M_t at {100 * higher_v:.0f} % of the heights "
+         f"(v_max {trend(b, 'v_max')}, {b[0]['v_max']:.4f} to {b[-1]['v_max']:.4f})"),
+        ("(b) Y_c increases slightly with M_t",
+         f"{_verdict(trend(b) == 'rises monotonically' and abs(rise_b) < abs(rise_a))}: Y_c "
+         f"{trend(b)} ({rise_b:+.3f} from {mb}; "
+         + ("smaller" if abs(rise_b) < abs(rise_a) else "not smaller") + " than along Q_t)"),
+        ("figure 4: T* decreases from the bottom to the top",
+         _verdict(T_falls) + (" (every curve, at every height)" if T_falls else
+                              " on every curve")),
+        ("figure 4(a): more energy raises T*",
+         f"{_verdict(hot_a == 1.0)}: T* rises with Q_t at {100 * hot_a:.0f} % of the heights"),
+        ("figure 4(b): more mass lowers T*",
+         f"{_verdict(cold_b == 1.0)}: T* falls with M_t at {100 * cold_b:.0f} % of the heights"),
+    ]
+    rows = ["| paper (section 3) | ours |", "|---|---|"]
+    rows += [f"| {claim} | {ours} |" for claim, ours in items]
+    held = sum(ours.startswith("yes") for _, ours in items)
+    return "\n".join(rows + ["", f"{held} of {len(items)} statements hold."])
 
 
 def scene(out: Path, session: Session, quick: bool = False) -> str:

@@ -163,32 +163,62 @@ def budget_table(data) -> list[str]:
     return lines
 
 
+# "Almost the same" / "varies little" / "mainly" made testable: the operating conditions move
+# a quantity by less than this fraction of what the change of e_w in panel (a) does.
+LITTLE = 0.25
+# The flux "vanishes at the top": below this fraction of Q_t.
+TOP_ZERO = 1e-8
+
+
+def _yes(ok: bool) -> str:
+    return "yes" if ok else "not"
+
+
 def summary(data) -> str:
+    """The paper's statements on figure 5 (section 3), each with a verdict from the data."""
     same_ew = [c for _, c in curves(data) if c["e_w"] == data["e_w"]]
     frac = [c["transferred"] for c in same_ew]
-    Mt = [c["Mt"] for c in same_ew]
-    Qt = [c["Qt"] for c in same_ew]
-    a = {c["e_w"]: c["transferred"] for c in data["a"]}
+    a = {c["e_w"]: c for c in data["a"]}
     ew = sorted(a)
-    by_ew = abs(a[ew[-1]] - a[ew[0]])
-    # "Mainly" made testable: the operating conditions move the split by less than a
-    # quarter of what the change of e_w does.
-    mainly = max(frac) - min(frac) < 0.25 * by_ew
-    verdict = ("depends mainly on the restitution coefficients, as the paper says, though "
-               "not exactly independently of M_t and Q_t" if mainly else
-               "depends on the operating conditions about as much as on e_w, contrary to the "
-               "paper")
-    return (f"At e_w = {data['e_w']:g} the fraction transferred into the bed stays within "
-            f"{min(frac):.3f}-{max(frac):.3f} over all {len(frac)} operating points of "
-            f"panels (a)-(c) (M_t from {min(Mt):g} to {max(Mt):g}, Q_t from {min(Qt):g} to "
-            f"{max(Qt):g}), while changing e_w from {ew[0]:g} to {ew[-1]:g} at one point moves "
-            f"it from {a[ew[0]]:.3f} to {a[ew[-1]]:.3f}: the split {verdict}. "
-            f"The normalised flux profiles differ by at most {spread(data['b']):.3f} between the "
-            f"curves of panel (b) and {spread(data['c']):.3f} between those of panel (c). In (c) "
-            "the fraction at the plate barely moves with M_t, but the height at which the "
-            "flux has halved does: " + ", ".join(
-                f"Y = {half_height(c, data['Y']):.3f} at M_t = {c['Mt']:g}" for c in data["c"])
-            + ".")
+    lo_ew, hi_ew = a[ew[0]], a[ew[-1]]
+    by_ew = abs(hi_ew["transferred"] - lo_ew["transferred"])
+    prof_ew = spread(data["a"])
+    fb = [c["transferred"] for c in data["b"]]
+    fc = [c["transferred"] for c in data["c"]]
+    falls = all(np.all(np.diff(c["flux"]) <= 1e-12 * c["Qt"]) for _, c in curves(data))
+    top = max(abs(c["flux"][-1]) / c["Qt"] for _, c in curves(data))
+    mainly = max(frac) - min(frac) < LITTLE * by_ew
+    halves = [half_height(c, data["Y"]) for c in data["c"]]
+    items = [
+        ("(a) part of the input is lost at the plate (a drop at Y = 0), less for a larger e_w",
+         f"{_yes(lo_ew['wall_loss'] > hi_ew['wall_loss'] > 0)}: wall loss "
+         f"{lo_ew['wall_loss'] / lo_ew['Qt']:.3f} Q_t at e_w = {ew[0]:g}, "
+         f"{hi_ew['wall_loss'] / hi_ew['Qt']:.3f} Q_t at e_w = {ew[-1]:g}"),
+        ("the upward flux decreases up the bed and vanishes at the top",
+         f"{_yes(falls and top < TOP_ZERO)}: non-increasing on "
+         f"{'every' if falls else 'not every'} curve; largest flux left at the top {top:.1e} Q_t"),
+        ("(b) the fraction transferred upward is almost the same at different Q_t",
+         f"{_yes(max(fb) - min(fb) < LITTLE * by_ew)}: {min(fb):.3f}-{max(fb):.3f} (changing "
+         f"e_w in (a) moves it by {by_ew:.3f}); the normalised profiles differ by at most "
+         f"{spread(data['b']):.3f} (by {prof_ew:.3f} between the e_w of (a))"),
+        ("(c) the energy distribution varies little with M_t",
+         f"{_yes(spread(data['c']) < LITTLE * prof_ew)}: fraction at the plate "
+         f"{min(fc):.3f}-{max(fc):.3f}; the normalised profiles differ by at most "
+         f"{spread(data['c']):.3f} (by {prof_ew:.3f} between the e_w of (a)); the flux has "
+         "halved at " + ", ".join(f"Y = {h:.3f} (M_t = {c['Mt']:g})"
+                                   for h, c in zip(halves, data["c"]))),
+        ("the split between wall loss and transfer depends mainly on e_p, e_w, not on M_t, Q_t",
+         f"{_yes(mainly)}: at e_w = {data['e_w']:g} the fraction stays within "
+         f"{min(frac):.3f}-{max(frac):.3f} over all {len(frac)} operating points (spread "
+         f"{max(frac) - min(frac):.3f}), while e_w from {ew[0]:g} to {ew[-1]:g} moves it from "
+         f"{lo_ew['transferred']:.3f} to {hi_ew['transferred']:.3f}"),
+    ]
+    rows = ["| paper (section 3) | ours |", "|---|---|"]
+    rows += [f"| {claim} | {ours} |" for claim, ours in items]
+    return "\n".join(rows + ["", f"'Almost the same', 'little' and 'mainly' read as: less than "
+                              f"{LITTLE:g} times the change e_w makes in panel (a). "
+                              f"{sum(o.startswith('yes') for _, o in items)} of {len(items)} "
+                              "statements hold."])
 
 
 def scene(out: Path, session: Session, quick: bool = False) -> str:

@@ -166,6 +166,27 @@ def verdict(diff, resolution) -> str:
             "difference, not a numerical one")
 
 
+def paper_same(diff, resolution) -> str:
+    """The paper's "the same" at its own pair of Q_t, as a verdict."""
+    same = max(diff["dv"], diff["dT_rel"]) < 10 * resolution
+    return ("so the paper's statement holds at its Q_t" if same else
+            "so the profiles are not the same at the paper's Q_t")
+
+
+def flux_note(data, resolution) -> str:
+    """Whether the two plates that carry the same bed feed it the same flux (what the
+    equations imply: e_w enters only the plate condition)."""
+    a, b = data["matched"]["into_bed"], data["sink"]["into_bed"]
+    rel = abs(a - b) / abs(b)
+    if rel < 10 * resolution:
+        return (f"The plates then feed {a:.6g} and {b:.6g} into the bed (relative difference "
+                f"{rel:.0e}, within the discretisation error): as the equations imply, since "
+                "e_w enters only the plate condition, the bed above the plate is fixed by the "
+                "flux it receives, and plates that pass the same flux carry the same bed.")
+    return (f"The plates then feed {a:.6g} and {b:.6g} into the bed (relative difference "
+            f"{rel:.0e}): not the same flux, although e_w enters only the plate condition.")
+
+
 def scene(out: Path, session: Session, quick: bool = False) -> str:
     Y = Y_PLOT[::4] if quick else Y_PLOT
     data = compute(Y=Y, session=session)
@@ -192,16 +213,12 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "",
         f"The paper calls the two profiles the same. Measured: max |dv| = {p['dv']:.2e}, "
         f"max |dT*|/T* = {p['dT_rel']:.2e}, and their heights differ by "
-        f"{100 * p['dH_rel']:.2f} %; that is {verdict(p, conv)}.",
+        f"{100 * p['dH_rel']:.2f} %; that is {verdict(p, conv)}, {paper_same(p, conv)}.",
         "",
         f"Beyond the paper: the nearly elastic plate gives the same H as the dissipative one "
         f"at Q_t = {Qm:.6g} (brentq to {QT_XTOL:g} in Q_t); the paper's {Qs:g} lies "
         f"{100 * (Qs / Qm - 1):+.1f} % from it. There max |dv| = {m['dv']:.1e} and max |dT*|/T* = "
-        f"{m['dT_rel']:.1e}: {verdict(m, conv)}. The plates then feed "
-        f"{data['matched']['into_bed']:.6g} and {data['sink']['into_bed']:.6g} into the bed. "
-        "This is what the equations imply: e_w enters only the plate condition, so the bed "
-        "above the plate is one member of a family fixed by the flux it receives, and plates "
-        "that pass the same flux carry the same bed.",
+        f"{m['dT_rel']:.1e}: {verdict(m, conv)}. {flux_note(data, conv)}",
     ])
 
 

@@ -55,6 +55,11 @@ PAPER = {
     "B": "dominant eigenvalue near K_x = 2.2 with Omega_r about 0 (stationary mode, standing "
          "wave); regimes I and III standing, II travelling",
 }
+# "About 0" and "near 2.2" read as these tolerances (B lies on the paper's neutral curve; the
+# paper prints K_x to one decimal).
+OMEGA_ABOUT_ZERO = 5e-3
+K_NEAR = 0.05
+PAPER_REGIMES = ("standing", "travelling", "standing")
 # -
 
 
@@ -162,7 +167,9 @@ def _panel(ax, pt, label):
     twin = ax.twinx()
     twin.plot(d.K, im, color="C1", ls="--", label=r"$|\Omega_i|$")
     twin.set_ylabel(r"$|\Omega_i|$", color="C1")
-    twin.set_ylim(bottom=0.0, top=max(max(im) * 1.6, 1e-3))
+    top = max(max(im) * 1.6, 1e-3)
+    # A margin below zero so |Omega_i| = 0 (standing regimes) is not drawn on the frame.
+    twin.set_ylim(bottom=-0.03 * top, top=top)
     twin.grid(False)
     ymin, ymax = ax.get_ylim()
     ax.set_ylim(ymin, ymax + 0.12 * (ymax - ymin))
@@ -171,13 +178,15 @@ def _panel(ax, pt, label):
                 ha="center", va="center", fontsize=11, fontweight="bold")
     lines, labels = ax.get_legend_handles_labels()
     l2, lab2 = twin.get_legend_handles_labels()
-    ax.legend(lines + l2, labels + lab2, loc="lower left")
+    # Below the frame: inside it the legend would cover the curves at one point or the other.
+    ax.legend(lines + l2, labels + lab2, loc="upper center", bbox_to_anchor=(0.5, -0.16),
+              ncol=1, fontsize=9, frameon=False)
     ax.set_title(f"({label}) point {pt['name']}: $(M_t, Q_t)$ = ({pt['Mt']:g}, {pt['Qt']:g})")
 
 
 def plot(data, path):
     pts = list(data["points"].values())
-    fig, axes = figure(ncols=len(pts), width=6.4, height=5.0)
+    fig, axes = figure(ncols=len(pts), width=6.4, height=5.6)
     for j, pt in enumerate(pts):
         _panel(axes[0, j], pt, "ab"[j] if j < 2 else str(j))
     fig.suptitle("Figure 9: dispersion relations (shaded: travelling waves; I, II, III: "
@@ -215,6 +224,26 @@ def _chief_row(c, dominant):
             f"{'**dominant**' if c is dominant else ''} |")
 
 
+def verdict(pt) -> str:
+    """Whether the paper's statements about the point hold for our dominant chief and
+    regimes (each part says "not" when it does not)."""
+    dom = pt["dispersion"].dominant
+    kinds = tuple(r["kind"] for r in pt["regimes"])
+    if pt["name"] == "A":
+        ok_dom = dom.set == "L" and dom.K == 0.0
+        dom_text = f"dominant at K_x = 0 in set L: {'yes' if ok_dom else 'not'}"
+    else:
+        near, zero = abs(dom.K - 2.2) <= K_NEAR, abs(dom.re) <= OMEGA_ABOUT_ZERO
+        ok_dom = dom.set == "S" and near and zero and dom.kind == "standing"
+        dom_text = (f"dominant in set S, standing, near K_x = 2.2 (within {K_NEAR:g}) with "
+                    f"|Omega_r| <= {OMEGA_ABOUT_ZERO:g}: {'yes' if ok_dom else 'not'} "
+                    f"(K_x - 2.2 = {dom.K - 2.2:+.4f}, Omega_r = {dom.re:+.5f})")
+    ok_reg = kinds == PAPER_REGIMES
+    reg_text = ("regimes standing, travelling, standing: "
+                + ("yes" if ok_reg else f"not (ours: {', '.join(kinds)})"))
+    return f"As the paper? {dom_text}; {reg_text}."
+
+
 def point_section(pt, conv, coarse_cells) -> list[str]:
     d = pt["dispersion"]
     dom = d.dominant
@@ -232,6 +261,8 @@ def point_section(pt, conv, coarse_cells) -> list[str]:
         lines.append(f"Ours: dominant eigenvalue at K_x = {dom.K:.4f}, set {dom.set}, "
                      f"{dom.kind}, Omega = {dom.re:+.6f}"
                      f"{' (unstable)' if dom.re > 0 else ' (stable)'}.")
+    if dom is not None:
+        lines.append(verdict(pt))
     if d.notes:
         lines.append("Notes: " + "; ".join(d.notes) + ".")
     c = conv[pt["name"]]

@@ -89,6 +89,12 @@ PAPER = {
                      ("equal", None)),
     (4.75, 134.11): ("L-C the only chief", lambda c: _L(c) and not _S(c), None),
 }
+# Which curve the paper's text names as the first without a chief (figure 10(a): S-C "finally
+# disappears" at e'; (b): S-C disappears at f'; (c): L-C "begins to vanish" at c'), and what
+# it says about the S-C wavenumber as Q_t rises ((a): "appears at a smaller K_x for a higher
+# energy input"; the other panels: nothing).
+PAPER_VANISH = {2.75: ("S", 4), 3.35: ("S", 5), 4.75: ("L", 2)}
+PAPER_S_K = {2.75: "falls"}
 # -
 
 
@@ -130,14 +136,17 @@ def nearest_event(events, kind, Qt):
     return min(hits, key=lambda q: abs(q - Qt)) if hits else None
 
 
+def _letter(n: int) -> str:
+    return f"{chr(ord('a') + n)}'"
+
+
 def plot(data, path):
     panels = data["panels"]
-    fig, axes = figure(ncols=len(panels), width=4.6, height=4.4)
-    for ax, (Mt, curves) in zip(axes[0], panels.items()):
+    fig, axes = figure(ncols=len(panels), width=4.8, height=5.0, layout="constrained")
+    for j, (ax, (Mt, curves)) in enumerate(zip(axes[0], panels.items())):
         for n, c in enumerate(curves):
             color = f"C{n}"
-            label = f"{chr(ord('a') + n)}' $Q_t$ = {c['Qt']:g}"
-            ax.plot(c["K"], c["re"], color=color, label=label)
+            ax.plot(c["K"], c["re"], color=color, label=f"{_letter(n)} $Q_t$ = {c['Qt']:g}")
             ch = c["chiefs"]
             if ch.L is not None:
                 ax.plot([0.0], [ch.L.re], "o", color=color, mfc="none", ms=8)
@@ -146,20 +155,91 @@ def plot(data, path):
         ax.axhline(0.0, color="0.4", lw=0.8)
         ax.set_xlabel("$K_x$")
         ax.set_ylabel(r"$\Omega_r$")
-        ax.set_title(f"$M_t$ = {Mt:g}")
+        ax.set_title(f"({chr(ord('a') + j)}) $M_t$ = {Mt:g}")
         lo = min(np.min(c["re"]) for c in curves)
         hi = max(np.max(c["re"]) for c in curves)
         ax.set_ylim(max(lo, -1.0) - 0.05, hi + 0.1)
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
+        ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
+                  frameon=False)
     fig.suptitle("Figure 10: growth rate against $K_x$ (circles: L chief, squares: S chief)")
     io.save_figure(fig, path)
     close(fig)
+
+
+def vanishing(curves, which):
+    """Index of the first curve without the `which` chief after one that has it (None if it
+    never vanishes along the curves)."""
+    have = [(c["chiefs"].L if which == "L" else c["chiefs"].S) is not None for c in curves]
+    return next((n for n in range(1, len(have)) if have[n - 1] and not have[n]), None)
+
+
+def s_wavenumber_steps(curves):
+    """[(curve letter, K_x)] of the S chief along the curves where it exists, and the sign of
+    each step between neighbours (+1 rises, -1 falls)."""
+    ks = [(_letter(n), c["chiefs"].S.K) for n, c in enumerate(curves) if c["chiefs"].S is not None]
+    return ks, [int(np.sign(b[1] - a[1])) for a, b in zip(ks[:-1], ks[1:])]
+
+
+def panel_claims(Mt, curves, events) -> list[str]:
+    """Where a chief vanishes and which way the S-C wavenumber moves, against the paper."""
+    out = []
+    if Mt in PAPER_VANISH and PAPER_VANISH[Mt][1] < len(curves):
+        which, paper_n = PAPER_VANISH[Mt]
+        n = vanishing(curves, which)
+        q = nearest_event(events, ("vanishes", which), curves[paper_n]["Qt"])
+        if n is None:
+            ours = f"{which}-C does not vanish along the curves"
+        else:
+            ours = (f"{which}-C is first missing at {_letter(n)} (Q_t = {curves[n]['Qt']:g})"
+                    + (f", having vanished at Q_t = {q:.2f}" if q is not None else ""))
+        same = n == paper_n
+        verdict = ("as the paper" if same else
+                   "not as the paper" + ("" if n is None else
+                                         (": already at an earlier curve" if n < paper_n else
+                                          ": only at a later curve")))
+        out.append(f"{which}-C first missing at {_letter(paper_n)} (Q_t = "
+                   f"{curves[paper_n]['Qt']:g}) in the paper's text; ours: {ours} ({verdict}).")
+    ks, steps = s_wavenumber_steps(curves)
+    if len(ks) >= 2:
+        seq = ", ".join(f"{name} {K:.3f}" for name, K in ks)
+        if all(d < 0 for d in steps):
+            trend = "falls at every step"
+        elif all(d > 0 for d in steps):
+            trend = "rises at every step"
+        else:
+            moves = [f"{'rises' if d > 0 else 'falls'} from {a[0]} to {b[0]}"
+                     for d, a, b in zip(steps, ks[:-1], ks[1:]) if d != 0]
+            trend = "is not monotonic: it " + ", ".join(moves)
+        text = f"S-C K_x along the curves ({seq}) {trend}"
+        if PAPER_S_K.get(Mt) == "falls":
+            ok = all(d < 0 for d in steps)
+            text += (" (paper: it moves to smaller K_x as Q_t rises: "
+                     + ("yes" if ok else "not") + ")")
+        out.append(text + ".")
+    return out
 
 
 def describe(ch) -> str:
     L = f"{ch.L.re:+.5f}" if ch.L else "absent"
     S = f"{ch.S.re:+.5f} at K = {ch.S.K:.3f}" if ch.S else "absent"
     return f"{L} | {S} | {ch.dominant.set}"
+
+
+def summary(agree, total, shifts, missing) -> str:
+    """The closing sentence of the table, from its rows: how many statements hold, whether
+    every named event was found (and where), and the largest shift."""
+    text = (f"{agree} of {total} statements hold for our chiefs at the paper's Q_t ('zero' "
+            "and 'equal' within 2e-3 in Omega_r).")
+    if missing:
+        text += (f" {len(missing)} event(s) the paper names are not found in ours where it places "
+                 "them: " + "; ".join(missing) + ".")
+    else:
+        text += " Every event the paper names also happens in ours."
+    if shifts:
+        text += (f" Events it places at a Q_t: ours within {100 * max(shifts):.1f} % of the "
+                 "paper's (largest shift; located by brentq or bisection between the curves' "
+                 "Q_t to 1e-3).")
+    return text
 
 
 def scene(out: Path, session: Session, quick: bool = False) -> str:
@@ -191,7 +271,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "the paper's Q_t | that event in ours at Q_t |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    agree, shifts = 0, []
+    agree, shifts, missing = 0, [], []
     for Mt, curves in data["panels"].items():
         for n, c in enumerate(curves):
             text, check, kind = PAPER[(Mt, c["Qt"])]
@@ -202,21 +282,21 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
                 q = nearest_event(data["events"][Mt], kind[:2], c["Qt"])
                 if q is None:
                     where = "not found"
+                    missing.append(text)
                 elif kind[2:] == ("by",):
                     where = f"{q:.2f} (before {c['Qt']:g}: {'yes' if q < c['Qt'] else '**no**'})"
+                    if q >= c["Qt"]:
+                        missing.append(text)
                 else:
                     where = f"{q:.2f} ({100 * (q - c['Qt']) / c['Qt']:+.1f} %)"
                     shifts.append(abs(q - c["Qt"]) / c["Qt"])
             lines.append(f"| {Mt:g} | {chr(ord('a') + n)}' | {c['Qt']:g} | {describe(c['chiefs'])} "
                          f"| {text} | {'yes' if ok else '**no**'} | {where} |")
-    lines += [
-        "",
-        f"{agree} of {len(PAPER)} statements hold for our chiefs at the paper's Q_t ('zero' "
-        "and 'equal' within 2e-3 in Omega_r). Every event the paper names also happens in ours, "
-        f"at Q_t within {100 * max(shifts):.1f} % of the paper's where the paper places it "
-        "(largest shift; events located by brentq or bisection between the curves' Q_t to "
-        "1e-3).",
-    ]
+    lines += ["", summary(agree, len(PAPER), shifts, missing), ""]
+    for j, (Mt, curves) in enumerate(data["panels"].items()):
+        claims = panel_claims(Mt, curves, data["events"][Mt])
+        if claims:
+            lines.append(f"- ({chr(ord('a') + j)}) M_t = {Mt:g}: " + " ".join(claims))
     return "\n".join(lines)
 
 

@@ -44,6 +44,18 @@ K_GRID = np.round(np.arange(0.0, 4.0 + 1e-9, 0.05), 10)
 K_QUICK = np.round(np.arange(0.0, 4.0 + 1e-9, 0.2), 10)
 PAPER = {"S_born": 3.1, "S_dominant": 3.32, "neutral": 4.56}
 XTOL = 1e-3
+# 'Equal' and 'zero' in the paper's curve statements, in Omega_r (as for figure 10).
+CLOSE = 2e-3
+# The paper's statement about each curve (section 4), as a check on our chiefs there.
+PAPER_CURVES = {
+    2.5: ("layer mode, L-C the only chief", lambda c: c.dominant.set == "L" and c.S is None),
+    3.1: ("S-C newborn", lambda c: c.S is not None),
+    3.32: ("L-C = S-C (S dominant after)",
+           lambda c: c.L is not None and c.S is not None and abs(c.L.re - c.S.re) < CLOSE),
+    4.0: ("stationary mode (S dominant)", lambda c: c.dominant.set == "S"),
+    4.56: ("dominant Omega_r reaches zero", lambda c: abs(c.dominant.re) < CLOSE),
+    5.0: ("stable", lambda c: c.dominant.re < 0),
+}
 # -
 
 
@@ -112,13 +124,16 @@ def plot(data, path):
                 label=f"{chr(ord('a') + n)}' $M_t$ = {c['Mt']:g}")
         ch = c["chiefs"]
         if ch.L is not None:
-            ax.plot([0.0], [ch.L.re], "o", color=color, mfc="none", ms=8)
+            # Shrinking sizes: circles of neighbouring curves at nearly the same Omega_r
+            # (e', f') nest instead of hiding each other.
+            ax.plot([0.0], [ch.L.re], "o", color=color, mfc="none", ms=11 - n)
         if ch.S is not None and ch.S.K <= c["K"][-1]:
             ax.plot([ch.S.K], [ch.S.re], "s", color=color, mfc="none", ms=8)
     ax.axhline(0.0, color="0.4", lw=0.8)
     ax.set_xlabel("$K_x$")
     ax.set_ylabel(r"$\Omega_r$")
-    ax.set_ylim(-1.0, None)
+    lo = min(float(np.min(c["re"])) for c in data["curves"])
+    ax.set_ylim(max(lo, -1.0) - 0.05, None)
     ax.set_title(f"Figure 11: modes at $Q_t$ = {data['Qt']:g} as $M_t$ rises")
     ax.legend(fontsize=8, loc="best")
     io.save_figure(fig, path)
@@ -145,15 +160,23 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"Self-convergence (against {res.cells // 2} cells): largest error estimate "
         f"{err:.1e}.",
         "",
-        "| curve | M_t | L-C Omega_r | S-C Omega_r (K_x) | dominant |",
-        "|---|---|---|---|---|",
+        "| curve | M_t | L-C Omega_r | S-C Omega_r (K_x) | dominant | paper says | holds |",
+        "|---|---|---|---|---|---|---|",
     ]
+    held, said = 0, 0
     for n, c in enumerate(data["curves"]):
         ch = c["chiefs"]
+        text, check = PAPER_CURVES.get(c["Mt"], ("-", None))
+        ok = None if check is None else bool(check(ch))
+        held += bool(ok)
+        said += ok is not None
         lines.append(f"| {chr(ord('a') + n)}' | {c['Mt']:g} | "
                      + (f"{ch.L.re:+.5f}" if ch.L else "absent") + " | "
                      + (f"{ch.S.re:+.5f} ({ch.S.K:.3f})" if ch.S else "absent") + " | "
-                     + f"{ch.dominant.set} ({ch.dominant.re:+.5f}) |")
+                     + f"{ch.dominant.set} ({ch.dominant.re:+.5f}) | {text} | "
+                     + ("-" if ok is None else "yes" if ok else "**no**") + " |")
+    lines += ["", f"{held} of {said} statements hold at the paper's M_t ('equal' and 'zero' "
+              f"within {CLOSE:g} in Omega_r); the events themselves, located in ours:"]
     names = {"S_born": "S chief born", "S_dominant": "S chief becomes dominant (L-C = S-C)",
              "neutral": "dominant Omega_r reaches zero"}
     lines += ["", "| event along M_t | paper M_t | ours M_t | difference |", "|---|---|---|---|"]

@@ -25,6 +25,7 @@
 # error estimates against half the cells.
 
 # +
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,6 +41,10 @@ from fem_granular.session import Session
 MT_VALUES = (2.75, 3.35, 4.25, 4.75)
 QT_VALUES = np.round(np.arange(5.0, 150.0 + 1e-9, 2.5), 10)
 QT_QUICK = np.round(np.arange(10.0, 150.0 + 1e-9, 10.0), 10)
+# The paper's reading of figure 12: the set on top at small and large M_t, and the M_t where
+# the two chiefs are "of about the same magnitude".
+PAPER_ON_TOP = {2.75: "L", 4.25: "S", 4.75: "S"}
+PAPER_EVEN = 3.35
 # -
 
 
@@ -123,10 +128,15 @@ def plot(data, path):
     ax.axhline(0.0, color="0.4", lw=0.8)
     ax.set_xlabel("$Q_t$")
     ax.set_ylabel(r"$\Omega_r$")
-    ax.set_ylim(-0.6, None)
+    # Limits from the data, so that no curve is clipped (the S chief is strongly damped at
+    # small Q_t and large M_t).
+    vals = np.ma.concatenate([np.ma.ravel(L), np.ma.ravel(S)]).compressed()
+    lo, hi = float(np.min(vals)), float(np.max(vals))
+    pad = 0.04 * (hi - lo)
+    ax.set_ylim(lo - pad, hi + pad)
     ax.set_title("Figure 12: chief eigenvalues against $Q_t$ "
                  "(circles: neutral, squares: L/S exchange)")
-    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    ax.legend(fontsize=8, ncol=2, loc="upper left")
     io.save_figure(fig, path)
     close(fig)
 
@@ -135,9 +145,53 @@ def _fmt(x, f=".3f"):
     return "-" if x is None else format(x, f)
 
 
+def claims(rows) -> list[str]:
+    """The paper's reading of figure 12 (section 4), each part with a verdict from `rows`
+    (summary): slopes at the zeros, which set is on top at the neutral point, and where the
+    two chiefs are closest there."""
+    out = []
+    have = [r for r in rows if r["S_slope"] is not None and r["L_slope"] is not None]
+    if len(have) >= 2:
+        fS, fL = have[-1]["S_slope"] / have[0]["S_slope"], have[-1]["L_slope"] / have[0]["L_slope"]
+        sl = [r["S_slope"] for r in have]
+        falls = all(b < a for a, b in zip(sl[:-1], sl[1:]))
+        ok = fS < 1 and abs(1 - fL) < abs(1 - fS)
+        out.append(
+            f"Slopes at the zeros from M_t = {have[0]['Mt']:g} to {have[-1]['Mt']:g}: S-C "
+            f"{have[0]['S_slope']:.4f} to {have[-1]['S_slope']:.4f} ({100 * (fS - 1):+.0f} %, "
+            + ("falling at every step" if falls else "not falling at every step")
+            + f"), L-C {have[0]['L_slope']:.4f} to {have[-1]['L_slope']:.4f} "
+            f"({100 * (fL - 1):+.0f} %). Paper: the S-C slope decreases significantly, the L-C "
+            "slope little: " + ("yes" if ok else "not") + ".")
+    dom = {r["Mt"]: sorted({c["set"] for c in r["crossings"]}) for r in rows}
+    parts = []
+    for Mt, want in PAPER_ON_TOP.items():
+        if Mt in dom:
+            got = "/".join(dom[Mt]) or "-"
+            parts.append(f"M_t = {Mt:g}: {got} (paper: {want}; "
+                         f"{'yes' if dom[Mt] == [want] else 'not'})")
+    if parts:
+        out.append("The set on top at the neutral point: " + ", ".join(parts) + ".")
+    gaps = {r["Mt"]: r["max_gap"] for r in rows if r["max_gap"] is not None}
+    if PAPER_EVEN in gaps and len(gaps) >= 2:
+        closest = min(gaps, key=lambda m: abs(gaps[m]))
+        others = min(abs(g) for m, g in gaps.items() if m != PAPER_EVEN)
+        out.append(
+            f"Paper: at M_t = {PAPER_EVEN:g} the two are of about the same size. Ours: "
+            f"|Omega_L - Omega_S| at the neutral point is {abs(gaps[PAPER_EVEN]):.4f} there, "
+            f"against at least {others:.4f} at the other M_t: "
+            + ("yes, the closest of the four" if closest == PAPER_EVEN else
+               f"not the closest (that is M_t = {closest:g})") + ".")
+    return out
+
+
 def scene(out: Path, session: Session, quick: bool = False) -> str:
-    data = compute(Qt_values=QT_QUICK if quick else QT_VALUES, cache_dir=out / "cache",
-                   ranks=2, workdir=out / "fig12_diagram")
+    # The mpirun child writes a whole diagram (CSV, JSON, PNG) to its --out directory; it is
+    # only the transport of the result here, so it goes to a temporary directory, not `out`
+    # (the points are resumable through the shared cache in out/cache).
+    with tempfile.TemporaryDirectory(prefix="fem_granular_fig12_") as work:
+        data = compute(Qt_values=QT_QUICK if quick else QT_VALUES, cache_dir=out / "cache",
+                       ranks=2, workdir=Path(work))
     d = data["diagram"]
     plot(data, out / "fig12_chief_growth.png")
     io.write_csv(out / "fig12_chief_growth.csv", Diagram.CSV_HEADER, d.csv_rows())
@@ -164,18 +218,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         lines.append(f"| {r['Mt']:g} | {_fmt(r['L_zero'], '.2f')} | {_fmt(r['L_slope'], '.4f')} | "
                      f"{_fmt(r['S_zero'], '.2f')} | {_fmt(r['S_slope'], '.4f')} | "
                      f"{_fmt(r['max_gap'], '+.4f')} | {ch} |")
-    sl = [r["S_slope"] for r in rows if r["S_slope"] is not None]
-    ll = [r["L_slope"] for r in rows if r["L_slope"] is not None]
-    lines += [""]
-    if len(sl) >= 2 and len(ll) >= 2:
-        lines.append(
-            f"From M_t = {rows[0]['Mt']:g} to {rows[-1]['Mt']:g} the S-C slope at its zero "
-            f"changes by a factor {sl[-1] / sl[0]:.2f} and the L-C slope by {ll[-1] / ll[0]:.2f} "
-            "(paper: the S-C slope decreases significantly, the L-C slope little).")
-    dom = {r["Mt"]: {c["set"] for c in r["crossings"]} for r in rows}
-    lines.append("The dominant set at the neutral point: " + ", ".join(
-        f"M_t = {m:g}: {'/'.join(sorted(s)) or '-'}" for m, s in dom.items())
-        + " (paper: L at 2.75, S at 4.25 and 4.75, about equal at 3.35).")
+    lines += [""] + claims(rows)
     return "\n".join(lines)
 
 

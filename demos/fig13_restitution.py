@@ -180,20 +180,20 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     checks = []
     for panel, values, name in (("a", E_W, "e_w"), ("b", E_P, "e_p")):
         curves = [data["curves"][(panel, e)] for e in values]
-        lower = all(monotone([neutral_at(c, m) for c in curves], increasing=False)
-                    for m in Mt_values if all(neutral_at(c, m) is not None for c in curves))
+        both = [m for m in Mt_values if all(neutral_at(c, m) is not None for c in curves)]
+        lower = bool(both) and all(
+            monotone([neutral_at(c, m) for c in curves], increasing=False) for m in both)
         div = [c["dividing"][0]["Mt"] if c["dividing"] else None for c in curves]
         shrinks = None not in div and monotone(div, increasing=True)
         checks.append(
-            f"({panel}) raising {name} lowers the neutral Q_t at every M_t: "
-            f"{'yes' if lower else '**no**'}; the dividing point moves to larger M_t (the "
-            f"stationary mode's range shrinks): {'yes' if shrinks else '**no**'} (M_t = "
+            f"- ({panel}) Paper: a lower {name} needs more energy to reach the least-stable "
+            "state and enlarges the range of the stationary mode. Ours: raising "
+            f"{name} lowers the neutral Q_t at every M_t: {'yes' if lower else '**not**'} "
+            f"({len(both)} of {len(Mt_values)} M_t have a neutral point for every {name}); "
+            "the dividing point moves to larger M_t (the stationary mode's range shrinks): "
+            f"{'yes' if shrinks else '**not**'} (M_t = "
             + ", ".join("-" if d is None else f"{d:.3f}" for d in div) + ").")
-    lines += [""] + checks + [
-        "",
-        "Paper: lower e_w needs more energy to reach the least-stable state and enlarges the "
-        "range of the stationary mode; e_p has the same effect (no numbers given in the text).",
-    ]
+    lines += [""] + checks + ["", "The paper gives no numbers for figure 13 in its text."]
     return "\n".join(lines)
 
 

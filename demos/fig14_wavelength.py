@@ -40,6 +40,9 @@ from fem_granular.session import Session
 
 MT = 4.75
 PAPER = {"Qtc1": 51.31, "Qtc2": 126.45}
+# The paper's "slow, then sharp" rise of the wavelength, read as: the slope of lambda_x/H
+# over the last tenth of [Q_tc1, Q_tc2] exceeds that over the first tenth this many times.
+SHARP = 10.0
 BRACKETS = np.round(np.arange(40.0, 140.0 + 1e-9, 5.0), 10)
 REFERENCE = Resolution(cells=48, degree=4, grading=3.0)
 # -
@@ -80,6 +83,7 @@ def compute(Mt=MT, n=40, resolution=None, material=None, check=5):
             ours, theirs = line.at(q).S, ref.at(Mt, q, material).S
             checks.append(abs(ours.K - theirs.K))
     return {"Mt": Mt, "missing": False, "Qtc1": q1, "Qtc2": q2, "K_at_Qtc1": up[0].K,
+            "Qtc2_kind": down[-1].kind,
             "dominant": dominant, "beyond": beyond,
             "S_vanishes": vanish[0]["Qt"] if vanish else None, "checks": checks,
             "resolution": resolution, "d_p": material.d_p,
@@ -107,7 +111,7 @@ def plot(data, path):
             ax.axvline(q, color="C0", lw=0.8)
             ax.text(q, ax.get_ylim()[1], name, color="C0", ha="center", va="bottom", fontsize=8)
         for q in PAPER.values():
-            ax.axvline(q, color="m", lw=0.8, ls=":")
+            ax.axvline(q, color="m", lw=1.0, ls=":", zorder=3)   # on top of ours, visible
         ax.set_xlabel("$Q_t$")
         ax.set_ylabel(label)
     axes[0, 0].plot([], [], color="m", lw=0.8, ls=":", label="paper's $Q_{tc1}$, $Q_{tc2}$")
@@ -115,6 +119,40 @@ def plot(data, path):
     fig.suptitle(f"Figure 14: wavelength of the stationary mode, $M_t$ = {data['Mt']:g}", y=1.03)
     io.save_figure(fig, path)
     close(fig)
+
+
+def wavelength_text(data, lam, mm, slope_lo, slope_hi) -> str:
+    """How lambda_x/H moves from Q_tc1 to Q_tc2, against the paper's slow-then-sharp rise."""
+    d = np.diff(lam)
+    way = ("rises monotonically" if np.all(d > 0) else "falls monotonically" if np.all(d < 0)
+           else "is not monotonic")
+    sharp = slope_lo > 0 and slope_hi > SHARP * slope_lo
+    ratio = f"{slope_hi / slope_lo:.0f} times" if slope_lo > 0 else "not comparable:"
+    return (f"lambda_x/H {way} from {lam[0]:.3f} (K_x = {data['dominant'][0].S.K:.4f}) at Q_tc1 "
+            f"to {lam[-1]:.3f} (K_x = {data['dominant'][-1].S.K:.4f}) at Q_tc2; in millimetres "
+            f"({1e3 * data['d_p']:g} mm grains) from {mm[0]:.1f} to {mm[-1]:.1f}. Its slope "
+            f"d(lambda/H)/dQ_t is {slope_lo:.4f} near Q_tc1 and {slope_hi:.4f} near Q_tc2 "
+            f"({ratio} steeper). Paper: a slow increase, then a sharp one near Q_tc2: "
+            + ("yes" if sharp and way == "rises monotonically" else "not")
+            + f" (sharp read as a slope ratio above {SHARP:g}).")
+
+
+def tail_text(data) -> list[str]:
+    """What happens at Q_tc2 in ours, against the paper's wavelength growing without bound."""
+    if data["S_vanishes"] is None:
+        return ["In ours the S maximum does not vanish between Q_tc2 and "
+                f"{BRACKETS[-1]:g}; the wavelength stays finite there (K_x = "
+                f"{data['dominant'][-1].S.K:.3f} at Q_tc2), not growing without bound as the "
+                "paper describes."]
+    how = ("their Omega_r cross" if data["Qtc2_kind"] == "crossing" else
+           "the switch coincides with a chief merging into K_x = 0")
+    finite = data["dominant"][-1].S.K > 0.1
+    return [f"At Q_tc2 the L chief takes over from the S chief ({how}) while the S maximum is "
+            f"at K_x = {data['dominant'][-1].S.K:.3f}; that maximum vanishes at Q_t = "
+            f"{data['S_vanishes']:.2f} (dashed). The paper describes lambda_x growing 'so large "
+            "that no waves can be observed' at the transition: "
+            + ("not so in ours: the dominant wavelength stays finite up to the switch." if finite
+               else "so in ours too: K_x of the S chief is near 0 at the switch.")]
 
 
 def scene(out: Path, session: Session, quick: bool = False) -> str:
@@ -148,19 +186,9 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"| Q_tc1 (S chief reaches zero) | {PAPER['Qtc1']:g} | {data['Qtc1']:.3f} |",
         f"| Q_tc2 (layer mode takes over) | {PAPER['Qtc2']:g} | {data['Qtc2']:.3f} |",
         "",
-        f"lambda_x/H rises from {lam[0]:.3f} (K_x = {data['dominant'][0].S.K:.4f}) at Q_tc1 to "
-        f"{lam[-1]:.3f} (K_x = {data['dominant'][-1].S.K:.4f}) at Q_tc2; in millimetres "
-        f"({1e3 * data['d_p']:g} mm grains) from {mm[0]:.1f} to {mm[-1]:.1f}. Its slope "
-        f"d(lambda/H)/dQ_t is {slope_lo:.4f} near Q_tc1 and {slope_hi:.4f} near Q_tc2 "
-        f"({slope_hi / slope_lo:.0f} times steeper), the paper's slow-then-sharp rise.",
+        wavelength_text(data, lam, mm, slope_lo, slope_hi),
     ]
-    if data["S_vanishes"] is not None:
-        lines.append(
-            f"In ours the wavelength stays finite at Q_tc2: the L chief overtakes the S chief "
-            f"(a crossing of their Omega_r) while the S maximum is still at K_x = "
-            f"{data['dominant'][-1].S.K:.3f}; that maximum then vanishes at Q_t = "
-            f"{data['S_vanishes']:.2f} (dashed). The paper describes lambda_x growing 'so "
-            "large that no waves can be observed'.")
+    lines += tail_text(data)
     return "\n".join(lines)
 
 

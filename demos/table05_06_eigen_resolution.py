@@ -25,7 +25,8 @@
 # Each resolution is one `fem_granular.stability.StabilityProblem` (base state solved on the
 # same mesh). Run time of a resolution: a warm solve at the same $K_x$ (assembly, LU
 # factorisation and Krylov-Schur iterations) after one discarded warm-up solve, the
-# fastest of three (single millisecond measurements on a shared machine are noisy). Errors are
+# fastest CPU time of three (wall times of millisecond solves on a shared machine measure
+# the other processes). Errors are
 # $|\Omega - \Omega_\mathrm{finest}|$ with $|\Omega_i|$ (the conjugate pair's sign is
 # arbitrary). The leading eigenvalue is the one of largest real part that SLEPc returns,
 # with no convergence filter: a coarse mesh that picks a wrong mode shows a large error.
@@ -88,12 +89,15 @@ def configurations(degrees, cells, uniform_degree, reference):
 
 
 def measure(problem, K, repeats=TIMED_REPEATS):
+    """Leading eigenvalue and the fastest CPU time of a warm solve. CPU time of this
+    process, not wall time: on a shared machine the wall time of a millisecond solve is
+    mostly the other processes' load."""
     problem.solve(K)                          # warm-up: same K, same matrices
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         modes = problem.solve(K)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return _folded(modes[0].omega), best
 
 
@@ -151,20 +155,27 @@ def paper_last_change(paper):
 # ## Work-precision figure
 
 def _panel(ax, name, K, sK, data):
-    for j, p in enumerate(data["degrees"]):
-        n, err, t = series(sK, p, Resolution().grading)
-        keep = err > 0
-        ax.loglog(1e3 * t[keep], err[keep], "o-", color=f"C{j}",
-                  label=f"P{p}/P{p - 1}, grading {Resolution().grading:g}")
-        for ni, ti, ei in zip(np.array(n)[keep], t[keep], err[keep]):
-            ax.annotate(str(ni), (1e3 * ti, ei), textcoords="offset points", xytext=(4, 3),
-                        fontsize=7, color=f"C{j}")
-    if data["uniform_degree"] is not None:
-        p = data["uniform_degree"]
-        n, err, t = series(sK, p, 0.0)
-        keep = err > 0
-        ax.loglog(1e3 * t[keep], err[keep], "s--", color="0.4", mfc="none",
-                  label=f"P{p}/P{p - 1}, uniform mesh")
+    """One (point, K_x) panel. Along a series the points are in order of cells (the caption
+    lists them); a series whose run time does not grow with the cells gets its cell counts
+    written beside the points instead, since the order would not say which is which."""
+    ud = data["uniform_degree"]
+    for j, (p, grading) in enumerate([(p, Resolution().grading) for p in data["degrees"]]
+                                     + ([(ud, 0.0)] if ud is not None else [])):
+        n, err, t = series(sK, p, grading)
+        keep, color = err > 0, (f"C{j}" if grading else "0.4")
+        if grading:
+            ax.loglog(1e3 * t[keep], err[keep], "o-", color=color,
+                      label=f"P{p}/P{p - 1}, grading {grading:g}")
+        else:
+            ax.loglog(1e3 * t[keep], err[keep], "s--", color=color, mfc="none",
+                      label=f"P{p}/P{p - 1}, uniform mesh")
+        if not np.all(np.diff(t[keep]) > 0):
+            for ni, ti, ei in zip(np.array(n)[keep], t[keep], err[keep]):
+                ax.annotate(str(ni), (1e3 * ti, ei), textcoords="offset points",
+                            xytext=(4, 3 - 12 * j), fontsize=7, color=color)
+    # Below this an error is not resolved: the finest's own change on halving its cells.
+    ax.axhspan(ax.get_ylim()[0] * 1e-3, sK["reference_change"], color="0.85", lw=0, zorder=0,
+               label="not resolved (below the finest's change on halving its cells)")
     if sK["paper"] is not None:
         ax.axhline(paper_last_change(sK["paper"]), color="C3", ls=":",
                    label="paper's table 5, last change |n=300 - n=250|")
@@ -173,19 +184,22 @@ def _panel(ax, name, K, sK, data):
     else:
         ax.text(0.97, 0.97, "paper's table 6: withheld", transform=ax.transAxes, ha="right",
                 va="top", fontsize=8, color="C3")
-    ax.set_xlabel("warm solve time (ms)")
+    ax.set_xlabel("warm solve CPU time (ms)")
     ax.set_ylabel(r"$|\Omega - \Omega_\mathrm{finest}|$")
     ax.set_title(f"point {name}, $K_x$ = {K:g}: $\\Omega_\\mathrm{{finest}}$ = "
                  f"{sK['reference'].real:.6f} + {sK['reference'].imag:.6f}i", fontsize=9)
-    lo, hi = ax.get_ylim()
-    ax.set_ylim(lo, hi * 3.0)              # room above the paper's lines
+    lo = min(sK["reference_change"], min(r["error"] for r in sK["runs"] if r["error"] > 0))
+    hi = max(r["error"] for r in sK["runs"])
+    if sK["paper"] is not None:
+        hi = max(hi, sK["paper"][-1]["error"])
+    ax.set_ylim(lo / 5.0, hi * 5.0)          # room above the paper's lines
 
 
 def plot(data, path):
     panels = [(name, K, sK) for name, pt in data["points"].items() for K, sK in pt["K"].items()]
     ncols = 2
     nrows = (len(panels) + 1) // 2
-    fig, axes = figure(ncols=ncols, nrows=nrows, width=5.6, height=4.4)
+    fig, axes = figure(ncols=ncols, nrows=nrows, width=5.8, height=4.6)
     for ax, (name, K, sK) in zip(axes.ravel(), panels):
         _panel(ax, name, K, sK, data)
     for ax in axes.ravel()[len(panels):]:
@@ -195,12 +209,14 @@ def plot(data, path):
     for ax in axes.ravel()[:len(panels)]:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
-    fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=3,
-               fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 0.94))
+    fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=2,
+               fontsize=9, frameon=False)
     deg, cells = data["reference"]
-    fig.suptitle(f"Tables 5 and 6: work-precision of the leading eigenvalue (numbers: cells; "
-                 f"finest = P{deg} on {cells} cells)")
+    cl = ", ".join(str(c) for c in data["cells"])
+    fig.suptitle(f"Tables 5 and 6: work-precision of the leading eigenvalue (finest = P{deg} on "
+                 f"{cells} cells)\neach series, left to right: {cl} cells (P{deg} without its "
+                 f"{cells}: the finest)")
     io.save_figure(fig, path)
     close(fig)
 
@@ -249,6 +265,30 @@ def _omega(w):
     return f"{w.real:+.7f} {'+' if w.imag >= 0 else '-'} {abs(w.imag):.7f}i"
 
 
+def rises(sK, degrees, grading=None) -> list[str]:
+    """Where a series' error grows on refinement (above 10 times the finest's own change),
+    with the signed error of Omega_r that shows why: a sign change at or just before the
+    rise means two error terms cancel there and the modulus dips through zero."""
+    grading = Resolution().grading if grading is None else grading
+    floor = 10 * sK["reference_change"]
+    out = []
+    for p in degrees:
+        rs = sorted((r for r in sK["runs"] if r["degree"] == p and r["grading"] == grading
+                     and not r["is_reference"]), key=lambda r: r["cells"])
+        signed = [(r["omega"] - sK["reference"]).real for r in rs]
+        for i in range(1, len(rs)):
+            if rs[i]["error"] <= rs[i - 1]["error"] or rs[i]["error"] <= floor:
+                continue
+            flips = [j for j in (i, i - 1) if j > 0 and np.sign(signed[j]) != np.sign(signed[j - 1])]
+            seq = ", ".join(f"{signed[j]:+.1e} ({rs[j]['cells']})" for j in range(max(0, i - 2), i + 1))
+            why = (f"the signed error changes sign between {rs[flips[0] - 1]['cells']} and "
+                   f"{rs[flips[0]]['cells']} cells: two error terms cancel there, so the modulus "
+                   "dips and then rises" if flips else "no sign change: a pre-asymptotic rise")
+            out.append(f"P{p}: the error rises from {rs[i - 1]['cells']} to {rs[i]['cells']} "
+                       f"cells; signed Omega_r error {seq}; {why}.")
+    return out
+
+
 def K_section(name, K, sK, data) -> list[str]:
     degs = data["degrees"]
     ud = data["uniform_degree"]
@@ -269,6 +309,9 @@ def K_section(name, K, sK, data) -> list[str]:
             row.append(_cell(r) if r else "-")
         lines.append("| " + " | ".join(row) + " |")
     lines.append("")
+    notes = rises(sK, degs)
+    if notes:
+        lines += ["Not monotone: " + " ".join(notes), ""]
     if sK["paper"] is not None:
         lines += ["Paper's table 5 beside ours:", "",
                   "| n | grid spacing | paper Omega_r | paper \\|Omega_i\\| | paper - our finest |",
@@ -288,19 +331,53 @@ def K_section(name, K, sK, data) -> list[str]:
     return lines
 
 
+def paper_direction(paper) -> str:
+    """How the paper's |Omega(n) - our finest| moves as its grid is refined: "toward" (falls
+    at every step), "away" (rises at every step) or "neither"."""
+    d = np.diff([q["error"] for q in paper])
+    return "toward" if np.all(d < 0) else "away" if np.all(d > 0) else "neither"
+
+
+def richardson2(paper) -> complex:
+    """The paper's last two values extrapolated to zero grid spacing assuming an error
+    proportional to the spacing squared (its scheme's order is not stated)."""
+    (h1, w1), (h2, w2) = [(1.0 / q["n"], q["omega"]) for q in paper[-2:]]
+    return w2 + (w2 - w1) * h2 ** 2 / (h1 ** 2 - h2 ** 2)
+
+
 def comparison_note(data) -> list[str]:
+    """Per K_x of table 5: whether the paper's sequence approaches our finest as its grid is
+    refined, its last change, and its second-order extrapolation, against the difference
+    from ours. A difference the paper's grid error explains shrinks with n, and its
+    extrapolation lands within the last change of ours."""
     A = data["points"].get("A")
-    if A is None or 0.0 not in A["K"] or 0.5 not in A["K"]:
+    if A is None:
         return []
-    r0, r5 = A["K"][0.0]["reference"], A["K"][0.5]["reference"]
-    p0 = [q["omega"].real for q in A["K"][0.0]["paper"]]
-    p5 = A["K"][0.5]["paper"][-1]["omega"]
-    return [(f"At A, K_x = 0 our converged leading eigenvalue is {r0.real:.5f} while the paper's "
-            f"column rises from {p0[0]:.5f} (n = 50) to {p0[-1]:.5f} (n = 300) and has not "
-            f"converged (it still changes by {abs(p0[-1] - p0[-2]):.0e} per step); at K_x = 0.5 "
-            f"we agree with its n = 300 value within {100 * abs(p5.real / r5.real - 1):.2f} % "
-            f"(Omega_r) and {100 * abs(p5.imag / r5.imag - 1):.2f} % (\\|Omega_i\\|), and its "
-            "sequence moves toward ours as n grows."), ""]
+    out = []
+    for K, sK in A["K"].items():
+        if not sK["paper"]:
+            continue
+        paper, ref = sK["paper"], sK["reference"]
+        way = paper_direction(paper)
+        ext = richardson2(paper)
+        first, last = paper[0], paper[-1]
+        last_change = paper_last_change(paper)
+        gap = abs(ext - ref)
+        moves = {"toward": "moves toward ours at every step",
+                 "away": "does not move toward ours: it moves away at every step",
+                 "neither": "does not move toward ours at every step"}[way]
+        text = (f"At A, K_x = {K:g}: |paper - our finest| goes from {first['error']:.1e} "
+                f"(n = {first['n']}) to {last['error']:.1e} (n = {last['n']}); as n grows the "
+                f"paper's sequence {moves}. Its last change is {last_change:.1e}; extrapolated "
+                f"to zero spacing assuming second order it gives {_omega(ext)}, {gap:.1e} from "
+                f"ours ({gap / last_change:.0f} times its last change).")
+        if way == "toward" and gap <= last_change:
+            text += " The paper's grid error accounts for the difference from ours."
+        else:
+            text += (" The paper's grid error does not account for the difference from ours; "
+                     "the cause is not identified here.")
+        out += [text, ""]
+    return out
 
 
 def scene(out: Path, session: Session, quick: bool = False) -> str:
@@ -318,7 +395,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         (f"Data: {', '.join(f'`{f}`' for f in files)} (every resolution, our error against our "
         f"finest P{deg}/P{deg - 1} on {n} cells, warm solve times, and the paper's table 5). "
         f"Cells are 'error against our finest (warm solve in ms)'; the solve time is the fastest "
-        f"of {TIMED_REPEATS} warm solves after a warm-up. Errors at or below the finest's own "
+        f"CPU time of {TIMED_REPEATS} warm solves after a warm-up. Errors at or below the finest's own "
         "change on halving its cells (printed per case) are not resolved. "
         f"Default node grading {Resolution().grading:g}, "
         f"plus P{data['uniform_degree']} on uniform meshes. Whole study {data['runtime_s']:.1f} s."),
