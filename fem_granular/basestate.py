@@ -11,6 +11,18 @@ T*^(1/2) needs T* > 0) are never evaluated outside their domain. The log/logit v
 also vary more evenly than v and T* across a bed whose temperature spans orders of
 magnitude. A step limiter caps each Newton update at MAX_STEP in these variables.
 
+The top condition (forms.constitutive.TOP_CONDITIONS, `top=`) is the paper's force balance
+by default. Zero normal stress (Richman & Martin 1992) empties the surface: v(1) = 0, with
+v ~ (1 - s) below it, which logit(v/v_m) (-> -infinity) cannot represent. For such a top
+the unknown is the *shifted* logit a = logit(v/v_m) - ln(1 - s), i.e.
+
+    v = v_m (1 - s) / ((1 - s) + exp(-a)),
+
+smooth up to the surface (a(1) = ln(M_t / (v_m T*(1))) in the dilute limit), with
+0 < v < v_m below the surface and v(1) = 0 exactly, whatever the iterate; the weak form is
+the interior statement of forms.basestate for emptying tops. The resulting layer is an
+atmosphere without a top (H/d_p infinite); fem_granular.state states what its height means.
+
 Parameters (M_t, Q_t, e_p, e_w, phi', alpha, v_m) are fem.Constant: a sweep changes
 `.value` and reuses one compiled kernel; a path reuses the previous solution as initial
 guess and halves its step where Newton fails.
@@ -30,6 +42,7 @@ from petsc4py import PETSc
 
 from forms import basestate as base_forms
 from forms import coefficients as cf
+from forms import constitutive as law
 
 from . import compat
 from .errors import SolverError
@@ -39,6 +52,7 @@ from .parameters import Material, Resolution, check_dissipative, check_operating
 from .profile import IntervalEvaluator
 from .state import (DILUTE_WARN, BaseState, error_estimate, solids_fraction,  # noqa: F401
                     temperature)
+from .tops import check_stability_top, check_top, empties  # noqa: F401
 
 # Newton updates larger than this (in logit v / log T*) are scaled down: a guard against
 # overshooting into saturation, not a tuning knob (converged solves never reach it).
@@ -73,15 +87,17 @@ def quadrature_degree(degree: int) -> int:
     return 3 * degree + 2
 
 
-def residual_form(fn, Mt, Qt, params, imesh, degree: int):
+def residual_form(fn, Mt, Qt, params, imesh, degree: int, top: str = law.DEFAULT_TOP):
     """The base-state residual (forms.basestate.residual) of the unknowns (logit v/v_m,
-    log T*) held in `fn`, tested with its own space: the one statement the solver, the
-    eigenproblem's sensitivities and any other user of the base state assemble."""
+    log T*; the shifted logit for an emptying top) held in `fn`, tested with its own
+    space: the one statement the solver, the eigenproblem's sensitivities and any other
+    user of the base state assemble."""
     a, theta = ufl.split(fn)
     z, w = ufl.TestFunctions(fn.function_space)
     dx, ds_plate, ds_top = imesh.measures(quadrature_degree(degree))
-    return base_forms.residual(solids_fraction(a, params.v_m), temperature(theta), z, w,
-                               Mt, Qt, params, dx, ds_plate, ds_top)
+    s = ufl.SpatialCoordinate(imesh.mesh)[0] if empties(top) else None
+    return base_forms.residual(solids_fraction(a, params.v_m, s), temperature(theta), z, w,
+                               Mt, Qt, params, dx, ds_plate, ds_top, top=top)
 
 
 # PETSc options of the base-state SNES (prefix BASE_PREFIX, so `-fem_granular_base_ksp_type
@@ -102,7 +118,8 @@ class BaseStateSolver:
     (M_t, Q_t, material) by continuation."""
 
     def __init__(self, resolution: Resolution = DEFAULT_RESOLUTION,
-                 material: Material = Material(), comm=MPI.COMM_SELF):
+                 material: Material = Material(), comm=MPI.COMM_SELF,
+                 top: str = law.DEFAULT_TOP):
         # Failed Newton attempts are part of step halving; dolfinx's own warning about
         # each would only be noise.
         log.set_log_level(log.LogLevel.ERROR)
@@ -112,6 +129,7 @@ class BaseStateSolver:
         self.resolution = resolution
         self.cells, self.degree, self.grading = resolution.cells, resolution.degree, resolution.grading
         self.material = material
+        self.top = check_top(top)
         self.imesh = interval_mesh(self.cells, self.grading, comm)
         msh = self.imesh.mesh
         self.space = compat.functionspace(msh, compat.element(msh, self.degree, shape=(2,)))
@@ -128,7 +146,9 @@ class BaseStateSolver:
         self.const = {"Mt": constant(1.0), "Qt": constant(1.0),
                       **{k: getattr(self.params, k) for k in self.path_keys[2:]}}
         c, params = self.const, self.params
-        F = residual_form(self.u, c["Mt"], c["Qt"], params, self.imesh, self.degree)
+        F = residual_form(self.u, c["Mt"], c["Qt"], params, self.imesh, self.degree, self.top)
+        # Mass coordinate of every dof of a (the shift of an emptying top's unknown).
+        self._s_dofs = self.space.tabulate_dof_coordinates()[:, 0]
         self.problem = compat.NonlinearProblem(
             F, self.u, petsc_options_prefix=BASE_PREFIX,
             petsc_options=petsc_options(BASE_PREFIX, BASE_OPTIONS))
@@ -174,8 +194,15 @@ class BaseStateSolver:
         if it == 0 or not np.all(np.isfinite(arr)):
             return
         lo, hi = self._iterate_range
-        self._iterate_range = (np.minimum(lo, [arr[0::2].min(), arr[1::2].min()]),
-                               np.maximum(hi, [arr[0::2].max(), arr[1::2].max()]))
+        # logit v (monotone in v), or for an emptying top v itself (the shift varies with s)
+        a = self._v_dofs(arr, float(np.real(self.params.v_m.value))) if empties(self.top) else arr[0::2]
+        self._iterate_range = (np.minimum(lo, [a.min(), arr[1::2].min()]),
+                               np.maximum(hi, [a.max(), arr[1::2].max()]))
+
+    def _v_dofs(self, arr, v_m):
+        """Solids fraction at the dofs of the unknowns `arr` (a, theta interleaved)."""
+        s = self._s_dofs if empties(self.top) else None
+        return solids_fraction(np.real(arr[0::2]), v_m, s)
 
     def _set(self, state: dict):
         for key, value in state.items():
@@ -203,12 +230,25 @@ class BaseStateSolver:
         v_m = p.v_m
         vg = min(0.3, 0.5 * v_m)
         a0 = math.log(vg / (v_m - vg))
-        top = cf.top_pressure(vg, p)
+        top = law.top_pressure(vg, p, self.top)
         f1 = cf.f1(vg, p)
 
         def guess(x):
             P = top + state["Mt"] * (1 - x[0])
             return np.vstack([np.full_like(x[0], a0), np.log(P / f1)])
+
+        def emptied(x):
+            # The same a0, now shifted: v falls from vg at the plate to 0 at the surface,
+            # and T* follows from P = f1(v) T* = M_t (1 - s), written with v / (1 - s) so
+            # that the surface value is its finite limit.
+            s = x[0]
+            v = solids_fraction(np.full_like(s, a0), v_m, s)
+            psi = v_m * math.exp(a0) / (1 + (1 - s) * math.exp(a0))   # v / (1 - s)
+            ratio = 1 + 4 * cf.eta(p) * v * cf.g0(v, p)               # f1(v) / v
+            return np.vstack([np.full_like(s, a0), np.log(state["Mt"] / (psi * ratio))])
+
+        if empties(self.top):
+            guess = emptied
 
         self.u.interpolate(guess)
 
@@ -233,13 +273,15 @@ class BaseStateSolver:
         result = fem.Function(self.space)
         result.x.array[:] = self.u.x.array
         lo, hi = self._iterate_range
-        visited = {"v_min": float(solids_fraction(lo[0], material.v_m)),
-                   "v_max": float(solids_fraction(hi[0], material.v_m)),
+        v_range = ((lo[0], hi[0]) if empties(self.top) else
+                   (solids_fraction(lo[0], material.v_m), solids_fraction(hi[0], material.v_m)))
+        visited = {"v_min": float(v_range[0]), "v_max": float(v_range[1]),
                    "T_min": float(temperature(lo[1])), "T_max": float(temperature(hi[1]))}
         state = BaseState(Mt=float(Mt), Qt=float(Qt), material=material,
                           resolution=self.resolution, function=result,
                           evaluator=self.evaluator, newton_iterations=iterations,
-                          continuation_steps=steps, runtime_s=runtime, newton_range=visited)
+                          continuation_steps=steps, runtime_s=runtime, newton_range=visited,
+                          top=self.top)
         try:
             state.validate()
         except SolverError:
@@ -314,14 +356,14 @@ class BaseStateSolver:
         def fmt(st):
             return ", ".join(f"{k} = {st[k]:.6g}" for k in self.path_keys)
 
-        v = solids_fraction(self.u.x.array.real[0::2], last["v_m"])
+        v = self._v_dofs(self.u.x.array, last["v_m"])
         gap = 1.0 - float(np.max(v)) / last["v_m"]
         cause = ""
         if gap < 1e-3:
             cause = (f"; the bed approaches close packing along the path (1 - v/v_m = {gap:.1e} "
                      "at the last converged point), where g0 diverges and the kinetic-theory "
                      "base state stops being computable")
-        if float(np.min(v)) < DILUTE_WARN:
+        if float(np.min(v)) < DILUTE_WARN and not empties(self.top):
             cause += (f"; the top of the bed is extremely dilute along the path (v = "
                       f"{float(np.min(v)):.1e} at the last converged point): its thin atmosphere "
                       "is hard to resolve (try more --cells or --grading) and the kinetic "
@@ -333,10 +375,10 @@ class BaseStateSolver:
 
     def _check_physical(self, target: dict):
         arr = self.u.x.array
-        v = solids_fraction(arr.real[0::2], target["v_m"])
+        v = self._v_dofs(arr, target["v_m"])
         gap = 1.0 - float(np.max(v) / target["v_m"])
         if gap < 1.0 - CLOSE_PACKING_WARN:
-            s = self.space.sub(0).collapse()[0].tabulate_dof_coordinates()[:, 0]
+            s = self._s_dofs
             k = int(np.argmax(v))
             self._state = None
             raise SolverError(

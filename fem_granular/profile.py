@@ -8,9 +8,12 @@ from dy/ds = M_t / v (y = height / d_p):
 Integrals are evaluated by Gauss quadrature inside each cell, where the finite-element
 fields are smooth, so the map is accurate to round-off for the discrete solution; the
 inverse Y -> s is a Newton iteration on that map, whose derivative M_t / v is known.
+An empty surface (zero normal stress: v(1) = 0) makes y(1) infinite: AtmosphereMap.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from dolfinx import fem
@@ -18,6 +21,11 @@ from dolfinx import fem
 from . import compat
 
 GAUSS_POINTS = 12
+# sigma = -ln(1 - s) of an empty surface's atmosphere: 1 - s = exp(-sigma) stays a normal
+# double up to SIGMA_MAX; above TAIL_SIGMA units into the last cell psi is constant to
+# round-off (it approaches its surface value like exp(-sigma)).
+SIGMA_MAX = 700.0
+TAIL_SIGMA = 40.0
 
 
 class IntervalEvaluator:
@@ -91,3 +99,93 @@ class MassCoordinateMap:
             if np.max(np.abs(step), initial=0.0) < tol:
                 break
         return s
+
+
+class AtmosphereMap:
+    """y(s) for a layer whose surface is empty (zero normal stress, v ~ (1 - s) at s = 1):
+    the height integral diverges like -ln(1 - s), y(1) = infinity.
+
+    Heights are computed in sigma = -ln(1 - s), where the integrand is smooth: ds / v =
+    dsigma / psi with psi = v / (1 - s), positive and finite up to the surface, so
+    y = M_t int dsigma / psi by Gauss quadrature in sigma in every cell; in the last cell
+    (sigma up to infinity) on pieces of one unit of sigma up to TAIL_SIGMA units above the
+    cell's lower end, beyond which psi equals its surface value to round-off (it approaches
+    it like exp(-sigma)) and the height grows linearly in sigma (the isothermal atmosphere).
+    Points are handled in sigma, never through s, because 1 - s = exp(-sigma) is far below
+    the spacing of doubles near 1 in the tail. `psi(s, q)` takes s and q = 1 - s.
+
+    `h`, the height called H/d_p, is the height below which all but the fraction
+    `mass_above` of the holdup lies, h = y(1 - mass_above) (fem_granular.state states this
+    in every record), and Y = y / h.
+    """
+
+    def __init__(self, evaluator: IntervalEvaluator, psi, Mt: float, mass_above: float):
+        self.ev = evaluator
+        self.psi = psi
+        self.Mt = Mt
+        self.mass_above = mass_above
+        self.sigma_left = -np.log1p(-self.ev.left)
+        xi, wt = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+        a, b = self.sigma_left[:-1, None], -np.log1p(-self.ev.right[:-1, None])
+        pts = 0.5 * (a + b) + 0.5 * (b - a) * xi[None, :]
+        per_cell = Mt * np.sum(0.5 * (b - a) * wt[None, :] / self._psi_sigma(pts), axis=1)
+        self.y_nodes = np.concatenate([[0.0], np.cumsum(per_cell)])  # the last cell's left end
+        self.psi_top = float(self.psi(np.array([1.0]), np.array([0.0]))[0])
+        self.sigma_h = -math.log(mass_above)
+        self.h = float(self.y_of_sigma(np.array([self.sigma_h]))[0])
+        # nodes below the height h, and h itself: the breakpoints of profiles in Y
+        inside = self.ev.nodes[self.ev.nodes < 1.0 - mass_above]
+        self.sigma_nodes = np.append(-np.log1p(-inside), self.sigma_h)
+
+    def _psi_sigma(self, sigma):
+        shape = np.shape(sigma)
+        sig = np.ravel(sigma)
+        return self.psi(-np.expm1(-sig), np.exp(-sig)).reshape(shape)
+
+    def y_of_sigma(self, sigma: np.ndarray) -> np.ndarray:
+        """Height in particle diameters at sigma = -ln(1 - s) >= 0."""
+        sig = np.minimum(np.asarray(sigma, dtype=np.float64).ravel(), SIGMA_MAX)
+        k = self.ev.locate(-np.expm1(-sig))
+        a = self.sigma_left[k]
+        top = np.minimum(sig, a + TAIL_SIGMA)
+        n = int(max(1, np.ceil(np.max(top - a, initial=0.0))))
+        xi, wt = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+        edges = a[:, None] + (top - a)[:, None] * np.linspace(0.0, 1.0, n + 1)[None, :]
+        lo, hi = edges[:, :-1, None], edges[:, 1:, None]
+        pts = 0.5 * (lo + hi) + 0.5 * (hi - lo) * xi[None, None, :]
+        inc = self.Mt * np.sum(0.5 * (hi - lo) * wt[None, None, :] / self._psi_sigma(pts),
+                               axis=(1, 2))
+        return self.y_nodes[k] + inc + self.Mt * (sig - top) / self.psi_top
+
+    def y(self, s: np.ndarray) -> np.ndarray:
+        """Height at the mass coordinates s (infinite at s = 1)."""
+        s = np.asarray(s, dtype=np.float64).ravel()
+        out = np.full(s.size, np.inf)
+        finite = s < 1.0
+        out[finite] = self.y_of_sigma(-np.log1p(-s[finite]))
+        return out
+
+    def Y(self, s):
+        return self.y(s) / self.h
+
+    def sigma_of_y(self, y: np.ndarray, tol: float = 1e-14, max_it: int = 50) -> np.ndarray:
+        """Invert y(sigma) for heights y >= 0 by Newton's method in sigma, where
+        dy/dsigma = M_t / psi and y is nearly linear."""
+        y = np.maximum(np.asarray(y, dtype=np.float64).ravel(), 0.0)
+        y_nodes = self.y_of_sigma(self.sigma_nodes)
+        sig = np.interp(y, y_nodes, self.sigma_nodes)
+        beyond = y > y_nodes[-1]  # above h: nearly linear in sigma
+        sig[beyond] = self.sigma_nodes[-1] + (y[beyond] - y_nodes[-1]) * self.psi_top / self.Mt
+        for _ in range(max_it):
+            step = (self.y_of_sigma(sig) - y) * self._psi_sigma(sig) / self.Mt
+            sig = np.clip(sig - step, 0.0, SIGMA_MAX)
+            if np.max(np.abs(step), initial=0.0) < tol * max(1.0, float(np.max(sig, initial=0.0))):
+                break
+        return sig
+
+    def s_of_y(self, y: np.ndarray) -> np.ndarray:
+        return -np.expm1(-self.sigma_of_y(y))
+
+    def s_of_Y(self, Y: np.ndarray) -> np.ndarray:
+        """s at the heights Y = y / h in [0, 1]."""
+        return self.s_of_y(np.clip(np.asarray(Y, dtype=np.float64).ravel(), 0.0, 1.0) * self.h)

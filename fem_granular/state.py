@@ -4,6 +4,15 @@ The solver (fem_granular.basestate) works in the mass coordinate s on the unknow
 a = logit(v / v_m) and theta = log T*; this module maps them back to v(Y), T*(Y) through
 the mass-coordinate map (fem_granular.profile) and evaluates the balances with the same
 constitutive functions the forms use (forms.constitutive works on numpy too).
+
+Zero normal stress at the top (`top="zero-stress"`, Richman & Martin 1992) empties the
+surface: v(1) = 0 and the layer is an atmosphere without a top, v ~ exp(-y / T*(1)) far up,
+so the true height is infinite (M_t \\int ds / v diverges). For such a state `H_over_dp` (and
+H, C = d_p / H, Y = y / H) means the height below which all but the fraction
+MASS_ABOVE_H of the holdup lies; the record says so ("height": definition, the fraction,
+the scale height T*(1) of the exponential tail, "infinite": true), and the mass check in Y
+expects M_t (1 - MASS_ABOVE_H) below it. Profiles at any height in particle diameters:
+`profiles_y`.
 """
 
 from __future__ import annotations
@@ -19,7 +28,7 @@ from forms import constitutive as law
 
 from .errors import SolverError
 from .parameters import Material, Resolution
-from .profile import IntervalEvaluator, MassCoordinateMap
+from .profile import AtmosphereMap, IntervalEvaluator, MassCoordinateMap
 
 # Every returned state closes its energy balance and mass constraint to these (relative)
 # tolerances: far above what converged states show even on coarse meshes (README,
@@ -28,12 +37,19 @@ IMBALANCE_TOL = 1e-4
 MASS_TOL = 1e-6
 # Below this solids fraction a failure message points at the dilute top of the bed.
 DILUTE_WARN = 1e-6
+# An empty surface (zero normal stress): H/d_p is the height with this fraction of the
+# holdup above it (all but 0.01 %).
+MASS_ABOVE_H = 1e-4
 
 
-def solids_fraction(a, v_m):
-    """v = v_m / (1 + exp(-a)) (UFL or numpy)."""
+def solids_fraction(a, v_m, s=None):
+    """v = v_m / (1 + exp(-a)) (UFL or numpy). With the mass coordinate s (an emptying top,
+    fem_granular.basestate): the shifted logit, v = v_m (1 - s) / ((1 - s) + exp(-a)),
+    which is 0 at s = 1 exactly."""
     exp = ufl.exp if isinstance(a, ufl.core.expr.Expr) else np.exp
-    return v_m / (1 + exp(-a))
+    if s is None:
+        return v_m / (1 + exp(-a))
+    return v_m * (1 - s) / ((1 - s) + exp(-a))
 
 
 def temperature(theta):
@@ -55,9 +71,18 @@ class BaseState:
     continuation_steps: int
     runtime_s: float
     newton_range: dict | None = None  # extremes of v and T* over every Newton iterate
+    top: str = law.DEFAULT_TOP        # the top condition (forms.constitutive.TOP_CONDITIONS)
 
     def __post_init__(self):
-        self.map = MassCoordinateMap(self.evaluator, self.v_of_s, self.Mt)
+        if self.empty_surface:
+            self.map = AtmosphereMap(self.evaluator, self.psi, self.Mt, MASS_ABOVE_H)
+        else:
+            self.map = MassCoordinateMap(self.evaluator, self.v_of_s, self.Mt)
+
+    @property
+    def empty_surface(self) -> bool:
+        """True for a top condition that forces v(1) = 0 (zero normal stress)."""
+        return self.top in law.EMPTYING_TOPS
 
     @property
     def cells(self) -> int:
@@ -76,7 +101,22 @@ class BaseState:
         return self.evaluator.eval(self.function, s)
 
     def v_of_s(self, s):
-        return solids_fraction(self._at(s)[:, 0], self.material.v_m)
+        s = np.asarray(s, dtype=np.float64).ravel()
+        return solids_fraction(self._at(s)[:, 0], self.material.v_m,
+                               s if self.empty_surface else None)
+
+    def psi(self, s, q):
+        """v / (1 - s) of an empty-surface state at s, with q = 1 - s given separately (it is
+        below the spacing of doubles near 1 high in the atmosphere): finite and positive up to
+        the surface."""
+        ea = np.exp(self._at(s)[:, 0])
+        return self.material.v_m * ea / (1 + np.asarray(q, dtype=np.float64).ravel() * ea)
+
+    def _profiles_sigma(self, sigma):
+        """v and T* of an empty-surface state at sigma = -ln(1 - s)."""
+        s, q = -np.expm1(-sigma), np.exp(-sigma)
+        vals = self._at(s)
+        return self.psi(s, q) * q, temperature(vals[:, 1])
 
     def T_of_s(self, s):
         return temperature(self._at(s)[:, 1])
@@ -95,11 +135,24 @@ class BaseState:
         return 1.0 / self.H_over_dp
 
     def node_Y(self) -> np.ndarray:
+        if self.empty_surface:  # the nodes below the height h, and h itself
+            return self.map.y_of_sigma(self.map.sigma_nodes) / self.map.h
         return self.map.y_nodes / self.map.h
+
+    def profiles_y(self, y) -> tuple[np.ndarray, np.ndarray]:
+        """Solids fraction and T* at heights y in particle diameters (for an empty surface at
+        any y >= 0; otherwise 0 <= y <= H/d_p)."""
+        y = np.asarray(y, dtype=np.float64).ravel()
+        if self.empty_surface:
+            return self._profiles_sigma(self.map.sigma_of_y(y))
+        return self.profiles(y / self.map.h)
 
     # ---- profiles in Y ---------------------------------------------------------------------
     def profiles(self, Y) -> tuple[np.ndarray, np.ndarray]:
         """Solids fraction and T* at heights Y in [0, 1]."""
+        if self.empty_surface:
+            Y = np.clip(np.asarray(Y, dtype=np.float64).ravel(), 0.0, 1.0)
+            return self._profiles_sigma(self.map.sigma_of_y(Y * self.map.h))
         s = self.map.s_of_Y(Y)
         vals = self._at(s)
         return solids_fraction(vals[:, 0], self.material.v_m), temperature(vals[:, 1])
@@ -180,7 +233,9 @@ class BaseState:
         Yq = 0.5 * (a + b) + 0.5 * (b - a) * xi[None, :]
         v, _ = self.profiles(Yq.ravel())
         integral = float(np.sum(0.5 * (b - a) * wt[None, :] * v.reshape(Yq.shape)))
-        return abs(self.Mt - self.H_over_dp * integral) / self.Mt
+        # Below the height h of an empty-surface state lies all but MASS_ABOVE_H of the mass.
+        below = self.Mt * (1.0 - MASS_ABOVE_H) if self.empty_surface else self.Mt
+        return abs(below - self.H_over_dp * integral) / self.Mt
 
     def validate(self):
         """A converged Newton iteration is not yet a solution: the state must close its own
@@ -220,7 +275,7 @@ class BaseState:
         """Where the state, although converged, lies outside the model's comfortable range."""
         out = []
         v_top = float(self.v_of_s(np.array([1.0]))[0])
-        if v_top < DILUTE_WARN:
+        if v_top < DILUTE_WARN and not self.empty_surface:
             out.append(f"extremely dilute top: v = {v_top:.1e} at the free surface and H/d_p = "
                        f"{self.H_over_dp:.3g}; the continuum closures lose meaning there and the "
                        "thin atmosphere needs a check of the error estimate")
@@ -243,7 +298,8 @@ class BaseState:
             "Y": Y.tolist(), "v": v.tolist(), "T": T.tolist(),
             "v_max": {"Y": Yc, "v": vmax},
             "top_pressure": float(law.top_pressure(v[-1] if Y[-1] == 1.0 else self.profiles([1.0])[0][0],
-                                                  self._params())),
+                                                  self._params(), self.top)),
+            "top": self.top,
             "mass_residual": self._checked_mass_residual(),
             "warnings": self.warnings(),
             "energy_balance": self.energy_balance(),
@@ -253,8 +309,22 @@ class BaseState:
                        "newton_range": self.newton_range,
                        "runtime_s": self.runtime_s},
         }
+        if self.empty_surface:
+            out["height"] = self.height_record()
         _assert_finite(out)
         return out
+
+    def height_record(self) -> dict:
+        """What H/d_p means for a state with an empty surface (its true height is infinite)."""
+        T_top = float(self.T_of_s(np.array([1.0]))[0])
+        return {"infinite": True, "mass_fraction_above_H": MASS_ABOVE_H,
+                "H_over_dp": self.H_over_dp, "scale_height_over_dp": T_top,
+                "definition": ("zero normal stress empties the surface (v = 0 there): the layer "
+                               "is an atmosphere whose solids fraction decays like exp(-y / T*(1)) "
+                               "(y in particle diameters; scale height T*(1) = "
+                               "scale_height_over_dp), so its height is infinite; H_over_dp, H, C "
+                               "and Y = y / H refer to the height below which all but the fraction "
+                               "mass_fraction_above_H of the holdup lies")}
 
 
 def _assert_finite(obj, path="result"):
@@ -275,6 +345,8 @@ def error_estimate(fine: BaseState, coarse: BaseState, heights: int = 201) -> di
     integral of the solution; p + 1 for the profiles in the max norm; tests check both)."""
     if fine.degree != coarse.degree:
         raise ValueError("error_estimate compares two resolutions of the same degree")
+    if fine.empty_surface:
+        return _empty_surface_estimate(fine, coarse, heights)
     halvings = math.log2(fine.cells / coarse.cells)
     p = fine.degree
     Y = np.linspace(0.0, 1.0, heights)
@@ -289,3 +361,42 @@ def error_estimate(fine: BaseState, coarse: BaseState, heights: int = 201) -> di
             "coarse_cells": coarse.cells,
             "method": "relative drift against coarse_cells / (2^(rate * halvings) - 1), "
                       "rate 2p for H and p+1 for the profiles"}
+
+
+def _empty_surface_estimate(fine: BaseState, coarse: BaseState, heights: int) -> dict:
+    """The estimate for an empty surface (zero normal stress): the drift itself, compared at
+    the same heights y in particle diameters (0 to the fine state's H/d_p), with no rate
+    assumed. g0's (v/v_m)^(1/3) puts a (1 - s)^(4/3) term into v / (1 - s) at the empty
+    surface, so the observed order depends on how well the mesh resolves the thin top layer
+    (p + 1 for the profiles and 2p for H only once it does, e.g. with --grading 5); the drift
+    bounds the fine error whenever the error at least halves as the cells double (order >= 1;
+    an under-resolved top layer can converge more slowly: `estimate_warnings` says so)."""
+    y = np.linspace(0.0, fine.H_over_dp, heights)
+    vf, Tf = fine.profiles_y(y)
+    vc, Tc = coarse.profiles_y(y)
+    return {"H_rel": abs(fine.H_over_dp - coarse.H_over_dp) / fine.H_over_dp,
+            "v_rel": float(np.max(np.abs(vf - vc) / vf)),
+            "T_rel": float(np.max(np.abs(Tf - Tc) / Tf)),
+            "coarse_cells": coarse.cells,
+            "method": "relative drift against coarse_cells at the same heights y (particle "
+                      "diameters), not divided by any rate (empty surface: the order depends "
+                      "on the resolution of the top layer)"}
+
+
+# An empty surface's profiles whose estimate exceeds this are flagged (estimate_warnings).
+RESOLUTION_WARN = 1e-3
+
+
+def estimate_warnings(state: BaseState, estimate: dict | None) -> list[str]:
+    """Warnings for a record's error estimate: an empty surface whose thin top layer (width
+    ~ v T*(1) / M_t in s) the mesh does not resolve converges slowly, and then the drift
+    is the error's size rather than a bound."""
+    if estimate is None or not state.empty_surface:
+        return []
+    worst = max(estimate["v_rel"], estimate["T_rel"])
+    if worst <= RESOLUTION_WARN:
+        return []
+    return [f"the empty surface's thin top layer is under-resolved (profile drift {worst:.1e} "
+            f"against {estimate['coarse_cells']} cells, above {RESOLUTION_WARN:g}; the error may be "
+            f"as large as the drift or twice it): raise --grading (5 resolves it at the figure-7 points) or "
+            "--cells"]

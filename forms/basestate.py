@@ -30,6 +30,22 @@ a natural boundary term. Unlike the plain Galerkin form of a first-order equatio
 free of odd-even modes. The plate energy condition and the zero surface flux are natural
 boundary terms of the energy equation; the constant test function w = 1 gives the global
 balance Q_t = wall loss + collisional dissipation exactly, to solver tolerance.
+
+Zero normal stress at the top (Richman & Martin 1992, ``top="zero-stress"``; any top
+condition of constitutive.EMPTYING_TOPS). Then P(1) = 0, and since P = f1(v) T* with T*
+finite the solids fraction vanishes at the surface, v ~ (1 - s). In height the layer is an
+isothermal atmosphere with an exponential tail, v ~ exp(-y / T*(1)), and H/d_p = M_t \int
+ds/v diverges logarithmically. In the mass coordinate nothing diverges: the solver
+represents v with v(1) = 0 built in (fem_granular.basestate), and the momentum balance is
+the hydrostatic balance integrated down from the stress-free surface,
+
+    \int [P / (M_t (1 - s)) - 1] z ds = 0,
+
+an interior statement (P(s) = M_t (1 - s), the weight of the mass above), so no closure is
+ever evaluated at the empty surface, where g0's (v/v_m)^(1/3) has an infinite derivative.
+The H1 form above cannot serve here: with v(1) = 0 built in, its surface term vanishes
+identically and the constant test function leaves no equation. The energy equation is the
+same; its flux phi carries the factor v and vanishes at the empty surface by itself.
 """
 
 import ufl
@@ -38,16 +54,23 @@ from . import coefficients as cf
 from . import constitutive as law
 
 
-def residual(v, T, z, w, Mt, Qt, p, dx, ds_plate, ds_top):
+def residual(v, T, z, w, Mt, Qt, p, dx, ds_plate, ds_top, top=law.DEFAULT_TOP):
     """Base-state residual in the mass coordinate s (mesh coordinate x[0]).
 
     v, T: UFL expressions of the solids fraction and T* (any parametrisation of the
-    unknowns); z, w: test functions; Mt, Qt: holdup and energy input; p: parameters
-    (e_p, e_w, phi, alpha, v_m); dx, ds_plate, ds_top: measures.
+    unknowns; for an emptying top one with v(1) = 0); z, w: test functions; Mt, Qt: holdup
+    and energy input; p: parameters (e_p, e_w, phi, alpha, v_m); dx, ds_plate, ds_top:
+    measures; top: the top condition (constitutive.TOP_CONDITIONS).
     """
     P = law.pressure(v, T, p)
-    momentum = (ufl.inner(P.dx(0) + Mt, z.dx(0)) * dx
-                + ufl.inner(P - law.top_pressure(v, p), z) * ds_top)
+    if top in law.EMPTYING_TOPS:
+        # P(s) = P_top + M_t (1 - s) with the required top stress, zero for these.
+        s = ufl.SpatialCoordinate(dx.ufl_domain())[0]
+        P_top = law.top_pressure(0 * v, p, top)
+        momentum = ufl.inner((P - P_top) / (Mt * (1 - s)) - 1, z) * dx
+    else:
+        momentum = (ufl.inner(P.dx(0) + Mt, z.dx(0)) * dx
+                    + ufl.inner(P - law.top_pressure(v, p, top), z) * ds_top)
     phi = energy_flux(v, T, v.dx(0), T.dx(0), Mt, p)
     # No mean motion: no slip heating at the plate.
     energy = (-ufl.inner(phi, w.dx(0)) * dx

@@ -11,6 +11,12 @@ fem_granular.basestate and the solve_bvp cross-check (benchmarks/bvp_reference.p
 assembled from them. Each boundary condition is one function here (plate energy input, wall
 loss, slip friction, slip heating, their combination `plate_energy_flux`, and the free
 surface's `top_pressure`), so changing a boundary condition is a one-place edit.
+
+The top condition is a model choice (`TOP_CONDITIONS`, CLI `--top`): the paper's force
+balance (eq 9) or Richman & Martin's (1992) zero normal stress. A new one is a function
+(v_top, p) -> required normal stress added to the registry; one whose required stress
+vanishes *empties* the surface (P = f1(v) T* = 0 there forces v = 0), which the base-state
+solver must represent (fem_granular.basestate): list it in `EMPTYING_TOPS`.
 """
 
 import ufl
@@ -78,6 +84,36 @@ def slip_heating(v, T, u_slip_sq, C, p):
     return cf.slip_friction_group(v, p) * T**0.5 * u_slip_sq / C
 
 
-def top_pressure(v_top, p):
-    """Normal stress required at the flat free surface (force balance, eq 9)."""
+def force_balance(v_top, p):
+    """Normal stress required at the flat free surface by the force balance of the paper
+    (eq 9): the top particle's weight over its area, (pi/6) (v(1)/v_m)^(2/3)."""
     return cf.top_pressure(v_top, p)
+
+
+def zero_normal_stress(v_top, p):
+    """Richman & Martin (1992): no normal stress at the surface. Since P = f1(v) T* with T*
+    finite, the solids fraction vanishes there and the layer ends in an atmosphere whose
+    height integral diverges (forms.basestate, fem_granular.basestate)."""
+    return 0 * v_top
+
+
+# The model's top conditions, by their CLI name (--top): required normal stress at the
+# surface as a function of the solids fraction there.
+TOP_CONDITIONS = {"force-balance": force_balance, "zero-stress": zero_normal_stress}
+DEFAULT_TOP = "force-balance"
+# Top conditions whose required stress vanishes, so that v(1) = 0: the surface is empty.
+EMPTYING_TOPS = frozenset({"zero-stress"})
+
+
+def top_condition(top=DEFAULT_TOP):
+    """The top-condition function of TOP_CONDITIONS named `top`."""
+    try:
+        return TOP_CONDITIONS[top]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown top condition {top!r}; one of {sorted(TOP_CONDITIONS)}") from None
+
+
+def top_pressure(v_top, p, top=DEFAULT_TOP):
+    """Normal stress required at the free surface by the top condition `top` (default the
+    paper's force balance, eq 9)."""
+    return top_condition(top)(v_top, p)

@@ -1,0 +1,272 @@
+"""Richman & Martin's top condition (zero normal stress, `--top zero-stress`) as a model
+variant: the empty surface it makes (v(1) = 0, an atmosphere without a top), its residual,
+balances, height map and self-convergence in the height y; the CLI contract (the flag, the
+JSON's "height" record, the refusal of the stability commands); the figure-7 numbers."""
+
+import importlib.util
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fem_granular.basestate import BaseStateSolver
+from fem_granular.cli import main
+from fem_granular.errors import InputError
+from fem_granular.parameters import Material, Resolution
+from fem_granular.state import MASS_ABOVE_H, error_estimate, estimate_warnings
+
+from conftest import MATERIAL_IDS, MATERIALS, cli_json
+
+FIG07_POINTS = [(5.0, 27.7), (3.0, 19.8)]
+ZS_POINTS = FIG07_POINTS + [(2.5, 60.0)]
+ZS = "zero-stress"
+
+
+def zs_state(Mt, Qt, material=Material(), cells=48, degree=3, grading=5.0):
+    return BaseStateSolver(Resolution(cells, degree, grading), material, top=ZS).solve(Mt, Qt)
+
+
+# ---- consistency ------------------------------------------------------------------------------
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+@pytest.mark.parametrize("Mt,Qt", ZS_POINTS)
+def test_zero_stress_residual_vanishes_and_surface_is_empty(Mt, Qt, material):
+    """At the converged state: the assembled residual is at round-off, v(1) = 0, the
+    hydrostatic balance P = f1(v) T* = M_t (1 - s) holds at interior points (the integrated
+    statement the form projects), and the energy balance closes."""
+    from dolfinx import fem
+    from dolfinx.fem.petsc import assemble_vector
+
+    from forms import constitutive as law
+    from fem_granular.basestate import residual_form
+
+    solver = BaseStateSolver(Resolution(48, 3, 5.0), material, top=ZS)
+    state = solver.solve(Mt, Qt)
+    c = solver.const
+    F = residual_form(state.function, c["Mt"], c["Qt"], solver.params, solver.imesh, 3, ZS)
+    vec = assemble_vector(fem.form(F))
+    vec.assemble()
+    assert vec.norm() < 1e-9     # round-off of terms of size Q_t (Newton stops on the increment)
+    assert state.v_of_s(np.array([1.0]))[0] == 0.0
+    # pointwise, the projected balance holds to the discretisation error, which falls
+    # faster than h^3 under refinement
+    s = np.linspace(0.0, 1.0, 401)[1:-1]
+
+    def hydrostatic(st):
+        P = law.pressure(st.v_of_s(s), st.T_of_s(s), material.bundle(float))
+        return np.max(np.abs(P / (Mt * (1 - s)) - 1))
+
+    assert hydrostatic(state) < 1e-4
+    assert hydrostatic(zs_state(Mt, Qt, material, cells=96)) < hydrostatic(state) / 8
+    assert abs(state.energy_balance()["relative_imbalance"]) < 1e-12
+    state.validate()
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+def test_height_map_against_adaptive_quadrature(material):
+    """H/d_p (the height with 1e-4 of the mass above it) by the sigma-substituted Gauss
+    quadrature of fem_granular.profile.AtmosphereMap against scipy's adaptive quad of
+    M_t / v(s), and the inverse map y -> sigma = -ln(1 - s) round trip far above H, where
+    the tail is exponential."""
+    from scipy.integrate import quad
+
+    state = zs_state(5.0, 27.7, material)
+    ev, Mt = state.evaluator, state.Mt
+    s_top = 1 - MASS_ABOVE_H
+    nodes = [x for x in ev.nodes if 0 < x < s_top]
+    h, _ = quad(lambda s: Mt / state.v_of_s(np.array([s]))[0], 0.0, s_top, points=nodes,
+                limit=1000, epsabs=0, epsrel=1e-13)
+    assert state.H_over_dp == pytest.approx(h, rel=1e-11)
+    ell = state.height_record()["scale_height_over_dp"]
+    y = np.linspace(0, state.H_over_dp + 100 * ell, 60)
+    sigma = state.map.sigma_of_y(y)
+    assert np.allclose(state.map.y_of_sigma(sigma), y, rtol=1e-13, atol=1e-13)
+    # high in the atmosphere (1 - s = exp(-sigma) far below the doubles' spacing near 1)
+    # v keeps falling like exp(-y / T*(1))
+    v, T = state.profiles_y(state.H_over_dp + ell * np.array([80.0, 81.0]))
+    assert 0 < v[1] < 1e-30 and v[1] == pytest.approx(v[0] / math.e, rel=1e-10)
+    assert T[1] == pytest.approx(ell, rel=1e-12)
+    assert state.mass_residual() < 1e-12
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+def test_isothermal_exponential_tail(material):
+    """Above H the layer is an isothermal atmosphere: d ln v / dy -> -1 / T*(1), the scale
+    height the record reports."""
+    state = zs_state(3.0, 19.8, material)
+    ell = state.height_record()["scale_height_over_dp"]
+    y = state.H_over_dp + ell * np.array([10.0, 10.5])
+    v, T = state.profiles_y(y)
+    slope = (math.log(v[1]) - math.log(v[0])) / (y[1] - y[0])
+    assert slope * ell == pytest.approx(-1.0, abs=1e-3)
+    assert T[1] == pytest.approx(ell, rel=1e-4)
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+@pytest.mark.parametrize("Mt,Qt", FIG07_POINTS)
+def test_profiles_in_y_self_converge(Mt, Qt, material):
+    """Profiles at the same heights y converge under refinement: with grading 5 at the
+    rate p + 1 = 4 of the force balance (observed > 3 from 48 to 96 cells against 384), H
+    at 2p = 6 (observed > 5); and the record's estimate (the drift against half the cells, no rate
+    assumed) bounds the true error where it raises no warning (grading 5); where it warns (the
+    default grading 3 leaves the top layer under-resolved at some points) the error is at
+    most twice the drift."""
+    ref = zs_state(Mt, Qt, material, cells=384)
+    y = np.linspace(0, ref.H_over_dp, 301)
+    vr, Tr = ref.profiles_y(y)
+
+    def errors(state):
+        v, T = state.profiles_y(y)
+        return (float(np.max(np.abs(v - vr) / vr)), float(np.max(np.abs(T - Tr) / Tr)),
+                abs(state.H_over_dp - ref.H_over_dp) / ref.H_over_dp)
+
+    e = {n: errors(zs_state(Mt, Qt, material, cells=n)) for n in (24, 48, 96)}
+    for k in (0, 1):
+        assert math.log2(e[48][k] / e[96][k]) > 3.0
+    assert math.log2(e[48][2] / e[96][2]) > 5.0
+    for grading in (5.0, 3.0):
+        fine = zs_state(Mt, Qt, material, cells=48, grading=grading)
+        coarse = zs_state(Mt, Qt, material, cells=24, grading=grading)
+        est = error_estimate(fine, coarse)
+        true_v, true_T, true_H = errors(fine)
+        if not estimate_warnings(fine, est):
+            assert est["v_rel"] >= true_v and est["T_rel"] >= true_T and est["H_rel"] >= true_H
+        else:   # under-resolved (slow convergence): the drift is the error's size or more
+            assert grading == 3.0 and max(true_v, true_T) < 2 * max(est["v_rel"], est["T_rel"])
+
+
+@pytest.mark.consistency
+def test_force_balance_is_unchanged_by_the_default():
+    """top= defaults to the paper's force balance: the same state, whatever is passed."""
+    a = BaseStateSolver().solve(3.0, 19.83)
+    b = BaseStateSolver(top="force-balance").solve(3.0, 19.83)
+    assert a.top == b.top == "force-balance"
+    assert np.array_equal(a.function.x.array, b.function.x.array)
+    assert a.map.__class__.__name__ == "MassCoordinateMap"
+
+
+# ---- contract ----------------------------------------------------------------------------------
+@pytest.mark.contract
+def test_base_zero_stress_json():
+    rec = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--top", ZS, "--at", "0,0.5,1", "--json")
+    assert rec["top"] == ZS and rec["top_pressure"] == 0.0
+    h = rec["height"]
+    assert h["infinite"] is True and h["mass_fraction_above_H"] == MASS_ABOVE_H
+    assert h["H_over_dp"] == rec["H_over_dp"] and h["scale_height_over_dp"] > 0
+    assert "mass_fraction_above_H" in h["definition"]
+    assert rec["Y"] == [0, 0.5, 1] and all(0 < v < 0.65 for v in rec["v"])
+    assert rec["error_estimate"]["coarse_cells"] == 24
+    assert "not divided" in rec["error_estimate"]["method"]
+    # the default grading 3 leaves the thin top layer under-resolved here: said; 5 resolves it
+    assert len(rec["warnings"]) == 1 and "--grading" in rec["warnings"][0]
+    graded = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--top", ZS, "--grading", 5, "--json")
+    assert graded["warnings"] == [] and graded["error_estimate"]["v_rel"] < 1e-3
+    default = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--json")
+    assert default["top"] == "force-balance" and "height" not in default
+
+
+STABILITY_ARGS = {
+    "eig": ["--Mt", "3", "--Qt", "20", "--K", "1"],
+    "dispersion": ["--Mt", "3", "--Qt", "20"],
+    "neutral": ["--Mt", "3"],
+    "diagram": ["--Mt", "3", "--Qt", "20", "--out", "{tmp}/d"],
+    "pattern": ["--Mt", "3", "--Qt", "20", "--K", "1", "--field", "v", "--out", "{tmp}/p.png"],
+    "surface": ["--Mt", "3", "--Qt", "20", "--pattern", "stripes", "--out", "{tmp}/s.png"],
+}
+
+
+@pytest.mark.contract
+@pytest.mark.parametrize("command", sorted(STABILITY_ARGS))
+def test_stability_commands_refuse_zero_stress(command, tmp_path, capsys):
+    argv = [a.format(tmp=tmp_path) for a in STABILITY_ARGS[command]]
+    assert main([command, *argv, "--top", ZS]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert err.startswith("error: --top zero-stress has no linear stability problem")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.contract
+def test_unknown_top_is_an_input_error(capsys):
+    assert main(["base", "--Mt", "3", "--Qt", "20", "--top", "lid"]) == 2
+    _, err = capsys.readouterr()
+    assert err.startswith("error:") and err.count("\n") == 1 and "--top" in err
+    with pytest.raises(InputError):
+        BaseStateSolver(Resolution(8, 2), top="lid")
+
+
+@pytest.mark.contract
+def test_library_refuses_and_forwards_the_top(monkeypatch, tmp_path):
+    """Spectrum and the sweep refuse an emptying top; sweep_mpirun forwards --top to its
+    children; Session keys base states and solvers by the top."""
+    import shutil
+    import subprocess
+
+    from fem_granular import distribute
+    from fem_granular.session import Session
+    from fem_granular.spectrum import Spectrum
+
+    with pytest.raises(InputError, match="no linear stability problem"):
+        Spectrum(Resolution(8, 3), top=ZS)
+    with pytest.raises(InputError, match="no linear stability problem"):
+        distribute.sweep([3.0], [20.0], top=ZS, progress=False)
+    seen = {}
+
+    def fake_run(argv, **kw):
+        seen["argv"] = argv
+        return subprocess.CompletedProcess(argv, 2, "", "")
+
+    monkeypatch.setattr(shutil, "which", lambda name: "/usr/bin/" + name)
+    monkeypatch.setattr(subprocess, "run", fake_run)
+    assert distribute.sweep_mpirun([3.0], [20.0], workdir=tmp_path, top=ZS) is None
+    assert seen["argv"][-2:] == ["--top", ZS]
+    distribute.sweep_mpirun([3.0], [20.0], workdir=tmp_path)
+    assert "--top" not in seen["argv"]
+    session = Session()
+    a = session.base(3.0, 19.8, cells=8)
+    b = session.base(3.0, 19.8, cells=8, top=ZS)
+    assert a.top == "force-balance" and b.top == ZS
+    assert session.base(3.0, 19.8, cells=8, top=ZS) is b
+    assert session.stats["base_solves"] == 2
+
+
+# ---- regression: figure 7 ------------------------------------------------------------------
+def _fig07():
+    path = Path(__file__).resolve().parents[1] / "demos" / "fig07_richman_martin.py"
+    spec = importlib.util.spec_from_file_location("fig07_richman_martin", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+# Recorded from this code (P3, 48 cells; zero stress with grading 5), not from the paper,
+# which gives no numbers for figure 7: matched Q_t, largest relative T difference over the
+# common height, the 90-10 % fall width of the zero-stress profile (d_p), its H/d_p.
+FIG07_RECORDED = {(5.0, 27.7): (24.1061, 0.170, 0.89, 10.7305),
+                  (3.0, 19.8): (16.6654, 0.106, 1.80, 9.9058)}
+
+
+@pytest.mark.regression
+def test_fig07_numbers_and_findings():
+    demo = _fig07()
+    data = demo.compute()
+    for c in data["points"]:
+        Qt_zs, T_rel, width, H_zs = FIG07_RECORDED[(c["Mt"], c["Qt"])]
+        assert c["v0_zs"] == pytest.approx(c["v0"], abs=1e-10)
+        assert c["Qt_zs"] == pytest.approx(Qt_zs, abs=1e-4)
+        assert c["T_rel_max"] == pytest.approx(T_rel, abs=1e-3)
+        assert c["fall_zs"]["width"] == pytest.approx(width, abs=1e-2)
+        assert c["H_zs"] == pytest.approx(H_zs, abs=1e-4)
+    text = " ".join(demo.findings(data))
+    # the step at both points in our model; the zero-stress step only at (5, 27.7)
+    assert text.count("Our profile ends in a step change") == 2
+    assert "a step by the criterion" in text and "not a step by the criterion" in text
+    assert text.count("(agrees)") == 2
+    json.dumps({k: v for k, v in data.items() if k != "points"})
