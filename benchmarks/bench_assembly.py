@@ -1,7 +1,10 @@
-"""Benchmark: a warm eigen solve (nev 6) with A(K) combined from its K terms (A0 + K A1 +
-K^2 A2, assembled once per base state) against the full reassembly of A and B per solve,
-measured in the same run on the same StabilityProblem, at the paper's points A (K = 0.5)
-and B (K = 2.2), default resolution (P3 on 48 cells), in-plane and 3D (K, Kz) = (1.3, 0.9).
+"""Benchmark: a warm eigen solve (nev 6) on the fast path (A(K) combined from its K terms
+A0 + K A1 + K^2 A2, assembled once per base state; the shifted pencil with B's zeros
+dropped; see fem_granular.eigensolver) against the full reassembly of A and B per solve
+(`full=True`, the reference path), measured in the same run on the same
+StabilityProblem, at the paper's points A (K = 0.5) and B (K = 2.2), default resolution
+(P3 on 48 cells), in-plane and 3D (K, Kz) = (1.3, 0.9). The solve is repeated at one K
+here (benchmarks/bench_eigen.py times K sweeps and profiles the parts).
 
 Run: `.venv/bin/python benchmarks/bench_assembly.py`. Wall-clock medians (and the fastest
 run, the machine may be shared); the two variants alternate so load affects both alike.
@@ -23,7 +26,7 @@ REPEATS = 30
 
 def main():
     print(f"Warm StabilityProblem.solve(K, Kz, nev={NEV}), {Resolution()}, median of {REPEATS}")
-    print(f"{'case':<7}{'dofs':>6}{'full reassembly':>17}{'K terms':>11}{'ratio':>8}"
+    print(f"{'case':<7}{'dofs':>6}{'full reassembly':>17}{'fast path':>11}{'ratio':>8}"
           f"{'assembly only: full':>22}{'K terms':>10}")
     for name, (Mt, Qt), K, Kz, three_d in CASES:
         P = StabilityProblem(Resolution(), three_d=three_d)

@@ -1,9 +1,12 @@
 """A q = Omega B q from compiled dolfinx forms, solved by SLEPc with shift-and-invert.
 
-One instance owns the PETSc matrices and the EPS object of one problem; `solve` reassembles
-(the forms' Constants may have changed) and returns the `nev` eigenvalues of largest real
-part. Dirichlet rows get 1 on the diagonal of A and 0 in B: their eigenvalues are
-infinite, so they never enter the set nearest a finite target.
+One GeneralisedEigenSolver owns the PETSc matrices and the SLEPc objects of one problem;
+`solve` brings A and B up to date (the forms' Constants may have changed) and returns the
+`nev` eigenvalues of largest real part, on the fast path (the class docstring: the
+shifted pencil at target 0, B without its zeros, objects and symbolic factorisation kept)
+or, with `reassemble=True`, on the reference path it replaced. Dirichlet rows get 1 on
+the diagonal of A and 0 in B: their eigenvalues are infinite, so they never enter the set
+nearest a finite target.
 
 Polynomial operators. When A is a polynomial in a few Constants (the wavenumbers),
 A(x) = sum_k x^e_k A_k, a PolynomialOperator holds the coefficient matrices A_k, assembled
@@ -58,6 +61,19 @@ def make_eps(comm, prefix: str = EPS_PREFIX, max_it: int | None = None):
     return eps
 
 
+def FAST_NCV(nev: int) -> int:
+    """Krylov subspace of the fast path: with the target right of the spectrum the wanted
+    eigenvalues of the shifted-inverted operator are not its extreme ones, so a few
+    restarts of a small subspace beat one pass of a large one (cost per step grows with
+    the subspace: orthogonalisation and the dense projected problem)."""
+    return max(2 * nev + 4, 16)
+
+
+def BASELINE_NCV(nev: int) -> int:
+    """Krylov subspace of the reference (reassembly) path."""
+    return max(2 * nev + 10, 30)
+
+
 def subspace_size(prefix: str, nev: int, default: int) -> int:
     """ncv: the user's -<prefix>eps_ncv if given, else `default` (at least nev + 1)."""
     opts = PETSc.Options()
@@ -74,6 +90,7 @@ class SolverFailure(SolverError):
 
 
 SAME = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+UNKNOWN = PETSc.Mat.Structure.UNKNOWN_NONZERO_PATTERN
 
 
 def _values(dependency) -> np.ndarray:
@@ -150,15 +167,45 @@ class PolynomialOperator:
 
 
 class GeneralisedEigenSolver:
+    """The pencil (A, B) of one problem and its SLEPc solvers.
+
+    Fast path (the default). A from the polynomial's terms; SLEPc gets the shifted pencil
+    (A - sigma B, B) with target 0 (sigma the requested target), and adds sigma back to
+    the eigenvalues it returns. At shift 0 SLEPc's ST uses the matrix it is given as
+    A - sigma B itself instead of copying it and adding -sigma B entry by entry (a copy
+    across sparsity patterns, the most expensive part of its set-up); here the shift is
+    one array operation on the common pattern of A and B. B goes to SLEPc without its
+    zero entries (`_Mass`): in the mixed space every field couples to every other in the
+    sparsity of both forms, but B (the rate terms) fills a small part of it, and a product
+    with B is in every Krylov step. The EPS, ST, KSP and the symbolic LU factorisation
+    live as long as the solver; per solve only the numerical factorisation is repeated.
+    The Krylov subspace is FAST_NCV; solves that return eigenvectors run Krylov-Schur
+    without locking (`_solver`).
+
+    `reassemble=True`: the reference path the fast one replaced (full assembly of A and
+    B, SLEPc shifting the full-pattern pencil itself, BASELINE_NCV), on its own EPS
+    objects; kept for benchmarks and consistency tests. `border` (A, B) -> (A', B'), when
+    set, replaces the assembled pair (the moving surface's bordered operator), which
+    SLEPc then shifts itself on either path."""
+
     def __init__(self, a, b, bcs, comm=MPI.COMM_SELF, prefix: str = EPS_PREFIX,
                  polynomial: PolynomialOperator | None = None):
         self.a, self.b, self.bcs = a, b, bcs
         self.A = compat.create_matrix(a)
         self.B = compat.create_matrix(b)
         self.prefix = prefix
-        self.eps = make_eps(comm, prefix)
+        self.comm = comm
         self.polynomial = polynomial
-        self.eps_left = None
+        self._eps = {}               # (two-sided, reassemble, vectors) -> EPS, made on first use
+        self._mass = _Mass()
+        self._shifted = None         # A - sigma B on A's pattern (fast path)
+        # (A, B) -> (A_ext, B_ext): the moving surface's bordering (fem_granular.moving_surface)
+        self.border = None
+
+    @property
+    def eps(self):
+        """The one-sided EPS of the fast path (options, views)."""
+        return self._solver(False, False, False)
 
     def assemble(self, full: bool = False):
         """A and B at the forms' current Constants: A by combining the polynomial's
@@ -172,67 +219,148 @@ class GeneralisedEigenSolver:
             compat.assemble_matrix(self.B, self.b, self.bcs, 0.0)
         self.polynomial.combine(self.A)
 
+    def pencil(self, target: float, reassemble: bool = False):
+        """(A', B', shift SLEPc applies, shift added back) after `assemble`: the pair
+        SLEPc solves and how its eigenvalues relate to those of (A, B)."""
+        if self.border is not None:
+            A, B = self.border(self.A, self.B)
+            return A, B, target, 0.0
+        if reassemble:
+            return self.A, self.B, target, 0.0
+        B, same = self._mass.of(self.B, self.A)
+        if self._shifted is None or not same:
+            self._shifted = self.A.duplicate(copy=True)
+        else:
+            self.A.copy(self._shifted, SAME)
+        self._shifted.axpy(-target, self.B, SAME if same else UNKNOWN)
+        return self._shifted, B, 0.0, target
+
+    def _solver(self, left: bool, reassemble: bool, vectors: bool):
+        key = (bool(left), bool(reassemble), bool(vectors or left))
+        if key not in self._eps:
+            # Two-sided solves run on their own EPS: switching one that has solved one-sided
+            # to two-sided makes SLEPc 3.18 crash (its DS is not reallocated for the left space).
+            eps = make_eps(self.comm, self.prefix)
+            if key[1:] == (False, True) and \
+                    not PETSc.Options().hasName(self.prefix + "eps_krylovschur_locking"):
+                # Without locking, converged pairs stay in the restarted basis and keep
+                # improving while the others converge: in the small FAST_NCV subspace the
+                # eigenvectors then are as accurate as in the reference path's large one.
+                # Solves for eigenvalues alone keep locking (cheaper; their eigenvalues
+                # agree with the reference path's either way).
+                eps.setKrylovSchurLocking(False)
+            if left:
+                eps.setTwoSided(True)
+            self._eps[key] = eps
+        return self._eps[key]
+
     def solve(self, nev: int, target: float, vectors: bool = False, left: bool = False,
-              full: bool = False):
+              reassemble: bool = False):
         """[(omega, relative residual, PETSc Vec or None)], largest real part first; with
-        `left`, [(omega, residual, right Vec, left Vec)] from a two-sided solve. `full`:
-        assemble the full forms instead of combining the polynomial's terms."""
-        self.assemble(full)
-        # Two-sided solves run on their own EPS: switching one that has solved one-sided to
-        # two-sided makes SLEPc 3.18 crash (its DS is not reallocated for the left space).
-        if left and self.eps_left is None:
-            self.eps_left = make_eps(self.eps.getComm(), self.prefix)
-            self.eps_left.setTwoSided(True)
-        eps = self.eps_left if left else self.eps
-        # New matrix values: hand them to EPS again so ST refactorises.
-        eps.setOperators(self.A, self.B)
-        eps.setTarget(target)
-        eps.setDimensions(nev, subspace_size(self.prefix, nev, max(2 * nev + 10, 30)))
+        `left`, [(omega, residual, right Vec, left Vec)] from a two-sided solve.
+        `reassemble`: the reference path (full assembly, see the class docstring)."""
+        self.assemble(reassemble)
+        A, B, sigma, added = self.pencil(target, reassemble)
+        eps = self._solver(left, reassemble, vectors)
+        # New matrix values: hand them to EPS again so ST refactorises (numerically only:
+        # the KSP keeps its symbolic factorisation while the pattern is the same).
+        eps.setOperators(A, B)
+        eps.setTarget(sigma)
+        ncv = subspace_size(self.prefix, nev, BASELINE_NCV(nev) if reassemble else FAST_NCV(nev))
+        if tuple(eps.getDimensions()[:2]) != (nev, ncv):
+            eps.setDimensions(nev, ncv)
         try:
             eps.solve()
         except (PETSc.Error, SystemError) as exc:
             # petsc4py on Python 3.14 (Debian unstable) raises a zero pivot inside EPSSolve as
             # SystemError ("returned a result with an exception set"); it is the same failure.
-            self._retire(eps, left)
+            self._retire(left, reassemble, vectors)
             if isinstance(exc, PETSc.Error):
                 raise
             raise SolverFailure(f"SLEPc's solve failed at target {target:g} ({exc})") from None
-        out = []
+        found = []
         for i in range(eps.getConverged()):
-            vr = self.A.createVecRight() if vectors or left else None
-            omega = complex(eps.getEigenpair(i, vr))
+            omega = complex(eps.getEigenvalue(i)) + added
             if np.isfinite(omega.real) and np.isfinite(omega.imag):
-                item = (omega, float(eps.computeError(i)), vr)
-                if left:
-                    vl = self.A.createVecLeft()
-                    eps.getLeftEigenvector(i, vl)
-                    item = item + (vl,)
-                out.append(item)
-        if not out:
+                found.append((omega, i))
+        if not found:
             raise SolverError(f"SLEPc found no eigenvalue near target {target:g} "
                               f"(converged reason {eps.getConvergedReason()})")
-        out.sort(key=lambda t: (-t[0].real, -t[0].imag))
-        return out[:nev]
+        found.sort(key=lambda t: (-t[0].real, -t[0].imag))
+        out = []
+        for omega, i in found[:nev]:     # residuals and vectors only for the pairs returned
+            vr = A.createVecRight() if vectors or left else None
+            if vr is not None:
+                eps.getEigenvector(i, vr)
+            item = (omega, self._residual(eps, i, omega, added), vr)
+            if left:
+                vl = A.createVecLeft()
+                eps.getLeftEigenvector(i, vl)
+                item = item + (vl,)
+            out.append(item)
+        return out
 
-    def _retire(self, eps, left: bool = False):
+    @staticmethod
+    def _residual(eps, i, omega, added) -> float:
+        """||A q - Omega B q|| / |Omega| for the unit eigenvector q (SLEPc's relative error);
+        the shifted pencil has the same residual, relative to Omega - sigma instead."""
+        if added == 0.0:
+            return float(eps.computeError(i))
+        r = float(eps.computeError(i, SLEPc.EPS.ErrorType.ABSOLUTE))
+        return r / abs(omega) if omega != 0 else r
+
+    def _retire(self, left: bool, reassemble: bool, vectors: bool):
         """An EPS whose solve raised is left inconsistent inside (its DS still holds a
         submatrix), and destroying it raises again, at exit if not before: keep it alive,
-        never destroyed (PETSc frees it with the process), and solve on a new one."""
-        _RETIRED.append(eps)
-        if left:
-            self.eps_left = None        # made again, two-sided, by the next left solve
-        else:
-            self.eps = make_eps(eps.getComm(), self.prefix)
+        never destroyed (PETSc frees it with the process); the next solve makes a new one."""
+        _RETIRED.append(self._eps.pop((bool(left), bool(reassemble), bool(vectors or left))))
 
     def dense(self, full: bool = False):
         """All eigenvalues by a dense QZ of the same matrices (for checks and benchmarks)."""
         import scipy.linalg
 
         self.assemble(full)
-        A, B = to_dense(self.A), to_dense(self.B)
+        A, B = (self.A, self.B) if self.border is None else self.border(self.A, self.B)
+        A, B = to_dense(A), to_dense(B)
         w = scipy.linalg.eigvals(A, B)
         w = w[np.isfinite(w)]
         return w[np.argsort(-w.real)]
+
+
+class _Mass:
+    """B without its zero entries (for the products with B in the Krylov steps), rebuilt
+    when B's values change (a new base state) and refilled in place while its pattern is
+    the same, so SLEPc keeps the same Mat object; also whether B's full pattern is A's."""
+
+    def __init__(self):
+        self.mat, self.same, self._key, self._pattern = None, False, None, None
+
+    def of(self, B, A):
+        """(B without zeros, True if B and A have the same pattern) for B's current values."""
+        key = (B.handle, B.stateGet(), A.handle)
+        if key == self._key:
+            return self.mat, self.same
+        indptr, indices, values = B.getValuesCSR()
+        a_ptr, a_idx, _ = A.getValuesCSR()
+        self.same = np.array_equal(indptr, a_ptr) and np.array_equal(indices, a_idx)
+        if B.getComm().getSize() > 1:     # the solvers run on COMM_SELF; keep it general
+            self.mat = B
+        else:
+            keep = values != 0
+            rows = np.repeat(np.arange(indptr.size - 1), np.diff(indptr))[keep]
+            ptr = np.zeros(indptr.size, dtype=indptr.dtype)
+            np.cumsum(np.bincount(rows, minlength=indptr.size - 1), out=ptr[1:])
+            cols, vals = indices[keep], values[keep]
+            pattern = (ptr.tobytes(), cols.tobytes())
+            if self.mat is not None and self.mat is not B and pattern == self._pattern:
+                self.mat.setValuesCSR(ptr, cols, vals)
+            else:
+                self.mat = PETSc.Mat().createAIJ(B.getSizes(), csr=(ptr, cols, vals),
+                                                 comm=B.getComm())
+                self._pattern = pattern
+            self.mat.assemble()
+        self._key = (B.handle, B.stateGet(), A.handle)
+        return self.mat, self.same
 
 
 def to_dense(M) -> np.ndarray:
