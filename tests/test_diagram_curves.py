@@ -1,0 +1,197 @@
+"""The curves of fig 8 (fem_granular.diagram_curves): every located point lies on its grid
+edge, where the grid shows its event, and solves its equation (zeros: |Omega_r| within what
+the Q_t tolerance allows; existence boundaries: the property differs either side); the
+"curves" keys of diagram.json and the CLI's --no-curves and --files. A small grid at a coarse
+resolution (P4 on 8 cells): these tests check the machinery, not the numbers."""
+
+import json
+
+import numpy as np
+import pytest
+
+from fem_granular import diagram_curves as dc
+from fem_granular.cli import main
+from fem_granular.diagram import make_search, sweep, write_outputs
+from fem_granular.parameters import Resolution
+
+COARSE = Resolution(cells=8, degree=4, grading=3.0)
+# Around B: S-C crosses zero on both rows, L-C on the upper one, L-C vanishes at (4.5, 75).
+MT, QT = [4.5, 4.75], [45.0, 55.0, 75.0]
+GRID_ARGS = ["--Mt", "4.5,4.75", "--Qt", "45,55,75", "--cells", "8"]
+
+
+@pytest.fixture(scope="module")
+def located():
+    d = sweep(MT, QT, resolution=COARSE, progress=False)
+    search = make_search(COARSE, d.material, d.search)
+    curves = dc.locate(d, search=search)
+    d.curves = curves.as_dict()
+    return d, curves, search
+
+
+def _ends(d, key):
+    kind, i, j = key
+    return ((i, j), (i, j + 1)) if kind == "Q" else ((i, j), (i + 1, j))
+
+
+@pytest.mark.consistency
+def test_points_lie_on_their_edge_where_the_grid_shows_the_event(located):
+    d, curves, _ = located
+    names = [c for c in dc.CURVES if curves.points[c]]
+    assert {"S_zero", "L_zero", "only_S"} <= set(names)
+    for name in dc.CURVES:
+        for key, p in curves.points[name].items():
+            (i, j), (i2, j2) = _ends(d, key)
+            assert d.Mt[i] <= p.Mt <= d.Mt[i2] and d.Qt[j] <= p.Qt <= d.Qt[j2]
+            assert (p.Mt == d.Mt[i]) if key[0] == "Q" else (p.Qt == d.Qt[j])
+            assert name in dc.events(d.chiefs(i, j), d.chiefs(i2, j2))
+
+
+@pytest.mark.consistency
+def test_zeros_solve_their_equation_within_the_tolerance(located):
+    """|Omega_r| at a located zero, evaluated afresh, is below what an error of XTOL in Q_t
+    allows (slope across the bracket times XTOL) plus the eigenvalue's own accuracy."""
+    d, curves, search = located
+    checked = 0
+    for name, which in (("L_zero", "L"), ("S_zero", "S")):
+        for key, p in curves.points[name].items():
+            (i, j), (i2, j2) = _ends(d, key)
+            a, b = d.chiefs(i, j), d.chiefs(i2, j2)
+            ra, rb = (getattr(c, which).re for c in (a, b))
+            slope = abs(rb - ra) / (d.Qt[j2] - d.Qt[j] if key[0] == "Q" else d.Mt[i2] - d.Mt[i])
+            tol = (dc.XTOL if key[0] == "Q" else dc.XTOL_MT) * slope * 2 + 1e-7
+            c = search.at(p.Mt, p.Qt, d.material, K_hint=p.K_S)
+            chief = getattr(c, which)
+            assert chief is not None and abs(chief.re) < tol, (name, p, chief)
+            assert p.residual is not None and p.residual < tol
+            checked += 1
+    assert checked >= 3
+
+
+@pytest.mark.consistency
+def test_existence_boundaries_separate_the_two_states(located):
+    """Either side of an only-S point (10 tolerances away) the L chief exists on one side
+    and not on the other, as at the grid ends."""
+    d, curves, search = located
+    pts = curves.points["only_S"]
+    assert pts
+    for key, p in pts.items():
+        step = 10 * (dc.XTOL if key[0] == "Q" else dc.XTOL_MT)
+        (i, j), (i2, j2) = _ends(d, key)
+        lo = search.at(*((p.Mt, p.Qt - step) if key[0] == "Q" else (p.Mt - step, p.Qt)),
+                       d.material, search_S=False)
+        hi = search.at(*((p.Mt, p.Qt + step) if key[0] == "Q" else (p.Mt + step, p.Qt)),
+                       d.material, search_S=False)
+        assert lo.L_is_chief == d.chiefs(i, j).L_is_chief
+        assert hi.L_is_chief == d.chiefs(i2, j2).L_is_chief
+
+
+@pytest.mark.contract
+def test_curves_keys_are_lists_of_pairs(located):
+    d, _, _ = located
+    out = d.as_dict()
+    assert set(out["curves"]) == set(dc.CURVES)
+    for name, pts in out["curves"].items():
+        assert isinstance(pts, list)
+        assert all(isinstance(p, list) and len(p) == 2 and all(np.isfinite(p)) for p in pts)
+    json.dumps(out, allow_nan=False)
+    curves, d.curves = d.curves, None
+    try:
+        assert d.as_dict()["curves"] == {name: [] for name in dc.CURVES}
+    finally:
+        d.curves = curves
+
+
+@pytest.mark.contract
+def test_cells_join_points_into_ordered_paths():
+    # A curve crossing the three cells of a 4 x 2 grid: Q edges of rows 0-3 at column 0.
+    def point(i):
+        return dc.CurvePoint("L_zero", Mt=float(i), Qt=0.5, edge=("Q", i, 0), along="Qt",
+                             bracket=(0.0, 1.0), method="brentq", residual=0.0, K_S=None,
+                             short_wave=False)
+
+    pts = {("Q", i, 0): point(i) for i in (2, 0, 3, 1)}
+    segs = dc.cell_segments(pts, 4, 2)
+    assert len(segs) == 3
+    paths = dc.chain(pts, segs)
+    assert len(paths) == 1 and [k[1] for k in paths[0]] in ([0, 1, 2, 3], [3, 2, 1, 0])
+
+
+@pytest.mark.contract
+def test_cli_json_only_with_curves_and_no_curves(tmp_path, capsys):
+    out = tmp_path / "d"
+    assert main(["diagram", *GRID_ARGS, "--out", str(out), "--no-progress", "--files", "json",
+                 "--cache", str(tmp_path / "c")]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["diagram.json"]
+    d = json.loads((out / "diagram.json").read_text())
+    assert set(d["curves"]) == set(dc.CURVES) and d["curves"]["S_zero"]
+    assert all(len(p) == 2 for pts in d["curves"].values() for p in pts)
+    # A repeat reads every edge from the cache.
+    assert main(["diagram", *GRID_ARGS, "--out", str(out), "--no-progress", "--files", "json",
+                 "--cache", str(tmp_path / "c")]) == 0
+    again = json.loads((out / "diagram.json").read_text())
+    assert again["curves"] == d["curves"] and again["curve_stats"]["located"] == 0
+    out2 = tmp_path / "e"
+    assert main(["diagram", *GRID_ARGS, "--out", str(out2), "--no-progress", "--no-curves",
+                 "--files", "csv,json", "--cache", str(tmp_path / "c")]) == 0
+    assert sorted(p.name for p in out2.iterdir()) == ["diagram.csv", "diagram.json"]
+    assert json.loads((out2 / "diagram.json").read_text())["curves"] == {
+        name: [] for name in dc.CURVES}
+
+
+@pytest.mark.contract
+@pytest.mark.parametrize("files", ["", "pdf", "json,svg"])
+def test_cli_bad_files_is_one_error_line(tmp_path, capsys, files):
+    code = main(["diagram", *GRID_ARGS, "--out", str(tmp_path / "d"), "--files", files])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("error:") and "--files" in err[0]
+
+
+@pytest.mark.contract
+def test_write_outputs_writes_only_what_is_asked(located, tmp_path):
+    d, _, _ = located
+    paths = write_outputs(d, tmp_path, ("diagram.json",))
+    assert [p.name for p in paths] == ["diagram.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["diagram.json"]
+
+
+@pytest.mark.contract
+def test_figure_draws_the_curves_and_paper_points(located, tmp_path):
+    """The figure with curves, paper points and labels renders (on every matplotlib the
+    supported releases ship: ContourSet paths changed in 3.8)."""
+    from fem_granular.diagram import plot_fig08
+
+    d, _, _ = located
+    path = plot_fig08(d, tmp_path / "f.png", paper=[(4.75, 51.31, "B"), (4.6, 50.0, "x")])
+    assert path.stat().st_size > 10000
+
+
+@pytest.mark.consistency
+def test_fig08_report_reads_curves_and_growth_from_the_data():
+    """The fig08 scene's comparisons: a curve's crossing of a grid line is the located point
+    there ("root found") or the interpolation between the two points around it; a row whose
+    dominant Omega_r falls somewhere is reported as not rising."""
+    from fem_granular.reproduce import load_demo
+
+    demo = load_demo("fig08_stability_diagram")
+    pt = {"along": "Qt", "bracket": [10.0, 20.0]}
+    curves = {"curve_settings": {"xtol_Qt": 1e-4, "xtol_Mt": 1e-5},
+              "curve_points": {"L_zero": [{**pt, "Mt": 2.0, "Qt": 12.0},
+                                          {**pt, "Mt": 3.0, "Qt": 16.0}]},
+              "curve_paths": {"L_zero": [[[2.0, 12.0], [3.0, 16.0]]]}}
+    assert demo.crossing(curves, "L_zero", "Qt", 2.0, 15.0) == (12.0, "root found")
+    q, how = demo.crossing(curves, "L_zero", "Qt", 2.5, 15.0)
+    assert how == "interpolated" and q == pytest.approx(14.0)
+    m, how = demo.crossing(curves, "L_zero", "Mt", 15.0, 2.5)
+    assert how == "interpolated" and m == pytest.approx(2.75)
+    assert demo.crossing(curves, "L_zero", "Qt", 3.5, 15.0) is None
+
+    class Grid:
+        Mt, Qt = np.array([2.0, 3.0]), np.array([10.0, 20.0, 30.0])
+
+        def field(self, what):
+            return np.ma.masked_invalid(np.array([[1.0, 1.6, 1.4], [0.1, 0.2, 0.3]]))
+
+    rows = demo.growth_along_Qt(Grid())
+    assert [r["rises"] for r in rows] == [False, True]
+    assert rows[0]["max"] == 1.6 and rows[0]["Qt_max"] == 20.0 and rows[0]["last"] == 1.4
