@@ -1,21 +1,29 @@
-"""Benchmark: the stability map of figure 8 on 15 x 27 points (M_t 2:5.5:0.25 x Q_t
-10:140:5) with the chief eigenvalues to 1e-4 in Omega_r, serial against `mpirun -n 2`, in
-the same run. Target: at most 3 minutes on the machine's 2 cores.
+"""Benchmark: the stability map of figure 8 (15 x 27 points, M_t 2:5.5:0.25 x Q_t 10:140:5,
+chief eigenvalues to 1e-4 in Omega_r, the rows' roots and the curves of figure 8) by the
+newton chief search against the scan-and-Brent reference, serially and with `mpirun -n 2`,
+all in the same run; then `neutral --Mt 4.75` by both methods.
 
-Run: `.venv/bin/python benchmarks/bench_diagram.py` (about 2-3 minutes) or `make bench`.
+Run: `.venv/bin/python benchmarks/bench_diagram.py [--resolution] [--curves]` or `make
+bench` (about 4-6 minutes on 2 cores, most of it the scan reference; --curves adds the
+curves of fig 8 located between grid neighbours, which takes far longer).
 
-1. Resolution. On 25 points spread over the grid (every 4th-6th row and column, corners
-   included) each candidate mesh is compared with P4 on 48 cells (grading 3; its own error
-   estimates are ~1e-9): the largest |Delta Omega_r| of the L and S chiefs and the largest
-   error estimate (against half the cells). The coarsest candidate meeting 1e-4 on both
-   counts is used for the timing.
-2. Serial: fem_granular.diagram.sweep in this process (one rank), no cache, no root finding.
-3. Parallel: `mpirun -n 2 fem-granular diagram ... --no-cache --no-roots` in a child process;
-   both its wall time (including MPI start-up and importing dolfinx on each rank) and the
-   sweep's own time are reported. The parallel result is compared with the serial one.
+1. (--resolution only) the mesh: on 25 points spread over the grid each candidate mesh is
+   compared with P4 on 48 cells; the coarsest one meeting 1e-4 (largest |dOmega_r| of the
+   L and S chiefs and largest error estimate) should be the diagram default.
+2. The map, each method in its own process (`fem-granular diagram ... --no-cache --json`,
+   the rows' roots (and with --curves the curves) to XTOL in Q_t for both, so that their
+   roots can be compared to 1e-6),
+   serially and under `mpirun -n 2`: eigen solves per point (grid points, the rows' roots
+   and the curves; summed over the ranks), newton's LU factorisations, wall time (the
+   command's, including start-up) and the sweep's own time; the largest difference of the
+   chiefs' Omega_r and of every root (rows' crossings and mode changes, the curves' points)
+   between the methods; the ratios scan / newton.
+3. `fem-granular neutral --Mt 4.75 --xtol 1e-9` by both methods: wall time, eigen solves,
+   the largest difference of the roots.
 
-Points per second = grid points / time. Exit status 1 if the accuracy or the 3-minute target
-is missed.
+Targets (issue 14): >= 10x fewer eigen solves per point, >= 5x less wall time, roots within
+1e-6 (map) and 1e-8 (neutral), neutral >= 5x faster. Each is printed as met or NOT met;
+exit status 1 if the methods disagree (different chiefs or roots beyond the tolerances).
 """
 
 from __future__ import annotations
@@ -29,123 +37,199 @@ import tempfile
 import time
 from pathlib import Path
 
-
-from fem_granular.diagram import ACCURACY, grid, make_search, sweep
-from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
-
 MT, QT = "2:5.5:0.25", "10:140:5"
-CANDIDATES = (Resolution(8, 4, 3.0), Resolution(12, 4, 3.0), Resolution(16, 4, 3.0),
-              Resolution(24, 4, 3.0))
-REFERENCE = Resolution(48, 4, 3.0)
-BUDGET_S = 180.0
+XTOL = 1e-7
+NEUTRAL_XTOL = 1e-9
+METHODS = ("newton", "scan")
+# The curves of fig 8 by root finding between grid neighbours (fem_granular.diagram_curves):
+# --curves adds them (and their eigen solves) to the map; without, the map's roots are the
+# rows' crossings and mode changes (the neutral curve and the L/S divide per M_t).
+CURVES = "--curves" in sys.argv[1:]
+ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 
 
-def sample_points(Mt, Qt):
-    rows = sorted({0, 4, 8, 11, len(Mt) - 1})
-    cols = sorted({0, 6, 13, 20, len(Qt) - 1})
-    return [(float(Mt[i]), float(Qt[j])) for i in rows for j in cols]
+def run(argv):
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, env=ENV, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv[:6])} ... failed: {proc.stderr.strip()[-800:]}")
+    return wall, json.loads(proc.stdout)
 
 
-def chiefs_along(resolution, points):
-    search = make_search(resolution, Material())
-    out, hint = [], None
-    for Mt, Qt in points:
-        c = search.at(Mt, Qt, K_hint=hint)
-        hint = c.S.K if c.S else None
-        out.append(c)
+def diagram(method, ranks, out):
+    cli = [sys.executable, "-m", "fem_granular.cli", "diagram", "--Mt", MT, "--Qt", QT,
+           "--out", str(out), "--no-cache", "--no-progress", "--files", "json",
+           "--xtol", repr(XTOL), "--method", method, "--json"]
+    if not CURVES:
+        cli.append("--no-curves")
+    argv = (["mpirun", "-n", str(ranks)] if ranks > 1 else []) + cli
+    wall, summary = run(argv)
+    data = json.loads((Path(out) / "diagram.json").read_text())
+    st = data["stats"]
+    curve_solves = data.get("curve_stats", {}).get("eigen_solves", 0)
+    return {"wall": wall, "sweep": st["runtime_s"], "points": st["points"],
+            "solves": st["eigen_solves"] + curve_solves, "grid_solves": st["eigen_solves"],
+            "lus": st.get("factorisations", 0), "data": data}
+
+
+def roots(data) -> dict:
+    """{(kind, row or edge, set/from-to, n): Q_t} of every root of a diagram.json."""
+    out = {}
+    for row in data["rows"] or []:
+        if not row:
+            continue
+        for i, c in enumerate(row["crossings"]):
+            out[("crossing", row["Mt"], c["set"], i)] = c["Qt"]
+        for w, cs in row["set_crossings"].items():
+            for i, c in enumerate(cs):
+                out[(f"{w}-crossing", row["Mt"], w, i)] = c["Qt"]
+        for i, m in enumerate(row["mode_changes"]):
+            out[("mode", row["Mt"], f"{m['from']}{m['to']}", i)] = m["Qt"]
+    for curve, pts in (data.get("curve_points") or {}).items():
+        for p in pts:
+            out[("curve", curve, tuple(p["edge"]), p["along"])] = (p["Mt"], p["Qt"])
     return out
 
 
-def accuracy(points):
-    ref = chiefs_along(REFERENCE, points)
-    table = []
-    for res in CANDIDATES:
-        t0 = time.perf_counter()
-        ours = chiefs_along(res, points)
-        dt = time.perf_counter() - t0
-        diff, est, structure = 0.0, 0.0, True
-        for a, b in zip(ours, ref):
+def compare(a, b):
+    """(same chiefs everywhere, largest |dOmega_r|, largest root difference, root keys only
+    in one of them)."""
+    same, d_omega, where = True, 0.0, None
+    for p, q in zip(a["points"], b["points"]):
+        if p["status"] != "ok" or q["status"] != "ok":
+            same = same and p["status"] == q["status"]
+            continue
+        if p["L_is_chief"] != q["L_is_chief"] or (p["S"] is None) != (q["S"] is None):
+            same = False
+            continue
+        d = max(abs(p["K0"]["re"] - q["K0"]["re"]),
+                abs(p["S"]["re"] - q["S"]["re"]) if p["S"] else 0.0)
+        if d > d_omega:
+            d_omega, where = d, (p["Mt"], p["Qt"])
+    ra, rb = roots(a), roots(b)
+    d_root, root_key = 0.0, None
+    for k in set(ra) & set(rb):
+        x, y = ra[k], rb[k]
+        d = max(abs(x[0] - y[0]), abs(x[1] - y[1])) if isinstance(x, tuple) else abs(x - y)
+        if d > d_root:
+            d_root, root_key = d, k
+    print(f"   (largest |dOmega_r| at (M_t, Q_t) = {where}; largest root difference: {root_key})")
+    return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str)
+
+
+def verdict(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
+def map_benchmark() -> bool:
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for ranks in (1, 2):
+            if ranks == 2 and shutil.which("mpirun") is None:
+                print("   mpirun not found: no parallel measurement")
+                continue
+            for method in METHODS:
+                r = diagram(method, ranks, Path(tmp) / f"{method}-{ranks}")
+                results[(method, ranks)] = r
+                n = r["points"]
+                print(f"   {method:6s} {ranks} rank(s): wall {r['wall']:7.1f} s (sweep "
+                      f"{r['sweep']:.1f} s), {r['solves']} eigen solves = "
+                      f"{r['solves'] / n:.2f} per point (grid and rows' roots "
+                      f"{r['grid_solves'] / n:.2f}, curves {(r['solves'] - r['grid_solves']) / n:.2f})"
+                      + (f", {r['lus'] / n:.1f} LU factorisations per point" if r["lus"] else ""),
+                      flush=True)
+    ok = True
+    for ranks in (1, 2):
+        if ("newton", ranks) not in results:
+            continue
+        nw, sc = results[("newton", ranks)], results[("scan", ranks)]
+        same, d_omega, d_root, only = compare(nw["data"], sc["data"])
+        solves = (sc["solves"] / sc["points"]) / (nw["solves"] / nw["points"])
+        wall = sc["wall"] / nw["wall"]
+        print(f"\n   {ranks} rank(s), scan / newton: {solves:.1f}x eigen solves per point "
+              f"(target >= 10: {verdict(solves >= 10)}), {wall:.1f}x wall time (target >= 5: "
+              f"{verdict(wall >= 5)}), {sc['sweep'] / nw['sweep']:.1f}x sweep time")
+        print(f"   same chiefs at every point: {'yes' if same else 'NO'}; largest |dOmega_r| "
+              f"{d_omega:.1e}; largest root difference {d_root:.1e} (target 1e-6: "
+              f"{verdict(d_root <= 1e-6)})" + (f"; roots found by one method only: {only[:6]}"
+                                                  if only else ""))
+        ok = ok and same and d_root <= 1e-6 and not only
+    if ("newton", 2) in results:
+        for method in METHODS:
+            s, p = results[(method, 1)], results[(method, 2)]
+            print(f"   {method}: serial / mpirun -n 2 wall {s['wall'] / p['wall']:.2f}x")
+    return ok
+
+
+def neutral_benchmark() -> bool:
+    out = {}
+    for method in METHODS:
+        wall, rec = run([sys.executable, "-m", "fem_granular.cli", "neutral", "--Mt", "4.75",
+                         "--xtol", repr(NEUTRAL_XTOL), "--method", method, "--json"])
+        out[method] = (wall, rec)
+        print(f"   {method:6s}: wall {wall:5.1f} s (command's own {rec['runtime_s']:.1f} s), "
+              f"{rec['eigen_solves']} eigen solves; crossings "
+              + ", ".join(f"{c['Qt']:.9f} ({c['set']})" for c in rec["crossings"])
+              + "; mode changes " + ", ".join(f"{m['Qt']:.9f}" for m in rec["mode_changes"]),
+              flush=True)
+    (wn, n), (ws, s) = out["newton"], out["scan"]
+    pairs = [(a["Qt"], b["Qt"]) for key in ("crossings", "mode_changes")
+             for a, b in zip(n[key], s[key])]
+    same = all(len(n[k]) == len(s[k]) for k in ("crossings", "mode_changes"))
+    d = max((abs(a - b) for a, b in pairs), default=0.0)
+    print(f"   scan / newton: {ws / wn:.1f}x wall time (target >= 5: {verdict(ws / wn >= 5)}), "
+          f"{s['runtime_s'] / n['runtime_s']:.1f}x own time, "
+          f"{s['eigen_solves'] / n['eigen_solves']:.1f}x eigen solves; largest root difference "
+          f"{d:.1e} (target 1e-8: {verdict(d <= 1e-8)}); same roots found: {'yes' if same else 'NO'}")
+    return same and d <= 1e-8
+
+
+def resolution_check() -> bool:
+    from fem_granular.diagram import ACCURACY, grid, make_search
+    from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
+
+    Mt, Qt = grid(MT, "M_t"), grid(QT, "Q_t")
+    rows = sorted({0, 4, 8, 11, len(Mt) - 1})
+    cols = sorted({0, 6, 13, 20, len(Qt) - 1})
+    points = [(float(Mt[i]), float(Qt[j])) for i in rows for j in cols]
+
+    def along(res):
+        search, out, prev = make_search(res, Material()), [], None
+        for Mt_, Qt_ in points:
+            prev = search.at(Mt_, Qt_, neighbour=prev)
+            out.append(prev)
+        return out
+
+    ref = along(Resolution(48, 4, 3.0))
+    chosen = None
+    for res in (Resolution(8, 4, 3.0), Resolution(12, 4, 3.0), Resolution(16, 4, 3.0)):
+        diff, est, same = 0.0, 0.0, True
+        for a, b in zip(along(res), ref):
             for x, y in ((a.L, b.L), (a.S, b.S)):
                 if (x is None) != (y is None):
-                    structure = False
+                    same = False
                 elif x is not None:
-                    diff = max(diff, abs(x.re - y.re))
-                    est = max(est, x.error_estimate)
-        table.append((res, diff, est, structure, dt / len(points)))
-    return table
-
-
-def mpirun_sweep(resolution, out):
-    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
-    argv = ["mpirun", "-n", "2", sys.executable, "-m", "fem_granular.cli", "diagram",
-            "--Mt", MT, "--Qt", QT, "--cells", str(resolution.cells), "--degree",
-            str(resolution.degree), "--grading", repr(resolution.grading), "--out", str(out),
-            "--no-cache", "--no-roots", "--no-progress", "--json"]
-    t0 = time.perf_counter()
-    proc = subprocess.run(argv, env=env, capture_output=True, text=True, check=False)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise SystemExit(f"mpirun failed: {proc.stderr.strip()[-500:]}")
-    summary = json.loads(proc.stdout)
-    return wall, summary, json.loads((Path(out) / "diagram.json").read_text())
+                    diff, est = max(diff, abs(x.re - y.re)), max(est, x.error_estimate)
+        good = diff <= ACCURACY and est <= ACCURACY and same
+        chosen = chosen or (res if good else None)
+        print(f"   P{res.degree} {res.cells:3d} cells: max |dOmega_r| {diff:.1e}, max error "
+              f"estimate {est:.1e}, same chiefs {'yes' if same else 'NO'}")
+    print(f"   coarsest meeting {ACCURACY:g}: {chosen}; the diagram default is {SWEEP_RESOLUTION}")
+    return chosen == SWEEP_RESOLUTION
 
 
 def main() -> int:
-    Mt, Qt = grid(MT, "M_t"), grid(QT, "Q_t")
-    n = len(Mt) * len(Qt)
-    print(f"grid: {len(Mt)} x {len(Qt)} = {n} points; target accuracy {ACCURACY:g} in "
-          f"Omega_r, budget {BUDGET_S:g} s on 2 cores")
-
-    points = sample_points(Mt, Qt)
-    print(f"\n1. resolution: {len(points)} sample points against P{REFERENCE.degree} on "
-          f"{REFERENCE.cells} cells (grading {REFERENCE.grading:g})")
-    print("   mesh            max |dOmega_r|  max error est.  same chiefs  s/point")
-    chosen = None
-    for res, diff, est, same, per in accuracy(points):
-        ok = diff <= ACCURACY and est <= ACCURACY and same
-        print(f"   P{res.degree} {res.cells:3d} cells g{res.grading:g}   {diff:12.1e}  "
-              f"{est:14.1e}  {'yes' if same else 'NO':>11}  {per:7.3f}"
-              + ("   <- chosen" if ok and chosen is None else ""))
-        if ok and chosen is None:
-            chosen = res
-    if chosen is None:
-        print("   no candidate meets the accuracy target")
-        return 1
-    if chosen != SWEEP_RESOLUTION:
-        print(f"   note: the chosen mesh differs from the diagram default {SWEEP_RESOLUTION}")
-
-    print(f"\n2. serial sweep (P{chosen.degree} on {chosen.cells} cells, no cache, no roots)")
-    t0 = time.perf_counter()
-    serial = sweep(Mt, Qt, resolution=chosen, progress=False)
-    t_serial = time.perf_counter() - t0
-    print(f"   {t_serial:.1f} s, {n / t_serial:.2f} points/s; largest chief error estimate "
-          f"{serial.max_error_estimate():.1e}; {serial.stats['eigen_solves']} eigen solves; "
-          f"failed points: {serial.stats['failed']}")
-
-    if shutil.which("mpirun") is None:
-        print("\n3. mpirun not found: no parallel measurement")
-        return 1
-    print("\n3. parallel sweep: mpirun -n 2 fem-granular diagram")
-    with tempfile.TemporaryDirectory() as tmp:
-        wall, summary, par = mpirun_sweep(chosen, tmp)
-    t_par = summary["stats"]["runtime_s"]
-    print(f"   wall {wall:.1f} s ({n / wall:.2f} points/s) including MPI start-up; sweep "
-          f"itself {t_par:.1f} s ({n / t_par:.2f} points/s); ranks' sweep times "
-          + ", ".join(f"{x:.1f}" for x in summary["stats"]["rank_runtime_s"]) + " s, rows "
-          + ", ".join(str(n) for n in summary["stats"].get("rank_rows", []))
-          + " (contiguous blocks balanced by estimated cost: fem_granular.distribute)")
-    diffs = [abs(p["K0"]["re"] - q["K0"]["re"]) for p, q in
-             zip(serial.as_dict()["points"], par["points"])]
-    diffs += [abs(p["S"]["re"] - q["S"]["re"]) for p, q in
-              zip(serial.as_dict()["points"], par["points"]) if p["S"] and q["S"]]
-    print(f"   parallel vs serial: largest |dOmega_r| {max(diffs):.1e}")
-
-    print(f"\nratio parallel / serial (points per second): {t_serial / wall:.2f} by wall time, "
-          f"{t_serial / t_par:.2f} by sweep time")
-    within = wall <= BUDGET_S
-    print(f"map on 2 cores in {wall:.1f} s: {'within' if within else 'OVER'} the "
-          f"{BUDGET_S:g} s budget")
-    return 0 if within else 1
+    ok = True
+    if "--resolution" in sys.argv[1:]:
+        print("1. resolution against P4 on 48 cells (25 sample points)")
+        ok = resolution_check() and ok
+    print(f"2. figure 8 map {MT} x {QT}, newton vs scan, rows' roots"
+          + (" and curves" if CURVES else "") + f" to {XTOL:g} in Q_t", flush=True)
+    ok = map_benchmark() and ok
+    print(f"\n3. neutral --Mt 4.75 (roots to {NEUTRAL_XTOL:g}), newton vs scan", flush=True)
+    ok = neutral_benchmark() and ok
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -91,7 +91,7 @@ def claims(t) -> str:
         f"Paper: a higher M_t gives a taller bed at small Q_t. Ours at Q_t = {t['Qt_small']:g}: "
         f"{'yes' if t['ordered_small'] else 'not (the heights are not ordered by M_t)'} "
         f"(H/d_p {t['range_small'][0]:.3f}-{t['range_small'][1]:.3f}).",
-        f"Paper: at large Q_t the heights for different M_t are almost the same. Ours: "
+        "Paper: at large Q_t the heights for different M_t are almost the same. Ours: "
         + ("yes" if same else "not")
         + f"; the relative spread (max - min) / min of H/d_p over M_t is "
         f"{100 * t['spread_small']:.0f} % at Q_t = {t['Qt_small']:g} and "

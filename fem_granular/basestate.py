@@ -247,10 +247,7 @@ class BaseStateSolver:
             ratio = 1 + 4 * cf.eta(p) * v * cf.g0(v, p)               # f1(v) / v
             return np.vstack([np.full_like(s, a0), np.log(state["Mt"] / (psi * ratio))])
 
-        if empties(self.top):
-            guess = emptied
-
-        self.u.interpolate(guess)
+        self.u.interpolate(emptied if empties(self.top) else guess)
 
     # ---- public --------------------------------------------------------------------------
     def solve(self, Mt: float, Qt: float, material: Material | None = None) -> BaseState:

@@ -59,3 +59,22 @@ def check_mesh_2d(nx: int, ny: int, what: str):
         gib = cells * BYTES_PER_2D_CELL / 2**30
         raise InputError(f"{what}: {nx} x {ny} = {cells:,} cells (about {gib:.3g} GiB) is above "
                          f"the cap of {MAX_MESH_CELLS:,} cells (fem_granular/budget.py)")
+
+
+# Time steps of one `evolve` run: each costs a few residual and Jacobian assemblies and one
+# LU of the small banded 1D system (milliseconds at the default resolution): 1e6 steps are
+# hours. The history (one row of ~20 numbers per step) and the stored profiles are what
+# grows with the run; both are capped here before the run starts.
+MAX_EVOLVE_STEPS = 1_000_000
+MAX_EVOLVE_BYTES = 2 * 2**30
+
+
+def check_evolution(max_steps: int, dofs: int, frames: int, points: int):
+    if not (isinstance(max_steps, int) and 1 <= max_steps <= MAX_EVOLVE_STEPS):
+        raise InputError(f"--max-steps must be an integer from 1 to {MAX_EVOLVE_STEPS:,} "
+                         f"(fem_granular/budget.py), got {max_steps!r}")
+    nbytes = 8 * (max_steps * 20 + frames * 5 * points + 50 * dofs * dofs)
+    if nbytes > MAX_EVOLVE_BYTES:
+        raise InputError(f"the evolution would hold about {nbytes / 2**30:.3g} GiB (history, "
+                         f"profiles, matrices), above the cap of "
+                         f"{MAX_EVOLVE_BYTES / 2**30:.3g} GiB (fem_granular/budget.py)")

@@ -67,6 +67,12 @@ def forms_hash(directory=None) -> str:
     return _hash_directory(Path(directory) if directory is not None else forms_directory())
 
 
+def surface_key(surface: str = "flat") -> dict:
+    """The cache-key entry of the free surface: none for the flat one (so its keys, and
+    every cache written before the moving surface existed, stay as they were)."""
+    return {} if surface == "flat" else {"surface": surface}
+
+
 def cache_inputs(kind: str, material, resolution, search, **point):
     return {"kind": kind, **{k: _exact(v) for k, v in point.items()},
             "material": {k: repr(float(v)) for k, v in material.as_dict().items()},
@@ -78,6 +84,8 @@ def _exact(v):
     """Floats by repr (every bit counts in a key); lists elementwise."""
     if isinstance(v, (list, tuple, np.ndarray)):
         return [_exact(x) for x in v]
+    if isinstance(v, str):      # a model choice (e.g. surface = "moving")
+        return v
     return repr(float(v))
 
 

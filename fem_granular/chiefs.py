@@ -18,6 +18,14 @@ Its real part has local maxima in K_x, the *chief* eigenvalues:
 A chief with Omega_i = 0 is a standing wave, otherwise travelling with phase velocity
 |Omega_i| / K_x. `ChiefSearch` finds the chiefs at any operating point (diagram, neutral
 curves); `dispersion` lists them on a user's K grid.
+
+Two ways to locate the same chiefs (KSearch.method): "scan" (the reference) scans and
+refines by Brent at every point; "newton" (the default, fem_granular.chief_newton) solves
+dOmega_r/dK = 0 by Newton with exact derivatives, continued from the neighbouring point of
+a sweep, and scans only where no neighbour exists or Newton cannot continue (a chief
+appears or vanishes, a step leaves its bracket, the eigenvalue followed is not the leading
+one). Between them the definition does not change: the curvature test, the brackets
+(`maximum_brackets`) and "the largest interior maximum" are these functions'.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ from .errors import InputError
 from .parameters import Material
 
 DELTA = 0.02    # curvature test at K = 0: L chief iff Omega_r(DELTA) < Omega_r(0)
+METHODS = ("newton", "scan")
 
 
 # ---- the definitions ---------------------------------------------------------------------------
@@ -58,6 +67,16 @@ def interior_maxima(re, grid, values, xtol: float, L_chief: bool | None,
     each located by `brent_max`, in increasing K. `L_chief`: the curvature test's result
     when grid[0] = 0 (None otherwise); `hint`: the previous point's maximum, bracketed by
     +- hint_width unless a grid bracket holds it already."""
+    brackets = maximum_brackets(grid, values, L_chief, delta, hint, hint_width)
+    found = {K for K in (brent_max(re, a, b, xtol) for a, b in brackets) if K is not None}
+    return sorted(found)
+
+
+def maximum_brackets(grid, values, L_chief: bool | None, delta: float = DELTA,
+                     hint: float | None = None, hint_width: float = 0.0) -> list[tuple]:
+    """The brackets (a, b) of `interior_maxima`: a grid point above both neighbours; when
+    K_x = 0 is not a maximum and the grid falls from K = 0, (delta, first step); the hint
+    +- hint_width unless a grid bracket holds it."""
     brackets = [(grid[i - 1], grid[i + 1]) for i in range(1, len(grid) - 1)
                 if values[i] >= values[i - 1] and values[i] > values[i + 1]]
     if (L_chief is False and len(grid) > 1 and values[1] < values[0] and grid[0] == 0.0
@@ -65,8 +84,7 @@ def interior_maxima(re, grid, values, xtol: float, L_chief: bool | None,
         brackets.append((delta, grid[1]))
     if hint is not None and hint > 0 and not any(a < hint < b for a, b in brackets):
         brackets.append((max(delta, hint - hint_width), hint + hint_width))
-    found = {K for K in (brent_max(re, a, b, xtol) for a, b in brackets) if K is not None}
-    return sorted(found)
+    return brackets
 
 
 def dominant(chiefs):
@@ -142,8 +160,11 @@ class KSearch:
     delta: float = DELTA        # curvature test at K = 0 (L_is_chief)
     nev: int = 4                # eigenvalues per solve (the leading one is used)
     target: float = 2.0         # shift-and-invert target (moved right if unsafe, spectrum)
+    method: str = "newton"      # "newton" (chief_newton: continuation) or "scan" (reference)
 
     def __post_init__(self):
+        if self.method not in METHODS:
+            raise InputError(f"K search: method must be one of {METHODS}, got {self.method!r}")
         if not (0 < self.K_step < self.K_max <= self.K_limit) or not all(
                 math.isfinite(x) for x in (self.K_max, self.K_step, self.K_limit)):
             raise InputError(f"K search needs 0 < K_step < K_max <= K_limit, got "
@@ -205,34 +226,68 @@ class ChiefSearch:
     """L and S chiefs at any operating point, for one material and resolution. The scan and
     the Brent iterations use the leading eigenvalue's fine-mesh variant
     (Spectrum.leading(variant="fine")); each chief found is then solved on both meshes for
-    its error estimate. The spectrum's base solvers continue from the last point solved."""
+    its error estimate. The spectrum's base solvers continue from the last point solved.
+    With KSearch(method="newton") the same chiefs are located by Newton iteration from the
+    neighbouring point (fem_granular.chief_newton), the scan only where that cannot be done.
+    `solves` counts eigen solves (fine or coarse mesh); `factorisations` the LU
+    factorisations of Newton's bordered systems."""
 
     def __init__(self, spectrum, search: KSearch = KSearch()):
         self.spectrum = spectrum
         self.search = search
         self.solves = 0
+        self.scans = 0
+        self._newton = None
+
+    @property
+    def factorisations(self) -> int:
+        return self._newton.branch.factorisations if self._newton is not None else 0
 
     def at(self, Mt: float, Qt: float, material: Material | None = None,
-           K_hint: float | None = None, local: bool = False, search_S: bool = True) -> Chiefs:
+           K_hint: float | None = None, local: bool = False, search_S: bool = True,
+           neighbour: "Chiefs | None" = None) -> Chiefs:
         """Chiefs at (M_t, Q_t). With `local` and a K_hint, the S chief is followed from the
         hint by Brent iteration alone (no scan; for tracing one chief along a path, e.g. a
         neutral curve): the maximum found is the one continuing the hint's, not
         necessarily the largest. If Brent does not end inside its bracket, the full scan
         runs after all. `search_S=False` skips the S chief (returned as None, with a note)
-        for callers that follow the L chief alone."""
+        for callers that follow the L chief alone. `neighbour`: the Chiefs of the
+        neighbouring point of a sweep (newton method: its S chief, or its absence, is
+        followed; K_hint defaults to its K_S)."""
+        if self.search.method == "newton":
+            if neighbour is not None:
+                K_hint = neighbour.S.K if neighbour.S is not None else None
+            from .chief_newton import NewtonChiefs
+
+            if self._newton is None and NewtonChiefs.available(self):
+                self._newton = NewtonChiefs(self)
+            if self._newton is not None:
+                return self._at_newton(Mt, Qt, material, K_hint, search_S, neighbour)
+        return self._at_scan(Mt, Qt, material, K_hint, local, search_S)
+
+    def sensitivity(self, chiefs: Chiefs, which: str, params=("Qt",)) -> dict | None:
+        """{p: dOmega/dp} of the `which` ("L" or "S") chief of `chiefs` (newton search:
+        the eigenpair Newton converged to, at the current base state; the point is solved
+        again if it is not the last one). At a chief dOmega_r/dK = 0, so dOmega_r/dp is
+        also the total derivative of the chief's growth rate. None if it does not exist."""
+        from .errors import SolverError
+        from .sensitivity import sensitivity
+
+        if self.search.method != "newton" or self._newton is None:
+            raise SolverError("chief sensitivities need the newton chief search")
+        nw = self._newton
+        key = (float(chiefs.Mt), float(chiefs.Qt), self.spectrum.material)
+        if getattr(nw, "points", {}).get("key") != key:
+            self.at(chiefs.Mt, chiefs.Qt, neighbour=chiefs)
+        point = nw.points.get(which)
+        if point is None:
+            return None
+        return sensitivity(self.spectrum.fine, point.K, params, mode=nw.branch.mode(point))
+
+    def _at_scan(self, Mt, Qt, material, K_hint, local, search_S) -> Chiefs:
         state = self.spectrum.set_point(Mt, Qt, material)
         cfg = self.search
-        cache: dict[float, complex] = {}
-
-        def lead(K: float) -> complex:
-            K = float(K)
-            if K not in cache:
-                cache[K] = self._fine_leading(K)
-            return cache[K]
-
-        def re(K):
-            return lead(K).real
-
+        re, lead = self._fine_function()
         notes: list[str] = []
         L_chief = L_is_chief(re, cfg.delta)
         K_S = None
@@ -249,8 +304,22 @@ class ChiefSearch:
         return Chiefs(Mt=float(Mt), Qt=float(Qt), H_over_dp=state.H_over_dp, K0=K0,
                       L_is_chief=L_chief, S=S, notes=notes)
 
-    def _scan_max(self, re, L_chief, K_hint, notes) -> float | None:
-        """The K of the S chief (largest interior maximum), or None."""
+    def _fine_function(self):
+        """(re, lead): the fine leading eigenvalue as a memoised function of K."""
+        cache: dict[float, complex] = {}
+
+        def lead(K: float) -> complex:
+            K = float(K)
+            if K not in cache:
+                cache[K] = self._fine_leading(K)
+            return cache[K]
+
+        return (lambda K: lead(K).real), lead
+
+    def _at_newton(self, Mt, Qt, material, K_hint, search_S, neighbour) -> Chiefs:
+        return self._newton.at(Mt, Qt, material, K_hint, search_S, neighbour)
+
+    def _scan_grid(self, re, notes):
         cfg = self.search
         grid = list(np.arange(0.0, cfg.K_max + 0.5 * cfg.K_step, cfg.K_step))
         values = [re(K) for K in grid]
@@ -259,6 +328,13 @@ class ChiefSearch:
             values.append(re(grid[-1]))
         if values[-1] > values[-2]:
             notes.append(f"Omega_r still rises at K = {grid[-1]:g}: the S chief may lie beyond")
+        return grid, values
+
+    def _scan_max(self, re, L_chief, K_hint, notes) -> float | None:
+        """The K of the S chief (largest interior maximum), or None."""
+        cfg = self.search
+        self.scans += 1
+        grid, values = self._scan_grid(re, notes)
         found = interior_maxima(re, grid, values, cfg.xtol, L_chief, cfg.delta,
                                 hint=K_hint, hint_width=cfg.K_step)
         return max(found, key=re) if found else None

@@ -50,6 +50,22 @@ def add_material_args(p):
     # forwards it to its mpirun children. The flags above override its fields.
     g.add_argument("--material-json", dest="material_json", default=None,
                    help=argparse.SUPPRESS)
+    from forms.constitutive import DEFAULT_TOP, TOP_CONDITIONS
+
+    g.add_argument("--top", choices=tuple(TOP_CONDITIONS), default=DEFAULT_TOP,
+                   help="top condition: the paper's force balance (eq 9) or Richman & Martin's "
+                        "zero normal stress (base state only) (force-balance)")
+
+
+def top_from(args, stability: bool = False) -> str:
+    """The --top of a command; `stability`: refused (exit 2) where the linear theory has no
+    meaning for it (fem_granular.tops.check_stability_top)."""
+    from forms.constitutive import DEFAULT_TOP
+
+    from .tops import check_stability_top, check_top
+
+    top = getattr(args, "top", DEFAULT_TOP)
+    return check_stability_top(top) if stability else check_top(top)
 
 
 def material_from(args):
@@ -109,6 +125,13 @@ def add_eigen_args(p):
     g.add_argument("--atol", type=finite_float, default=None,
                    help="converged if error estimate < atol + rtol |Omega| (1e-5)")
     g.add_argument("--rtol", type=finite_float, default=None, help="see --atol (1e-4)")
+    add_surface_arg(g)
+
+
+def add_surface_arg(g):
+    g.add_argument("--surface", choices=("flat", "moving"), default="flat",
+                   help="free surface held flat at Y = 1 (the paper's model) or moving with the "
+                        "layer (eta_t = V(1), top conditions at Y = 1 + eta; mass conserved)")
 
 
 MIN_TOLERANCE = 1e-14
@@ -118,6 +141,7 @@ def spectrum_from(args, three_d=False):
     from .spectrum import DEFAULT_ATOL, DEFAULT_RTOL, Spectrum
 
     material = material_from(args)
+    top = top_from(args, stability=True)
     for name in ("atol", "rtol"):
         x = getattr(args, name)
         if x is not None and not MIN_TOLERANCE <= x <= 1.0:
@@ -125,8 +149,9 @@ def spectrum_from(args, three_d=False):
                              f"round-off can never be met), got {x:g}")
     spectrum = Spectrum(resolution_from(args, eigen=True), material, three_d=three_d,
                         linearisation=args.linearisation,
+                        surface=getattr(args, "surface", "flat"),
                         atol=args.atol if args.atol is not None else DEFAULT_ATOL,
-                        rtol=args.rtol if args.rtol is not None else DEFAULT_RTOL)
+                        rtol=args.rtol if args.rtol is not None else DEFAULT_RTOL, top=top)
     state = spectrum.set_point(args.Mt, args.Qt, material)
     return spectrum, state
 

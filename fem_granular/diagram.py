@@ -14,6 +14,8 @@ benchmarks and the CLI import from here):
   estimated cost (earlier runs' measured times, cached points ~free), the serpentine
   continuation within a rank, progress, gathering; `sweep_mpirun` for serial callers.
 - fem_granular.diagram_figure: the outputs (CSV, JSON, PNG replaced together) and fig 8.
+- fem_granular.diagram_curves: the curves of fig 8 (zero contours, L/S divide, set-S
+  boundary, only-S zone) located by root finding between grid neighbours (`locate`).
 
 None of them imports the command line (fem_granular.cli); the CLI imports them.
 """

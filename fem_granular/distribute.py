@@ -7,7 +7,11 @@ the previous one, and the S search of a point starts from the previous point's K
 same row. The K hint is reset at every row, so a row's computation is the same whichever
 rank runs it: serial and parallel runs differ only through the base-state start (Newton
 converges to increments of 1e-10 from either; README gives the measured differences and
-tests/test_diagram.py bounds them).
+tests/test_diagram.py bounds them). With the newton chief search (the default) the
+previous point's chiefs are followed instead (fem_granular.chief_newton), also from one row
+to the next within a rank's block: only the block's first point starts from a scan, and
+serial and parallel runs then also differ in where that is (the chiefs agree to Newton's
+tolerance).
 
 Balance. A rank takes a contiguous block of whole rows (so its continuation stays short),
 and the blocks are chosen to minimise the largest block's *estimated cost* (an exact linear
@@ -36,11 +40,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .cache import Cache, NoCache, cache_inputs
+from .cache import Cache, NoCache, cache_inputs, surface_key
 from .errors import InputError, SolverError
 from .neutral import KSearch
 from .parameters import SWEEP_RESOLUTION, Material, Resolution
-from .sweep import Diagram, compute_point, make_search, row_order, row_roots
+from .sweep import Diagram, compute_point, make_search, row_order, row_roots, search_for
 
 PROGRESS_TAG = 77
 CACHED_COST = 1e-3      # seconds to read and check one cached entry (measured: ~0.3 ms)
@@ -78,7 +82,8 @@ def balanced_blocks(costs, size: int) -> list[range]:
     return [range(edges[r], edges[r + 1]) for r in range(size)]
 
 
-def row_costs(Mt_values, Qt_values, material, resolution, search, cache, roots, xtol):
+def row_costs(Mt_values, Qt_values, material, resolution, search, cache, roots, xtol,
+              surface="flat"):
     """Estimated seconds per row (see the module docstring)."""
     timing = cache.load_timing(resolution, search)
     known = [t for row in timing.values() for t in row["points"].values()]
@@ -90,12 +95,13 @@ def row_costs(Mt_values, Qt_values, material, resolution, search, cache, roots, 
         row = timing.get(repr(float(Mt)), {"points": {}, "roots": None})
         cost = 0.0
         for Qt in Qt_values:
-            inputs = cache_inputs("point", material, resolution, search, Mt=Mt, Qt=Qt)
+            inputs = cache_inputs("point", material, resolution, search, Mt=Mt, Qt=Qt,
+                                  **surface_key(surface))
             cached = cache.load(inputs, quiet=True) is not None
             cost += CACHED_COST if cached else row["points"].get(repr(float(Qt)), mean)
         if roots:
             inputs = cache_inputs("row", material, resolution, search, Mt=Mt,
-                                  Qt=list(Qt_values), xtol=xtol)
+                                  Qt=list(Qt_values), xtol=xtol, **surface_key(surface))
             if cache.load(inputs, quiet=True) is None:
                 cost += row["roots"] if row["roots"] is not None else mean_roots
         costs.append(cost)
@@ -106,14 +112,21 @@ def row_costs(Mt_values, Qt_values, material, resolution, search, cache, roots, 
 def sweep(Mt_values, Qt_values, material: Material = Material(),
           resolution: Resolution = SWEEP_RESOLUTION, search: KSearch = KSearch(),
           cache_dir=None, roots: bool = False, comm=None, progress: bool = True,
-          xtol: float = 1e-3, only=None) -> Diagram:
+          xtol: float = 1e-3, only=None, surface: str = "flat",
+          top: str = "force-balance") -> Diagram:
     """The diagram on the grid Mt_values x Qt_values. Collective over `comm` (default
     COMM_WORLD); every rank returns the whole Diagram. `only`, a set of (i, j), restricts
     the computation to those points (the rest are taken from the cache if there, else
     marked 'skipped'): for tests of resumption."""
     from mpi4py import MPI
 
+    from .tops import check_stability_top
+
+    # Stability results exist for the force balance only (an emptying top is refused here,
+    # before any cache is read, so the cache keys need no top entry).
+    check_stability_top(top)
     comm = comm or MPI.COMM_WORLD
+    search = search_for(search, surface)     # the search the points are computed (and keyed) with
     rank, size = comm.Get_rank(), comm.Get_size()
     Mt_values = np.asarray(Mt_values, dtype=float)
     Qt_values = np.asarray(Qt_values, dtype=float)
@@ -123,7 +136,7 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
     blocks = None
     if rank == 0:
         costs = (row_costs(Mt_values, Qt_values, material, resolution, search, cache, roots,
-                           xtol) if size > 1 else [1.0] * len(Mt_values))
+                           xtol, surface) if size > 1 else [1.0] * len(Mt_values))
         blocks = [(b.start, b.stop) for b in balanced_blocks(costs, size)]
     block = range(*comm.bcast(blocks, root=0)[rank])
 
@@ -144,20 +157,23 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
 
     state = {"search": None}
     my_rows, timing = {}, {}
-    stats = {"computed": 0, "cached": 0, "failed": 0, "skipped": 0, "eigen_solves": 0,
-             "root_solves": 0}
+    # summed over the ranks at the gather ("points": this rank's; "factorisations": the
+    # newton search's bordered LUs)
+    stats = {"points": 0, "computed": 0, "cached": 0, "failed": 0, "skipped": 0,
+             "eigen_solves": 0, "factorisations": 0, "root_solves": 0}
     # An exception on one rank must not leave the others waiting in the gather: it is
     # carried through the gather and raised on every rank.
     error = None
     try:
         _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache, roots,
-                    xtol, only, state, my_rows, stats, tick, timing)
+                    xtol, only, state, my_rows, stats, tick, timing, surface)
     except Exception as exc:  # noqa: BLE001 (re-raised below on every rank)
         error = f"rank {rank}: {type(exc).__name__}: {exc}"
         if not isinstance(exc, (SolverError, InputError)):
             error += " (internal error)"
     if state["search"] is not None:
         stats["eigen_solves"] = state["search"].solves
+        stats["factorisations"] = state["search"].factorisations   # newton's bordered LUs
     stats["runtime_s"] = time.perf_counter() - t0
 
     if bar is not None:
@@ -205,12 +221,13 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
 
 
 def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache, roots, xtol,
-                only, state, my_rows, stats, tick, timing):
+                only, state, my_rows, stats, tick, timing, surface="flat"):
     def chief_search():
         if state["search"] is None:
-            state["search"] = make_search(resolution, material, search)
+            state["search"] = make_search(resolution, material, search, surface=surface)
         return state["search"]
 
+    previous = None     # the last point's record (newton: followed across the block's rows)
     for i in block:
         Mt = float(Mt_values[i])
         records = [None] * len(Qt_values)
@@ -219,7 +236,8 @@ def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache
         hint = None
         for j in row_order(i, len(Qt_values)):
             Qt = float(Qt_values[j])
-            inputs = cache_inputs("point", material, resolution, search, Mt=Mt, Qt=Qt)
+            inputs = cache_inputs("point", material, resolution, search, Mt=Mt, Qt=Qt,
+                                  **surface_key(surface))
             rec = cache.load(inputs)
             if rec is not None:
                 stats["cached"] += 1
@@ -227,7 +245,7 @@ def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache
                 rec = {"Mt": Mt, "Qt": Qt, "status": "skipped"}
                 stats["skipped"] += 1
             else:
-                rec = compute_point(chief_search(), Mt, Qt, material, hint)
+                rec = compute_point(chief_search(), Mt, Qt, material, hint, previous)
                 if rec["status"] == "ok":
                     cache.store(inputs, rec)
                     stats["computed"] += 1
@@ -237,12 +255,15 @@ def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache
                 times["points"][repr(Qt)] = rec["runtime_s"]
             if rec["status"] == "ok" and rec["S"] is not None:
                 hint = rec["S"]["K"]
+            if rec["status"] in ("ok", "failed"):
+                previous = rec
             records[j] = {k: v for k, v in rec.items() if k != "inputs"}
+            stats["points"] += 1
             tick()
         found = None
         if roots:
             inputs = cache_inputs("row", material, resolution, search, Mt=Mt, Qt=list(Qt_values),
-                                  xtol=xtol)
+                                  xtol=xtol, **surface_key(surface))
             found = cache.load(inputs)
             if found is None and all(r["status"] != "skipped" for r in records):
                 before, t0 = chief_search().solves, time.perf_counter()
@@ -259,10 +280,12 @@ def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache
 
 def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
                  resolution: Resolution = SWEEP_RESOLUTION, cache_dir=None, ranks: int = 2,
-                 workdir=None, roots: bool = True) -> Diagram | None:
+                 workdir=None, roots: bool = True, surface: str = "flat",
+                 top: str = "force-balance", curves: bool = False) -> Diagram | None:
     """The same sweep run by `mpirun -n ranks fem-granular diagram` in a child process (for
     callers that are themselves serial, e.g. `fem-granular reproduce`); the default K search
-    only. The whole Material is forwarded (--material-json: every field, flag or not, and
+    only. The child writes WORKDIR/diagram.json alone (no CSV, no figure); `curves`: it
+    also locates the curves of fig 8 (fem_granular.diagram_curves), in parallel. The whole Material is forwarded (--material-json: every field, flag or not, and
     its class, which the child must be able to import). None when mpirun is missing or the
     run fails, so the caller can fall back to `sweep`."""
     import os
@@ -284,6 +307,11 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
     argv += ["--cache", str(cache_dir)] if cache_dir is not None else ["--no-cache"]
     if not roots:
         argv.append("--no-roots")
+    argv += ["--files", "json"] + ([] if curves else ["--no-curves"])
+    if surface != "flat":
+        argv += ["--surface", surface]
+    if top != "force-balance":
+        argv += ["--top", top]      # the child refuses it as sweep does (exit 2)
     proc = subprocess.run(argv, env=env, capture_output=True, text=True)
     path = Path(workdir) / "diagram.json"
     if proc.returncode != 0 or not path.exists():

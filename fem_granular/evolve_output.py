@@ -76,19 +76,12 @@ def write_vtx(path: Path, frames) -> Path | None:
 
     path = Path(path)
     _, fns, order = _series_functions(frames[0][1].size)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
-    try:
-        tmp = scratch / path.name
+    with io.atomic_directory(path) as tmp:
         with dio.VTXWriter(MPI.COMM_SELF, str(tmp), fns, engine="BP4") as w:
             for t, *fields in frames:
                 for fn, values in zip(fns, fields):
                     fn.x.array[:] = values[order]
                 w.write(float(t))
-        if path.is_dir():
-            shutil.rmtree(path)
-        os.replace(tmp, path)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
     return path
 
 

@@ -32,6 +32,25 @@ def atomic_path(path):
         raise
 
 
+@contextlib.contextmanager
+def atomic_directory(path):
+    """Yield a temporary directory path next to `path` (e.g. for an ADIOS2 .bp directory);
+    on success it replaces `path` whole, on failure it is removed."""
+    import shutil
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
+    try:
+        tmp = scratch / path.name
+        yield tmp
+        if path.is_dir():
+            shutil.rmtree(path)
+        os.replace(tmp, path)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
 def write_text(path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text)

@@ -17,11 +17,17 @@ search starts from the nearest evaluated K_S, and on a coarse Q_t scan we bracke
   at a merge the two values meet, so the dominant Omega_r stays continuous.
 - *existence changes*: where a chief appears or vanishes, by bisection.
 
-Across M_t (`follow_zero`, `neutral_curve`, fig 13): the zero of one chief is followed
-from the previous M_t's (doubling steps from the guess, then brentq), the S chief traced
-locally from the previous K_S (`ChiefSearch.at(local=True)`, Brent only, falling back to
-the scan); the dividing point of the neutral contour, where the L and S zeros coincide, is
-a root along M_t.
+With the newton chief search (KSearch(method="newton"), the default) the chiefs at each Q_t
+are continued from the nearest Q_t already solved, and the roots are found by safeguarded
+Newton in Q_t instead of brentq: a neutral point solves Omega_r(K*, Q_t) = 0 together with
+dOmega_r/dK(K*, Q_t) = 0 (the chief, by Newton in K at every Q_t), and since
+dOmega_r/dK = 0 there, dOmega_r/dQ_t of the chief (fem_granular.sensitivity, exact) is the
+derivative of Omega_r(K*(Q_t), Q_t); a mode change solves Omega_L - Omega_S = 0 the same
+way. Each crossing then carries dQ_tc/dp for p in CRITICAL_PARAMS by the implicit function
+theorem: dQ_tc/dp = -(dOmega_r/dp) / (dOmega_r/dQ_t). `--method scan` keeps brentq (the
+reference) and reports no derivatives.
+
+Across M_t (`follow_zero`, `neutral_curve`, fig 13): fem_granular.neutral_contour.
 """
 
 from __future__ import annotations
@@ -32,8 +38,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .chiefs import Chief, ChiefSearch, Chiefs, ChiefValue, KSearch  # noqa: F401 (re-exported)
-from .errors import InputError
+from .errors import InputError, SolverError
 from .parameters import Material
+
+# dQ_tc/dp of every crossing is reported for these (fem_granular.sensitivity names)
+CRITICAL_PARAMS = ("Mt", "ep", "ew", "phi", "alpha", "vm")
+NEWTON_QTOL = 1e-7      # Newton in Q_t stops at steps below this (the root then errs by ~its square)
 
 
 # ---- along Q_t at fixed M_t --------------------------------------------------------------------
@@ -44,10 +54,14 @@ class Crossing:
     K: float
     residual: float         # |Omega_r| of the chief at the root (round-off unless a jump)
     error_estimate: float = 0.0   # of the chief's Omega_r there (against half the cells)
+    dQt: dict | None = None       # dQ_tc/dp for p in CRITICAL_PARAMS (newton search)
 
     def as_dict(self) -> dict:
-        return {"Qt": self.Qt, "set": self.set, "K": self.K, "residual": self.residual,
-                "error_estimate": self.error_estimate}
+        out = {"Qt": self.Qt, "set": self.set, "K": self.K, "residual": self.residual,
+               "error_estimate": self.error_estimate}
+        if self.dQt is not None:
+            out["dQt"] = dict(self.dQt)
+        return out
 
 
 @dataclasses.dataclass
@@ -72,13 +86,59 @@ class QtLine:
         self.Mt = float(Mt)
         self.material = material or search.spectrum.material
         self.points: dict[float, Chiefs] = {}
+        self._slopes: dict[tuple, float | None] = {}
         self.notes: list[str] = []
+
+    @property
+    def newton(self) -> bool:
+        return self.search.search.method == "newton"
 
     def at(self, Qt: float) -> Chiefs:
         Qt = float(Qt)
         if Qt not in self.points:
-            self.points[Qt] = self.search.at(self.Mt, Qt, self.material, K_hint=self._hint(Qt))
+            near = min(self.points.items(), key=lambda kv: abs(kv[0] - Qt))[1] if self.points else None
+            self.points[Qt] = self.search.at(self.Mt, Qt, self.material, K_hint=self._hint(Qt),
+                                             neighbour=near if self.newton else None)
         return self.points[Qt]
+
+    def slope(self, Qt: float, which: str) -> tuple[float, float]:
+        """(Omega_r, dOmega_r/dQ_t) of the `which` chief at Q_t (newton search: exact, from
+        fem_granular.sensitivity; at a chief dOmega_r/dK = 0, so the partial derivative is
+        the total one); raises _Vanished if the chief does not exist there."""
+        c = self.at(Qt)
+        chief = {"L": c.L, "S": c.S, "dominant": c.dominant}[which]
+        if chief is None:
+            raise _Vanished
+        key = (float(Qt), chief.set)
+        if key not in self._slopes:
+            d = self.search.sensitivity(c, chief.set, ("Qt",))
+            self._slopes[key] = None if d is None else d["Qt"].real
+        if self._slopes[key] is None:
+            raise _Vanished
+        return chief.re, self._slopes[key]
+
+    def _root(self, f_df, a, b, fa, fb, xtol):
+        """Zero of f in (a, b) (f(a) f(b) < 0): Newton with the exact derivative, a
+        bisection step wherever Newton leaves the bracket (safeguarded Newton). Stops once
+        a step is below min(xtol, NEWTON_QTOL), evaluating the last iterate."""
+        q = a - fa * (b - a) / (fb - fa)
+        tol = min(xtol, NEWTON_QTOL)
+        for _ in range(100):
+            f, df = f_df(q)
+            if f == 0.0:
+                return q
+            if (f > 0) == (fa > 0):
+                a, fa = q, f
+            else:
+                b, fb = q, f
+            new = q - f / df if df != 0.0 else None
+            if new is None or not a < new < b:
+                new = 0.5 * (a + b)
+            if abs(new - q) < tol or b - a < tol:
+                f_df(new)
+                return new
+            q = new
+        raise SolverError(f"safeguarded Newton for a root in Q_t did not converge (M_t = {self.Mt:g})")
 
     def _hint(self, Qt):
         known = [(abs(q - Qt), c.S.K) for q, c in self.points.items() if c.S is not None]
@@ -110,7 +170,12 @@ class QtLine:
                 return v
 
             try:
-                root = a.Qt if fa == 0.0 else b.Qt if fb == 0.0 else brentq(f, a.Qt, b.Qt, xtol=xtol)
+                if fa == 0.0 or fb == 0.0:
+                    root = a.Qt if fa == 0.0 else b.Qt
+                elif self.newton:
+                    root = self._root(lambda q: self.slope(q, which), a.Qt, b.Qt, fa, fb, xtol)
+                else:
+                    root = brentq(f, a.Qt, b.Qt, xtol=xtol)
             except _Vanished:
                 self.notes.append(f"the {which} chief vanishes between Q_t = {a.Qt:g} and "
                                   f"{b.Qt:g} (M_t = {self.Mt:g}) although it changes sign there:"
@@ -118,9 +183,27 @@ class QtLine:
                 continue
             c = self.at(root)
             chief = {"L": c.L, "S": c.S, "dominant": c.dominant}[which]
+            if chief is None:
+                # e.g. the S maximum merging into K_x = 0 right at the root: no chief there
+                self.notes.append(f"no {which} chief at the root Q_t = {root:.6g} (M_t = "
+                                  f"{self.Mt:g}) although it changes sign between {a.Qt:g} "
+                                  f"and {b.Qt:g}: no crossing reported")
+                continue
             out.append(Crossing(Qt=float(root), set=chief.set, K=chief.K, residual=abs(chief.re),
-                                error_estimate=chief.error_estimate))
+                                error_estimate=chief.error_estimate,
+                                dQt=self.critical_sensitivity(c, chief.set)))
         return out
+
+    def critical_sensitivity(self, c: Chiefs, which: str) -> dict | None:
+        """dQ_tc/dp at a crossing of the `which` chief (implicit function theorem on
+        Omega_r(K*, Q_t, p) = 0 with dOmega_r/dK = 0 at the chief:
+        dQ_tc/dp = -(dOmega_r/dp) / (dOmega_r/dQ_t)); None with the scan search."""
+        if not self.newton:
+            return None
+        d = self.search.sensitivity(c, which, ("Qt",) + CRITICAL_PARAMS)
+        if d is None or d["Qt"].real == 0.0:
+            return None
+        return {p: -d[p].real / d["Qt"].real for p in CRITICAL_PARAMS}
 
     def mode_changes(self, Qt_values, xtol: float = 1e-4) -> list[ModeChange]:
         scan = self.scan(Qt_values)
@@ -165,7 +248,12 @@ class QtLine:
         while hi.Qt - lo.Qt > xtol:
             if all(c.L is not None and c.S is not None for c in (lo, hi)):
                 try:
-                    return brentq(self._gap, lo.Qt, hi.Qt, xtol=xtol), "crossing"
+                    if self.newton:
+                        ga, gb = self._gap(lo.Qt), self._gap(hi.Qt)
+                        if (ga > 0) != (gb > 0):
+                            return self._root(self._gap_slope, lo.Qt, hi.Qt, ga, gb, xtol), "crossing"
+                    else:
+                        return brentq(self._gap, lo.Qt, hi.Qt, xtol=xtol), "crossing"
                 except _Vanished:
                     pass
             mid = self.at(0.5 * (lo.Qt + hi.Qt))
@@ -180,6 +268,11 @@ class QtLine:
         if c.L is None or c.S is None:
             raise _Vanished
         return c.L.re - c.S.re
+
+    def _gap_slope(self, q):
+        L, dL = self.slope(q, "L")
+        S, dS = self.slope(q, "S")
+        return L - S, dL - dS
 
 
 class _Vanished(Exception):
@@ -225,127 +318,5 @@ def neutral(search: ChiefSearch, Mt: float, Qt_values, material: Material | None
                          notes=line.notes)
 
 
-# ---- following one chief's zero across M_t (neutral contours, fig 13) ---------------------------
-def follow_zero(search: ChiefSearch, which: str, Mt: float, Qt_guess: float,
-                material: Material | None = None, K_hint: float | None = None,
-                step: float = 5.0, xtol: float = 1e-3, Qt_min: float = 0.5,
-                Qt_max: float = 1000.0) -> Crossing | None:
-    """The zero of the `which` ("L" or "S") chief's Omega_r along Q_t at fixed M_t nearest
-    Qt_guess: steps of doubling length from the guess (upward while Omega_r < 0: growth
-    rates rise with Q_t, paper section 4) until the sign changes, then brentq. The S chief
-    is followed locally from K_hint. None if the chief vanishes or the range is left."""
-    if which not in ("L", "S"):
-        raise InputError(f"which must be 'L' or 'S', got {which!r}")
-    hint = {"K": K_hint}
-
-    def value(q):
-        c = search.at(Mt, q, material, K_hint=hint["K"], local=True, search_S=which == "S")
-        if c.S is not None:
-            hint["K"] = c.S.K
-        chief = c.L if which == "L" else c.S
-        if chief is None:
-            raise _Vanished
-        return chief.re
-
-    try:
-        q0 = min(max(float(Qt_guess), Qt_min), Qt_max)
-        f0 = None
-        # Absent at the guess: look for the chief below and above it, farther each time.
-        for h in (0.0, step, 2 * step, 4 * step):
-            for q in ((q0,) if h == 0.0 else (q0 - h, q0 + h)):
-                if f0 is None and Qt_min <= q <= Qt_max:
-                    try:
-                        f0, q_found = value(q), q
-                    except _Vanished:
-                        pass
-        if f0 is None:
-            return None
-        q0 = q_found
-        direction = 1.0 if f0 < 0 else -1.0
-        h = step
-        while True:
-            q1 = min(max(q0 + direction * h, Qt_min), Qt_max)
-            if q1 == q0:
-                return None                     # the range ends before the sign changes
-            try:
-                f1 = value(q1)
-            except _Vanished:
-                # The chief does not exist that far: approach the edge of its range.
-                if h < xtol:
-                    return None
-                h *= 0.5
-                continue
-            if (f1 > 0) != (f0 > 0):
-                break
-            q0, f0, h = q1, f1, 2 * h
-        root = brentq(value, min(q0, q1), max(q0, q1), xtol=xtol)
-        c = search.at(Mt, root, material, K_hint=hint["K"], local=True, search_S=which == "S")
-    except _Vanished:
-        return None
-    chief = c.L if which == "L" else c.S
-    if chief is None:
-        return None
-    return Crossing(Qt=float(root), set=which, K=chief.K, residual=abs(chief.re),
-                    error_estimate=chief.error_estimate)
-
-
-def neutral_curve(search: ChiefSearch, Mt_values, Qt_guess: float,
-                  material: Material | None = None, xtol: float = 1e-3) -> dict:
-    """Neutral contour over Mt_values: per M_t the zeros of the L and of the S chief
-    (followed from the previous M_t's), the neutral Q_t (the lower of the two: both grow
-    with Q_t) with its set, and the dividing points where the two zeros coincide (L and S
-    equal at Omega_r = 0), located by brentq along M_t."""
-    rows = []
-    guess = {"L": float(Qt_guess), "S": float(Qt_guess)}
-    K_hint = None
-
-    def zeros(Mt):
-        nonlocal K_hint
-        out = {}
-        for which in ("L", "S"):
-            z = follow_zero(search, which, Mt, guess[which], material,
-                            K_hint=K_hint if which == "S" else None, xtol=xtol)
-            out[which] = z
-            if z is not None:
-                guess[which] = z.Qt
-                if which == "S":
-                    K_hint = z.K
-        return out
-
-    for Mt in Mt_values:
-        z = zeros(float(Mt))
-        found = [c for c in z.values() if c is not None]
-        low = min(found, key=lambda c: c.Qt) if found else None
-        rows.append({"Mt": float(Mt), "L": z["L"], "S": z["S"],
-                     "Qt": low.Qt if low else None, "set": low.set if low else None})
-    dividing = []
-    for a, b in zip(rows[:-1], rows[1:]):
-        if not all(r[w] is not None for r in (a, b) for w in ("L", "S")):
-            continue
-        da, db = a["L"].Qt - a["S"].Qt, b["L"].Qt - b["S"].Qt
-        if (da > 0) == (db > 0):
-            continue
-        last = {}
-
-        def gap(Mt, a=a, b=b, last=last):
-            # Guesses interpolated between the bracketing rows' zeros.
-            nonlocal K_hint
-            w = (Mt - a["Mt"]) / (b["Mt"] - a["Mt"])
-            guess.update({k: (1 - w) * a[k].Qt + w * b[k].Qt for k in ("L", "S")})
-            K_hint = (1 - w) * a["S"].K + w * b["S"].K
-            z = zeros(Mt)
-            last.update(Mt=Mt, z=z)
-            if z["L"] is None or z["S"] is None:
-                raise _Vanished
-            return z["L"].Qt - z["S"].Qt
-
-        try:
-            Mt_c = brentq(gap, a["Mt"], b["Mt"], xtol=1e-3)
-            if last["Mt"] != Mt_c:
-                gap(Mt_c)
-        except _Vanished:
-            continue
-        z = last["z"]
-        dividing.append({"Mt": float(Mt_c), "Qt": 0.5 * (z["L"].Qt + z["S"].Qt),
-                         "K_S": z["S"].K, "gap": abs(z["L"].Qt - z["S"].Qt)})
-    return {"rows": rows, "dividing": dividing}
+# Following one chief's zero across M_t (fig 13) lives in fem_granular.neutral_contour.
+from .neutral_contour import follow_zero, neutral_curve  # noqa: E402,F401 (re-exported)

@@ -7,6 +7,8 @@
 | `fem_granular_`          | SLEPc EPS of the 1D eigenproblem: `-fem_granular_eps_ncv`, |
 |                          | its ST/KSP/PC: `-fem_granular_st_pc_factor_mat_solver_type`|
 | `fem_granular_periodic_` | SLEPc EPS of the periodic 2D check                         |
+| `fem_granular_evolve_`   | PETSc TS of `evolve`, its SNES/KSP/PC: `..._ts_type bdf`    |
+| `fem_granular_lagrangian_` | SLEPc EPS of the K_x = 0 Lagrangian (moving-surface) modes |
 
 The package sets its defaults under these prefixes; an option the user has already put in
 PETSc's database (on the command line of a script, with `--petsc-option` of the CLI, or with
@@ -63,7 +65,7 @@ def parse_user_options(items) -> dict:
 
 # Unprefixed option families and the prefixes they are given to by --petsc-option.
 SHORTHANDS = {"eps_": ("fem_granular_", "fem_granular_periodic_"), "st_": ("fem_granular_", "fem_granular_periodic_"),
-              "snes_": ("fem_granular_base_",)}
+              "snes_": ("fem_granular_base_",), "ts_": ("fem_granular_evolve_",)}
 
 
 def apply_user_options(items) -> dict:

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
-from .io import atomic_path
+from .io import atomic_directory, atomic_path
 
 # Pattern field names (CLI) -> eigenvector field names (StabilityProblem).
 FIELDS = {"v": "nu", "V": "V", "T": "T", "U": "U", "W": "W"}
@@ -108,9 +108,12 @@ class VerticalPattern:
 
 
 def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
-                     ny: int = DEFAULT_NY, error_estimate: float | None = None) -> VerticalPattern:
+                     ny: int = DEFAULT_NY, error_estimate: float | None = None,
+                     width: float | None = None) -> VerticalPattern:
     """The pattern of `field` of `mode` (a stability.Mode with its eigenvector, computed at
-    wavenumber K) on a quadrilateral mesh of nx x ny cells over [0, 2 lambda_x] x [0, 1]."""
+    wavenumber K) on a quadrilateral mesh of nx x ny cells over [0, 2 lambda_x] x [0, 1],
+    or over [0, width] x [0, 1] (a common X extent for modes of different wavelengths; then
+    `asymmetry` is not about the middle of two wavelengths and means nothing)."""
     from dolfinx import fem
     from dolfinx import mesh as dmesh
     from mpi4py import MPI
@@ -124,7 +127,10 @@ def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
     if name not in mode.problem.fields:
         raise InputError(f"field {field!r} is not part of this (in-plane) eigenproblem")
     K = float(K)
-    width = pattern_width(K)
+    own = pattern_width(K)   # also rejects a negative or non-finite K
+    width = own if width is None else float(width)
+    if not (math.isfinite(width) and width > 0):
+        raise InputError(f"the pattern width must be positive, got {width!r}")
     msh = dmesh.create_rectangle(MPI.COMM_SELF, [np.array([0.0, 0.0]), np.array([width, 1.0])],
                                  [int(nx), int(ny)], cell_type=dmesh.CellType.quadrilateral)
     # Degree 1, like the mesh geometry: what XDMF can store and VTK draws without resampling.
@@ -186,17 +192,9 @@ def write_vtx(pattern: VerticalPattern, path) -> Path:
     path = Path(path)
     if path.suffix != ".bp":
         raise InputError(f"the VTX output must end in .bp, got {str(path)!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
-    try:
-        tmp = scratch / path.name
+    with atomic_directory(path) as tmp:
         with dio.VTXWriter(MPI.COMM_SELF, str(tmp), [pattern.function], engine="BP4") as w:
             w.write(0.0)
-        if path.is_dir():
-            shutil.rmtree(path)
-        os.replace(tmp, path)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
     return path
 
 

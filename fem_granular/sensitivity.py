@@ -195,6 +195,10 @@ def sensitivity(spectrum_or_problem, K: float, params=PARAMS, Kz: float = 0.0, n
     if mode.left is None or mode.vector is None:
         raise SolverError("the sensitivity needs the mode's right and left eigenvectors")
     P = mode.problem
+    if getattr(P, "moving", None) is not None:     # eta borders the matrices
+        from .moving_surface import sensitivity as surface_sensitivity
+
+        return surface_sensitivity(mode, K, Kz, params)
     P.K.value, P.Kz.value = K, Kz
     P.eig.assemble()                 # A(K), B of this base state (cached when unchanged)
     q = P.eig.A.createVecRight()

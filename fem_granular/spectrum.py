@@ -116,7 +116,12 @@ class Spectrum:
     def __init__(self, resolution: Resolution = Resolution(), material: Material = Material(),
                  three_d: bool = False, linearisation: str = "automatic",
                  atol: float = DEFAULT_ATOL, rtol: float = DEFAULT_RTOL,
-                 density_degree: int | None = None, refinements_left: int = MAX_REFINEMENTS):
+                 density_degree: int | None = None, refinements_left: int = MAX_REFINEMENTS,
+                 surface: str = "flat", top: str = "force-balance"):
+        from .tops import check_stability_top
+
+        # The eigenproblem has the paper's flat top at Y = 1: refused for an emptying top.
+        self.top = check_stability_top(top)
         if not isinstance(resolution, Resolution):
             raise InputError(f"resolution must be a Resolution, got {resolution!r}")
         if resolution.cells < 4:
@@ -131,8 +136,8 @@ class Spectrum:
         if atol + rtol <= 0:
             raise InputError("atol + rtol must be positive: nothing could count as converged")
         kw = dict(material=material, three_d=three_d, linearisation=linearisation,
-                  density_degree=density_degree)
-        self._kw = dict(kw, atol=atol, rtol=rtol)
+                  density_degree=density_degree, surface=surface)
+        self._kw = dict(kw, atol=atol, rtol=rtol, top=top)
         self.resolution = resolution
         self.fine = StabilityProblem(resolution, **kw)
         self.coarse = StabilityProblem(resolution.with_cells(resolution.cells // 2), **kw)
@@ -141,6 +146,7 @@ class Spectrum:
         self._refined = None
         self.atol, self.rtol = atol, rtol
         self.material = material
+        self.surface = surface     # "flat" (the paper's fixed lid) or "moving"
         self.point = None
 
     @property

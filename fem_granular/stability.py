@@ -82,6 +82,10 @@ class Mode(HasOmega):
     problem: "StabilityProblem | None" = None
     # left eigenvector a (a^H A = Omega a^H B), scaled so that a^H B q = 1 for `vector` q
     left: fem.Function | None = None
+    # moving free surface (fem_granular.moving_surface): the surface amplitude of `vector`,
+    # and of `left` (a_ext^H B_ext q_ext = 1 then)
+    eta: complex | None = None
+    left_eta: complex | None = None
 
     def fields(self, Y) -> dict:
         """Complex eigenvector fields (U, V, [W], nu, T) at heights Y."""
@@ -95,8 +99,11 @@ class StabilityProblem:
 
     def __init__(self, resolution: Resolution = Resolution(), material: Material = Material(),
                  three_d: bool = False, linearisation: str = "automatic",
-                 density_degree: int | None = None, comm=MPI.COMM_SELF):
+                 density_degree: int | None = None, comm=MPI.COMM_SELF, surface: str = "flat"):
         require_complex()
+        from .moving_surface import check_surface
+
+        self.surface = check_surface(surface)
         if linearisation not in ("automatic", "appendix"):
             raise InputError(f"linearisation must be 'automatic' or 'appendix', got {linearisation!r}")
         if not isinstance(resolution, Resolution):
@@ -130,11 +137,12 @@ class StabilityProblem:
         self.base_fn = fem.Function(self.base_solver.space, name="base")
         a0, theta0 = ufl.split(self.base_fn)
         v0, T0 = solids_fraction(a0, p.v_m), temperature(theta0)
-        self.v0 = v0  # the base solids fraction as a UFL expression (sensitivities)
+        self.v0, self.T0 = v0, T0  # the base state as UFL expressions (sensitivities, surface)
         C = 1 / self.h
         dx, ds_plate, ds_top = imesh.measures(quadrature_degree(degree))
         frame = FourierFrame(self.K, self.Kz, J=self.h * v0 / self.Mt, dx=dx,
                              ds_plate=ds_plate, ds_top=ds_top)
+        self.frame = frame
         trial, test = ufl.TrialFunction(self.space), ufl.TestFunction(self.space)
         tests = self._split(test)
 
@@ -164,6 +172,12 @@ class StabilityProblem:
                 dependencies)
         self.eig = GeneralisedEigenSolver(self.a, self.b, self.bcs, comm,
                                           polynomial=self.polynomial)
+        self.moving = None
+        if self.surface == "moving":    # eta borders the matrices (fem_granular.moving_surface)
+            from .moving_surface import MovingSurface
+
+            self.moving = MovingSurface(self)
+            self.eig.border = self.moving.extend
         self.state: BaseState | None = None
 
     # ---- forms ---------------------------------------------------------------------------
@@ -216,23 +230,34 @@ class StabilityProblem:
             mode = Mode(omega=_clean(omega), residual=residual, state=self.state, problem=self)
             if vectors:
                 fn = fem.Function(self.space)
-                fn.x.array[:] = vec.array
+                fn.x.array[:] = vec.array[:fn.x.array.size]    # without eta (moving surface)
                 normalise(fn, self)
                 mode.vector = fn
+                if self.moving is not None:
+                    mode.eta = self.moving.eta_of(vec.array, fn)
             if left:
-                mode.left = self._scaled_left(lvec[0], mode.vector)
+                mode.left = self._scaled_left(lvec[0], mode)
             modes.append(mode)
         return modes
 
-    def _scaled_left(self, vl, fn: fem.Function) -> fem.Function:
-        """The left eigenvector `vl` scaled so that a^H B q = 1 for q = fn."""
+    def _scaled_left(self, vl, mode: Mode) -> fem.Function:
+        """The left eigenvector `vl` scaled so that a^H B q = 1 for q = mode.vector (with
+        eta appended and B_ext for the moving surface; the scaled eta part -> mode.left_eta)."""
+        fn = mode.vector
+        B = self.eig.B if self.moving is None else self.moving.B
         q = vl.duplicate()
-        q.array[:] = fn.x.array
+        n = fn.x.array.size
+        q.array[:n] = fn.x.array
+        if self.moving is not None:
+            q.array[n] = mode.eta
         Bq = vl.duplicate()
-        self.eig.B.mult(q, Bq)
+        B.mult(q, Bq)
         scale = Bq.dot(vl)          # PETSc VecDot(x, y) = y^H x: a^H B q
+        scaled = vl.array / np.conj(scale) if scale != 0 else vl.array
         out = fem.Function(self.space)
-        out.x.array[:] = vl.array / np.conj(scale) if scale != 0 else vl.array
+        out.x.array[:] = scaled[:n]
+        if self.moving is not None:
+            mode.left_eta = complex(scaled[n])
         return out
 
     # ---- eigenvector evaluation ---------------------------------------------------------
@@ -240,10 +265,18 @@ class StabilityProblem:
         """Complex values of each field of eigenvector `fn` at heights Y (the Y <-> s map
         of `state`, default the current base state)."""
         state = state or self.state
-        s = state.map.s_of_Y(np.asarray(Y, dtype=float))
-        pts = np.zeros((s.size, 3))
-        pts[:, 0] = s
-        cells = self.evaluator.order[self.evaluator.locate(s)].astype(np.int32)
+        Y = np.asarray(Y, dtype=float)
+        # The points of the last (state, Y): normalise() asks for the same grid for every
+        # mode of a solve, and inverting the Y <-> s map costs far more than the evaluation.
+        cached = getattr(self, "_points", None)
+        if cached is not None and cached[0] is state and np.array_equal(cached[1], Y):
+            pts, cells = cached[2], cached[3]
+        else:
+            s = state.map.s_of_Y(Y)
+            pts = np.zeros((s.size, 3))
+            pts[:, 0] = s
+            cells = self.evaluator.order[self.evaluator.locate(s)].astype(np.int32)
+            self._points = (state, Y.copy(), pts, cells)
         # dolfinx evaluates only non-mixed functions: collapse each field first.
         return {f: fn.sub(i).collapse().eval(pts, cells).ravel()
                 for i, f in enumerate(self.fields)}

@@ -21,15 +21,28 @@ from .grids import parse_grid
 from .neutral import ChiefSearch, Chiefs, KSearch, QtLine
 from .parameters import Material, Resolution
 
+# The keys of diagram.json's "curves" (fem_granular.diagram_curves locates them).
+CURVE_NAMES = ("L_zero", "S_zero", "divide", "S_boundary", "only_S")
+
 # Chief eigenvalues are wanted to this absolute accuracy in Omega_r: the error estimate of
 # every chief is compared with it (flag `converged`).
 ACCURACY = 1e-4
 
 
-def make_search(resolution: Resolution, material: Material, search: KSearch = KSearch()):
+def search_for(search: KSearch, surface: str) -> KSearch:
+    """The K search a surface can use: the Newton chief search (fem_granular.chief_newton)
+    does not take the moving surface's bordered eigenproblem, so that one scans."""
+    if surface != "flat" and search.method == "newton":
+        return dataclasses.replace(search, method="scan")
+    return search
+
+
+def make_search(resolution: Resolution, material: Material, search: KSearch = KSearch(),
+                surface: str = "flat"):
     from .spectrum import Spectrum
 
-    spectrum = Spectrum(resolution, material, atol=ACCURACY, rtol=0.0)
+    search = search_for(search, surface)
+    spectrum = Spectrum(resolution, material, atol=ACCURACY, rtol=0.0, surface=surface)
     return ChiefSearch(spectrum, search)
 
 
@@ -44,12 +57,17 @@ def row_order(i: int, n_cols: int) -> list[int]:
     return cols if i % 2 == 0 else cols[::-1]
 
 
-def compute_point(chief_search: ChiefSearch, Mt, Qt, material, hint) -> dict:
+def compute_point(chief_search: ChiefSearch, Mt, Qt, material, hint, previous=None) -> dict:
     """The record of one point: Chiefs.as_dict with status "ok", or status "failed" with
-    the error; runtime_s either way."""
+    the error; runtime_s either way. `hint`: a K_S to start from (the scan's hint bracket);
+    `previous`: the neighbouring point's record, whose chiefs the newton search follows
+    (fem_granular.chief_newton; it then takes the place of the hint)."""
     t0 = time.perf_counter()
+    neighbour = None
+    if isinstance(previous, dict) and previous.get("status") == "ok":
+        neighbour = Chiefs.from_dict(previous)
     try:
-        chiefs = chief_search.at(Mt, Qt, material, K_hint=hint)
+        chiefs = chief_search.at(Mt, Qt, material, K_hint=hint, neighbour=neighbour)
     except SolverError as exc:
         return {"Mt": Mt, "Qt": Qt, "status": "failed", "error": str(exc),
                 "runtime_s": time.perf_counter() - t0}
@@ -88,6 +106,9 @@ class Diagram:
     resolution: Resolution
     search: KSearch
     stats: dict
+    # The curves of fig 8 located by root finding (fem_granular.diagram_curves.Curves.as_dict),
+    # None when not located: diagram.json then has "curves" with empty lists.
+    curves: dict | None = None
 
     def chiefs(self, i, j) -> Chiefs | None:
         rec = self.points[i][j]
@@ -126,7 +147,8 @@ class Diagram:
                 "search": self.search.as_dict(), "accuracy": ACCURACY,
                 "version": code_version(), "stats": self.stats,
                 "max_error_estimate": self.max_error_estimate(),
-                "points": [r for row in self.points for r in row], "rows": self.rows}
+                "points": [r for row in self.points for r in row], "rows": self.rows,
+                **(self.curves or {"curves": {name: [] for name in CURVE_NAMES}})}
 
     @classmethod
     def from_dict(cls, d: dict, material: Material | None = None) -> "Diagram":
@@ -142,7 +164,9 @@ class Diagram:
             raise ValueError(f"the diagram's material {d['material']} is not {material}")
         return cls(Mt=Mt, Qt=Qt, points=points, rows=d["rows"], material=material,
                    resolution=Resolution(**d["resolution"]), search=KSearch(**d["search"]),
-                   stats=d["stats"])
+                   stats=d["stats"],
+                   curves={k: v for k, v in d.items() if k.startswith("curve")}
+                   if "curve_points" in d else None)
 
     CSV_HEADER = ["Mt", "Qt", "status", "H_over_dp", "K0_re", "K0_im", "K0_error",
                   "L_is_chief", "S_K", "S_re", "S_im", "S_error", "S_kind", "dominant",

@@ -52,7 +52,7 @@ def _contract(a, b):
     return ufl.tr(ufl.dot(a, ufl.transpose(b)))
 
 
-def nonlinear_residual(frame, p, C, Qt, state, rates, tests):
+def nonlinear_residual(frame, p, C, Qt, state, rates, tests, top=law.DEFAULT_TOP):
     """R(state, rates; tests) of the module docstring.
 
     state = (u, v0, v1, T0, T1): perturbation velocity (3-vector), base and perturbation
@@ -80,7 +80,7 @@ def nonlinear_residual(frame, p, C, Qt, state, rates, tests):
     heating = law.slip_heating(v, T, u[0] ** 2 + u[2] ** 2, C, p)
     plate = (ufl.inner(k * u[0], xi[0]) + ufl.inner(k * u[2], xi[2])
              + ufl.inner(law.plate_energy_flux(v, T, Qt, p, heating) / C, w))
-    top = ufl.inner(law.top_pressure(v, p), xi[1])
+    top = ufl.inner(law.top_pressure(v, p, top), xi[1])
     return cf.compilable(frame.volume(continuity + momentum + energy) + frame.plate(plate)
                          + frame.top(top))
 
@@ -90,7 +90,7 @@ def _dv(f, v0, p):
     return cf.derivative(f, v0, p)
 
 
-def linear_operator(frame, p, C, base, pert, tests, Qt=0.0):
+def linear_operator(frame, p, C, base, pert, tests, Qt=0.0, top=law.DEFAULT_TOP):
     """L(q'; tests): the linearised residual without its time derivatives, written out
     (appendix A in divergence form). base = (v0, T0); pert = (u, v1, T1). Qt reaches only
     the linearised plate energy condition, through constitutive.plate_energy_flux; the
@@ -130,7 +130,7 @@ def linear_operator(frame, p, C, base, pert, tests, Qt=0.0):
     d_flux_dT = _dv(lambda T, p: law.plate_energy_flux(v0, T, Qt, p), T0, p)
     plate = (ufl.inner(k0 * u[0], xi[0]) + ufl.inner(k0 * u[2], xi[2])                # (A5)
              + ufl.inner((d_flux_dv * v1 + d_flux_dT * T1) / C, w))                    # (A7)
-    top = ufl.inner(_dv(law.top_pressure, v0, p) * v1, xi[1])                          # (A8)
+    top = ufl.inner(_dv(law.top_condition(top), v0, p) * v1, xi[1])                    # (A8)
     return cf.compilable(frame.volume(continuity + momentum + energy) + frame.plate(plate)
                          + frame.top(top))
 

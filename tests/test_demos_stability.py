@@ -161,3 +161,36 @@ def test_fig20_21_rays_are_isotropic_and_contain_the_in_plane_mode():
     for r in rays:
         assert abs(r["eig"].omega - r["ref"].omega) < 1e-8
         assert r["eig"].re >= r["in_plane"].re - 1e-9
+
+
+@pytest.mark.contract
+def test_fig20_21_stability_sentence_follows_the_numbers():
+    """The report's stability sentence is computed: it says 'NOT as the paper' when a K_z > 0
+    point grows faster than the K_z = 0 maximum, and 'damped'/'growing' from the sign."""
+    demo = load_demo("fig20_21_three_d")
+    same = demo._stability_text({"flat": (0.0013, 0.0, 0.0, 1e-8),
+                                 "three_d": (-0.005, 0.0, 0.1, 1e-8)})
+    assert "0.00130 (growing)" in same and "(damped)" in same and "NOT" not in same
+    worse = demo._stability_text({"flat": (-0.01, 0.0, 0.0, 1e-8),
+                                  "three_d": (0.02, 0.5, 0.5, 1e-8)})
+    assert "NOT as the paper concludes" in worse and "0.02000 (growing)" in worse
+    off = demo._follow_text({"max_diff": 1e-3, "at": (0.5, 0.25), "max_estimate": 1e-8, "n": 3})
+    assert "do NOT follow" in off
+
+
+@pytest.mark.consistency
+def test_work_precision_signed_errors_floors_and_cpu_times():
+    """fig_work_precision.compute on two coarse meshes: the signed error is the error's real
+    part (|signed| <= error), the resolution floor (the reference's change on halving its
+    cells) lies far below these errors, and the fastest timed repeat is the fastest."""
+    demo = load_demo("fig_work_precision")
+    data = demo.compute(points={"B": POINT_B}, base_runs={2: (10, 20)}, eigen_runs={3: (6, 12)})
+    base, eig = data["base"]["B"], data["eigen"]["B"]
+    for r in base["rows"]:
+        assert abs(r["H_signed"]) == pytest.approx(r["H_error"])
+        assert 0 < r["time_s"] <= r["slowest_s"]
+        assert base["floor"]["H_error"] < 1e-3 * r["H_error"]
+    for r in eig["rows"]:
+        assert abs(r["signed"]) <= r["error"] * (1 + 1e-12)
+        assert eig["floor"]["error"] < 1e-3 * r["error"]
+    assert eig["rows"][1]["error"] < eig["rows"][0]["error"]     # refinement helps

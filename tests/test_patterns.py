@@ -391,3 +391,32 @@ def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
     for f in ("density", "velocity", "temperature"):
         assert (tmp_path / f"fig25_26_{f}.xdmf").exists() and (tmp_path / f"fig25_26_{f}.h5").exists()
     assert not list(tmp_path.glob(".*"))
+
+
+@pytest.mark.consistency
+def test_surface_colour_range_is_the_range_of_the_superposition(session):
+    """The colour bars of figures 22-24 span p / |v_e(1)|: the sum of N unit cosines reaches
+    N where all crests meet; its minimum is -1 for stripes, -2 for squares, -3/2 for
+    hexagons (three cosines of directions 120 deg apart cannot all be -1)."""
+    from fem_granular.rendering import surface_range
+
+    e = mode_at(session, POINT_B, 2.2)
+    expected = {"stripes": (-1.0, 1.0), "squares": (-2.0, 2.0), "hexagons": (-1.5, 3.0)}
+    for name, (lo, hi) in expected.items():
+        got = surface_range(patterns.surface_pattern(e.mode, 2.2, name), pixels=801)
+        # Grid sampling misses the exact extremes by O(h^2): 801 points over 8 wavelengths.
+        assert got[0] == pytest.approx(lo, abs=5e-3) and got[1] == pytest.approx(hi, abs=5e-3)
+
+
+@pytest.mark.consistency
+def test_vertical_pattern_on_a_common_width_is_the_same_field(session):
+    """Figure 19 draws modes of different wavelengths over one X range: the field on
+    [0, width] is Re{phi_e(Y) exp(i K X)} there too."""
+    e = mode_at(session, POINT_B, 2.2)
+    pat = patterns.vertical_pattern(e.mode, 2.2, "v", nx=60, ny=20, width=10.0)
+    xy = pat.function.function_space.tabulate_dof_coordinates()
+    assert pat.width == 10.0 and xy[:, 0].max() == pytest.approx(10.0)
+    exact = np.real(e.mode.fields(xy[:, 1])["nu"] * np.exp(1j * 2.2 * xy[:, 0]))
+    assert np.max(np.abs(pat.function.x.array - exact)) <= 1e-12 * np.max(np.abs(exact))
+    with pytest.raises(InputError, match="width"):
+        patterns.vertical_pattern(e.mode, 2.2, "v", nx=4, ny=4, width=-1.0)

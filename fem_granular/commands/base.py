@@ -9,6 +9,7 @@ from ..cli import (
     emit_json,
     material_from,
     resolution_from,
+    top_from,
     unit_list,
 )
 from ..errors import SolverError
@@ -28,18 +29,21 @@ def register(sub):
 
 def cmd_base(args):
     from ..basestate import BaseStateSolver, error_estimate
+    from ..state import estimate_warnings
 
     material = material_from(args)
     resolution = resolution_from(args)
+    top = top_from(args)
     t0 = time.perf_counter()
-    solver = BaseStateSolver(resolution, material)
+    solver = BaseStateSolver(resolution, material, top=top)
     state = solver.solve(args.Mt, args.Qt, material)
     record = state.as_dict(at=args.at)
     record["error_estimate"] = None
     if args.cells >= 2:
-        coarse = BaseStateSolver(resolution.with_cells(resolution.cells // 2), material)
+        coarse = BaseStateSolver(resolution.with_cells(resolution.cells // 2), material, top=top)
         try:
             record["error_estimate"] = error_estimate(state, coarse.solve(args.Mt, args.Qt, material))
+            record["warnings"] += estimate_warnings(state, record["error_estimate"])
         except SolverError as exc:
             record["warnings"].append(f"no error estimate: the solve on {args.cells // 2} "
                                       f"cells failed ({exc})")
@@ -51,6 +55,11 @@ def cmd_base(args):
         print(f"base state at M_t = {args.Mt:g}, Q_t = {args.Qt:g} "
               f"({args.cells} cells, degree {args.degree})")
         print(f"  H = {record['H']:.6g} m  (H/d_p = {record['H_over_dp']:.8g}, C = {record['C']:.6g})")
+        if "height" in record:
+            h = record["height"]
+            print(f"  top {top}: the surface is empty and the true height infinite; H is the "
+                  f"height with a fraction {h['mass_fraction_above_H']:g} of the mass above it "
+                  f"(scale height of the tail {h['scale_height_over_dp']:.4g} d_p)")
         print(f"  densest at Y = {record['v_max']['Y']:.4f}: v = {record['v_max']['v']:.6f}")
         print("        Y          v         T*")
         for Y, v, T in zip(record["Y"], record["v"], record["T"]):

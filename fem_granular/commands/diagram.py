@@ -4,8 +4,8 @@ stability map of fig 8, parallel under mpirun, cached and resumable)."""
 import sys
 import time
 
-from ..cli import (add_material_args, add_resolution_args, emit_json, finite_float, material_from,
-                   resolution_from)
+from ..cli import (add_material_args, add_resolution_args, add_surface_arg, emit_json,
+                   finite_float, material_from, resolution_from, top_from)
 from ..errors import InputError, SolverError
 
 ORDER = 30
@@ -27,12 +27,17 @@ def add_search_args(p):
                    help=f"scan K_x over [0, K_max], extended while Omega_r rises ({d.K_max:g})")
     g.add_argument("--K-step", dest="K_step", type=finite_float, default=d.K_step,
                    help=f"scan step; Brent refines each maximum ({d.K_step:g})")
+    g.add_argument("--method", choices=("newton", "scan"), default=d.method,
+                   help="chiefs and roots by Newton with exact derivatives, continued from "
+                        "the neighbouring point (newton, the default), or by the K scan "
+                        "with Brent and brentq at every point (scan, the reference)")
 
 
 def search_from(args):
     from ..neutral import KSearch
 
-    return KSearch(K_max=args.K_max, K_step=args.K_step, K_limit=max(32.0, args.K_max))
+    return KSearch(K_max=args.K_max, K_step=args.K_step, K_limit=max(32.0, args.K_max),
+                   method=args.method)
 
 
 def qt_range(text: str):
@@ -45,6 +50,18 @@ def qt_range(text: str):
     if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= a:
         raise InputError(f"bad --Qt-range {text!r}: need 0 < LOW < HIGH")
     return a, b
+
+
+def output_files(text: str) -> tuple:
+    """--files: the output names (fem_granular.diagram_figure.OUTPUT_NAMES) it selects."""
+    from ..diagram import OUTPUT_NAMES
+
+    by_kind = {name.rsplit(".", 1)[1]: name for name in OUTPUT_NAMES}
+    kinds = [k.strip() for k in text.split(",") if k.strip()]
+    bad = [k for k in kinds if k not in by_kind]
+    if bad or not kinds:
+        raise InputError(f"bad --files {text!r}: use a comma list of {', '.join(by_kind)}")
+    return tuple(name for kind, name in by_kind.items() if kind in kinds)
 
 
 def register(sub):
@@ -62,6 +79,7 @@ def register(sub):
     add_material_args(p)
     add_resolution_args(p, r)
     add_search_args(p)
+    add_surface_arg(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_neutral)
 
@@ -75,10 +93,22 @@ def register(sub):
     p.add_argument("--no-cache", action="store_true", help="compute every point afresh")
     p.add_argument("--no-roots", action="store_true",
                    help="skip root finding of the neutral and dividing points per row")
+    p.add_argument("--xtol", type=finite_float, default=None,
+                   help="root tolerance in Q_t of the rows' roots and of the curves (default "
+                        "1e-3 for the rows, 1e-4 for the curves; the curves' M_t tolerance "
+                        "is a tenth of theirs)")
+    p.add_argument("--no-curves", action="store_true",
+                   help="skip locating the curves of fig 8 (zero contours of L-C and S-C, the "
+                        "L/S divide, the set-S boundary, the only-S zone) by root finding "
+                        "between grid neighbours: diagram.json then has empty \"curves\"")
+    p.add_argument("--files", default="csv,json,png",
+                   help="which outputs to write in OUT: a comma list of csv, json, png "
+                        "(diagram.csv, diagram.json, fig08.png; default all three)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_material_args(p)
     add_resolution_args(p, r)
     add_search_args(p)
+    add_surface_arg(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=cmd_diagram)
 
@@ -113,6 +143,7 @@ def cmd_neutral(args):
     if not 0 < args.xtol < args.Qt_step:
         raise InputError("--xtol must lie between 0 and --Qt-step")
     material = material_from(args)
+    top_from(args, stability=True)   # the force balance only (the linear theory needs a top)
     resolution = resolution_from(args, eigen=True)
     search = search_from(args)
     from ..diagram import make_search
@@ -123,13 +154,16 @@ def cmd_neutral(args):
     if Qts[-1] < hi - 1e-9:
         Qts.append(hi)
     t0 = time.perf_counter()
-    result = neutral(make_search(resolution, material, search), args.Mt, Qts, material,
-                     xtol=args.xtol)
+    result = neutral(make_search(resolution, material, search, surface=args.surface), args.Mt,
+                     Qts, material, xtol=args.xtol)
     record = {**result.as_dict(), "Qt_range": [lo, hi], "Qt_step": args.Qt_step,
               "parameters": material.as_dict(), "resolution": resolution.as_dict(),
               "search": search.as_dict(), "runtime_s": time.perf_counter() - t0}
+    if args.surface != "flat":
+        record["surface"] = args.surface
     paper = PAPER.get(args.Mt)
-    if paper is not None and material == type(material)():
+    # the paper's critical values are of the flat surface
+    if paper is not None and material == type(material)() and args.surface == "flat":
         record["paper"] = paper
     if args.json:
         emit_json(record)
@@ -168,7 +202,9 @@ def cmd_diagram(args):
         raise InputError(f"the diagram grid has {Mt.size} x {Qt.size} = {Mt.size * Qt.size:,} "
                          f"points, above the cap of {MAX_DIAGRAM_POINTS:,} "
                          "(fem_granular/budget.py): use a coarser grid")
+    files = output_files(args.files)
     material = material_from(args)
+    top = top_from(args, stability=True)
     resolution = resolution_from(args, eigen=True)
     search = search_from(args)
     out = Path(args.out)
@@ -186,18 +222,31 @@ def cmd_diagram(args):
     problem = MPI.COMM_WORLD.bcast(problem, root=0)
     if problem:
         raise InputError(problem)
+    if args.xtol is not None and not 0 < args.xtol <= 1.0:
+        raise InputError(f"--xtol must lie in (0, 1], got {args.xtol:g}")
+    roots_xtol = {} if args.xtol is None else {"xtol": args.xtol}
     diagram = sweep(Mt, Qt, material, resolution, search, cache_dir=cache,
-                    roots=not args.no_roots, progress=not args.no_progress)
+                    roots=not args.no_roots, progress=not args.no_progress,
+                    surface=args.surface, top=top, **roots_xtol)
+    if not args.no_curves:
+        from ..diagram_curves import XTOL, locate
+
+        scale = {} if args.xtol is None else {"xtol_scale": args.xtol / XTOL}
+        diagram.curves = locate(diagram, cache_dir=cache, comm=MPI.COMM_WORLD,
+                                surface=args.surface, **scale).as_dict()
     if MPI.COMM_WORLD.Get_rank() != 0:
         return 0
-    paths = write_outputs(diagram, out)
+    paths = write_outputs(diagram, out, files)
     st = diagram.stats
     summary = {"out": str(out), "files": [str(p) for p in paths], "points": len(Mt) * len(Qt),
                "Mt": [float(x) for x in Mt], "Qt": [float(x) for x in Qt],
                "max_error_estimate": diagram.max_error_estimate(),
                "failed": [{"Mt": f["Mt"], "Qt": f["Qt"], "error": f["error"]}
                           for f in diagram.failures()],
-               "stats": st}
+               "stats": st,
+               "curves": {k: len(v) for k, v in diagram.as_dict()["curves"].items()}}
+    if args.surface != "flat":
+        summary["surface"] = args.surface
     if args.json:
         emit_json(summary)
     else:

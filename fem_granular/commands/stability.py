@@ -74,6 +74,12 @@ def cmd_eig(args):
               "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
                          "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
                          "setup_s": t1 - t0}}
+    if lead is not None:
+        # the column mass balance of the leading mode (fem_granular.moving_surface)
+        from ..moving_surface import leading_mass_record
+
+        record["leading"].update(leading_mass_record(spectrum, lead, args.K, args.Kz, args.nev))
+        record["solver"]["surface"] = spectrum.surface
     if getattr(args, "sensitivity", False):
         from ..sensitivity import sensitivity
 

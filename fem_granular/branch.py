@@ -1,0 +1,211 @@
+"""One eigenvalue of A(K) q = Omega B q followed in K_x, with its exact K-derivatives.
+
+The operator is a polynomial in K (stability.wavenumber_terms): A(K) = A0 + K A1 + K^2 A2
+(at the problem's K_z), and B does not depend on K. The coefficient matrices are taken
+from the problem's PolynomialOperator (assembled once per base state) as scipy CSR
+matrices, so following an eigenvalue in K costs sparse LU factorisations of size n + 1,
+not eigen solves.
+
+Eigenpair correction. At fixed K, Newton on (A - Omega B) q = 0, c^H q = 1 (c the starting
+vector, normalised): the bordered matrix M = [[A - Omega B, -B q], [c^H, 0]] is regular for
+a simple eigenvalue, and the iteration converges quadratically to the eigenpair nearest
+the start (it has no notion of "leading": the caller checks that with a full solve).
+
+Derivatives. Differentiating (A - Omega B) q = 0, c^H q = 1 in K gives, with the same M,
+
+    M [q'; Omega'] = [-A' q; 0],
+    M [q''; Omega''] = [-A'' q - 2 (A' - Omega' B) q'; 0],
+
+exact derivatives of the discrete eigenvalue (A' = A1 + 2 K A2, A'' = 2 A2). With c = e_k (q normalised by its largest
+component, q_k = 1) the last row of M stays sparse. The left eigenvector comes from the same
+factorisation: M^H [a; beta] = [0; 1] gives a^H (A - Omega B) = -beta e_k^T with
+beta = -a^H (A - Omega B) q / q_k = 0, so a is the left eigenvector (a^H B q = -1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from .errors import SolverError
+
+
+CHORD_RATE = 0.1
+
+
+class BranchError(SolverError):
+    """The eigenpair correction did not converge (the eigenvalue is not simple there, or
+    the start was too far from any eigenpair)."""
+
+
+@dataclasses.dataclass
+class Point:
+    """An eigenpair at K with its exact first and second K-derivatives."""
+
+    K: float
+    omega: complex
+    q: np.ndarray
+    d1: complex            # dOmega/dK
+    d2: complex            # d2Omega/dK2
+    dq: np.ndarray         # dq/dK (dq_k = 0 for the normalisation q_k = 1)
+    lu: object = dataclasses.field(default=None, repr=False, compare=False)
+
+    @property
+    def left(self) -> np.ndarray:
+        """a with a^H (A - Omega B) = 0, a^H B q = -1 (from the bordered factorisation)."""
+        e = np.zeros(self.q.size + 1, dtype=complex)
+        e[-1] = 1.0
+        return self.lu.solve(e, trans="H")[:-1]
+
+
+def _csr(M) -> sp.csr_matrix:
+    indptr, indices, values = M.getValuesCSR()
+    return sp.csr_matrix((values, indices, indptr), shape=M.getSize())
+
+
+class Branch:
+    """Eigenpairs of one StabilityProblem followed in K (module docstring).
+    `factorisations` counts LU factorisations of the bordered matrix."""
+
+    def __init__(self, problem):
+        if problem.polynomial is None:
+            raise SolverError("following an eigenvalue in K needs the polynomial operator")
+        self.problem = problem
+        self.factorisations = 0
+        self._key = None
+
+    def _matrices(self):
+        """A(K) = C0 + K C1 + K^2 C2 and B at the current base state, as value arrays on
+        one CSC pattern (so a combination is a sum of arrays, not of sparse matrices)."""
+        P = self.problem
+        Kz = complex(P.Kz.value)
+        poly = P.polynomial
+        # The key holds the polynomial's fingerprint array itself (not its id, which a new
+        # array may reuse once the old one is freed).
+        if (self._key is not None and self._key[0] is poly._key and self._key[1] == Kz
+                and not poly.stale()):
+            return
+        P.eig.assemble()            # coefficient matrices and B up to date
+        n = P.eig.A.getSize()[0]
+        coef = [sp.csr_matrix((n, n), dtype=complex) for _ in range(3)]
+        for (_, exps), M in zip(P.polynomial.terms, P.polynomial.matrices):
+            scale = Kz ** (exps[1] if len(exps) > 1 else 0)
+            if scale != 0:
+                coef[exps[0]] = coef[exps[0]] + _csr(M) * scale
+        B = _csr(P.eig.B)
+        parts = [m.tocoo() for m in (*coef, B)]
+        # the union pattern, column-major, and every matrix's values on it
+        keys = np.unique(np.concatenate([m.col.astype(np.int64) * n + m.row for m in parts]))
+        self._indices = (keys % n).astype(np.int32)
+        self._indptr = np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int32)
+        self._values = []
+        for m in parts:
+            v = np.zeros(keys.size, dtype=complex)
+            np.add.at(v, np.searchsorted(keys, m.col.astype(np.int64) * n + m.row), m.data)
+            self._values.append(v)
+        self._sparse = [sp.csc_matrix((v, self._indices, self._indptr), shape=(n, n))
+                        for v in self._values]
+        self._work = [m.copy() for m in self._sparse[:2]]    # A(K), A'(K): values replaced
+        self._borders = {}
+        self.n = n
+        self._key = (poly._key, Kz)
+
+    def _combined(self, i, values):
+        """Work matrix i with the union pattern and these values (no format checks)."""
+        M = self._work[i]
+        M.data = values
+        return M
+
+    def _op(self, K, omega=None):
+        """Values of A(K) (- omega B) on the union pattern."""
+        v0, v1, v2, vB = self._values
+        out = v0 + K * v1 + (K * K) * v2
+        return out if omega is None else out - omega * vB
+
+    def _lu(self, K, omega, Bq, k):
+        """LU of the bordered matrix [[A(K) - omega B, -B q], [e_k^T, 0]] (the
+        normalisation q_k = 1 keeps the last row sparse)."""
+        n = self.n
+        if k not in self._borders:
+            ip = self._indptr
+            pos = ip[k + 1]
+            indices = np.concatenate([np.insert(self._indices, pos, n),
+                                      np.arange(n, dtype=np.int32)])
+            counts = np.append(np.diff(ip), n)
+            counts[k] += 1
+            indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+            data = np.zeros(indices.size, dtype=complex)
+            self._borders[k] = (pos, sp.csc_matrix((data, indices, indptr), shape=(n + 1, n + 1)))
+        pos, M = self._borders[k]
+        M.data = np.concatenate([np.insert(self._op(K, omega), pos, 1.0), -Bq])
+        self.factorisations += 1
+        try:
+            return splu(M, permc_spec="COLAMD", options={"Equil": False})
+        except RuntimeError as exc:       # exactly singular: not a simple eigenvalue
+            raise BranchError(f"bordered eigen system singular at Omega = {omega:.6g} ({exc})") from None
+
+    def correct(self, K: float, q, omega: complex, maxit: int = 16, tol: float = 1e-11) -> Point:
+        """The eigenpair at K nearest (q, omega), by Newton (chord) iteration on the
+        bordered system, with its K-derivatives from the last factorisation (made at the
+        start or at an earlier iterate: the derivatives err by about the distance of that
+        iterate, which is round-off once Newton in K has converged)."""
+        self._matrices()
+        A2, B = self._sparse[2], self._sparse[3]
+        q = np.array(q, dtype=complex)
+        if q.size != self.n or not np.all(np.isfinite(q)) or not np.any(q):
+            raise BranchError("eigenvector start is zero, not finite or of the wrong size")
+        k = int(np.argmax(np.abs(q)))
+        q /= q[k]
+        omega = complex(omega)
+        n = self.n
+        AK = self._combined(0, self._op(K))
+        # Chord iteration: one factorisation at the start, refactorised only when the
+        # updates shrink slowly (linear rate above CHORD_RATE).
+        lu, last = None, None
+        for _ in range(maxit):
+            Bq = B @ q
+            if lu is None:
+                lu = self._lu(K, omega, Bq, k)
+            r = AK @ q - omega * Bq
+            d = lu.solve(np.append(-r, 0.0))
+            if not np.all(np.isfinite(d)):
+                raise BranchError("eigenpair correction produced non-finite values")
+            q += d[:n]
+            omega += d[n]
+            size = abs(d[n]) / max(1.0, abs(omega))
+            # after an update this small the error is far below it (round-off ~1e-14)
+            if size <= tol and np.linalg.norm(d[:n]) <= 10 * tol * np.linalg.norm(q):
+                break
+            if last is not None and size > CHORD_RATE * last:
+                lu = None
+            last = size
+        else:
+            raise BranchError(f"eigenpair correction at K = {K:g} did not converge in {maxit} steps")
+        # Derivatives from the last factorisation (the left vector too, on demand).
+        Ap = self._combined(1, self._values[1] + (2 * K) * self._values[2])
+        s1 = lu.solve(np.append(-(Ap @ q), 0.0))
+        dq, d1 = s1[:n], s1[n]
+        rhs2 = -(2 * (A2 @ q)) - 2 * (Ap @ dq - d1 * (B @ dq))
+        s2 = lu.solve(np.append(rhs2, 0.0))
+        return Point(K=float(K), omega=complex(omega), q=q, d1=complex(d1), d2=complex(s2[n]),
+                     dq=dq, lu=lu)
+
+    def move(self, p: Point, K: float, **kw) -> Point:
+        """The eigenpair of p's branch at K: Taylor predictor from p, then correction."""
+        h = K - p.K
+        return self.correct(K, p.q + h * p.dq, p.omega + h * p.d1 + 0.5 * h * h * p.d2, **kw)
+
+    def mode(self, p: Point):
+        """A stability.Mode with p's right and left eigenvectors (for fem_granular.sensitivity)."""
+        from dolfinx import fem
+
+        from .stability import Mode
+
+        P = self.problem
+        vec, left = fem.Function(P.space), fem.Function(P.space)
+        vec.x.array[:] = p.q
+        left.x.array[:] = p.left
+        return Mode(omega=p.omega, residual=0.0, vector=vec, state=P.state, problem=P, left=left)

@@ -1,0 +1,371 @@
+"""Locating the chiefs of fem_granular.chiefs by Newton iteration with exact K-derivatives
+(ChiefSearch with KSearch(method="newton")); the definitions themselves stay in chiefs.py.
+
+The S chief is a zero of dOmega_r/dK with d2Omega_r/dK2 < 0. Both derivatives are exact
+(fem_granular.branch: bordered systems of the K-polynomial operator), so Newton converges
+quadratically from the neighbouring point's K_S (continuation along a sweep), starting from
+the neighbour's eigenvector when the previous call computed it, else from one fine solve
+at the neighbour's K_S. The result is accepted only if the eigenvalue followed is the
+leading one at K* (a full solve on both meshes there, which also gives its error estimate).
+
+Where the neighbour has no S chief, its absence is followed too: where the S maximum
+vanished (merging with a minimum), dOmega_r/dK keeps a local maximum below zero, the
+*ghost* (a zero of d2Omega_r/dK2, located by secant steps on the exact second derivative).
+While the ghost's dOmega_r/dK stays negative and the L test (the curvature at K = 0) does not
+change, the S chief is still absent; when it turns positive, a maximum has appeared and the
+scan runs.
+
+The scan (the reference method, chiefs.ChiefSearch._scan_max) runs where there is no
+neighbour, where a chief appears or vanishes, and whenever Newton fails: Omega_r'' >= 0 at
+an iterate, a step leaving the bracket K_hint +- 2 K_step (or below the curvature test's
+delta), no convergence, or a followed eigenvalue that is not the leading one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .branch import Branch, BranchError, Point
+
+KTOL = 1e-10          # Newton stops when the K step is below this (quadratic convergence)
+MAXIT = 12
+GHOST_KTOL = 1e-4     # the ghost only needs locating roughly: dOmega_r/dK is flat there
+GHOST_H = 1e-2        # first secant step for the ghost
+CHECK_K = 2.0         # where a sweep of the K = 0 branch is checked against a full solve
+SWEEP_STEPS = 2       # a sweep samples the branch every SWEEP_STEPS * K_step (4 missed an S chief)
+
+
+class NewtonFailed(Exception):
+    """Newton (or the ghost's secant) gave up; the message says why (goes into notes)."""
+
+
+def eigenvector_of(problem, omega) -> np.ndarray:
+    """The eigenvector of the last fine solve on `problem` whose eigenvalue is nearest
+    `omega` (SLEPc keeps the pairs of its last solve)."""
+    eps = problem.eig.eps
+    A = problem.eig.A
+    best, vec = None, None
+    for i in range(eps.getConverged()):
+        w = complex(eps.getEigenvalue(i))
+        if best is None or abs(w - omega) < abs(best - omega):
+            best, vec = w, i
+    if vec is None:
+        raise BranchError("no eigenpair kept from the last solve")
+    vr = A.createVecRight()
+    eps.getEigenpair(vec, vr)
+    return vr.array.copy()
+
+
+class NewtonChiefs:
+    """Newton machinery for one ChiefSearch (its fine problem)."""
+
+    def __init__(self, search):
+        self.search = search
+        self.branch = Branch(search.spectrum.fine)
+        self.track = None        # (point key, "max" | "ghost" | "none", Point | None)
+        self.points = {}         # the last point: its key and the Points of its L and S chiefs
+
+    @staticmethod
+    def available(search) -> bool:
+        P = search.spectrum.fine
+        return P.polynomial is not None and getattr(P.eig, "border", None) is None
+
+    # ---- pieces ----------------------------------------------------------------------------
+    def resolved(self, K: float):
+        """The fine leading eigenvalue at K with its error estimate (fine + coarse solves) and
+        the fine eigenvector."""
+        cfg = self.search.search
+        e = self.search.spectrum.leading(K, nev=cfg.nev, target=cfg.target, variant="this_mesh")
+        self.search.solves += 2
+        return e, eigenvector_of(self.search.spectrum.fine, e.omega)
+
+    def fine(self, K: float):
+        cfg = self.search.search
+        e = self.search.spectrum.leading(K, nev=cfg.nev, target=cfg.target, variant="fine")
+        self.search.solves += 1
+        return e, eigenvector_of(self.search.spectrum.fine, e.omega)
+
+    def newton_max(self, p: Point, lo: float, hi: float) -> Point:
+        """Newton on dOmega_r/dK = 0 from p, inside (lo, hi)."""
+        for _ in range(MAXIT):
+            d2 = p.d2.real
+            if not d2 < 0:
+                raise NewtonFailed(f"Omega_r'' = {d2:.3g} >= 0 at K = {p.K:.6g}: not near a maximum")
+            dK = -p.d1.real / d2
+            K = p.K + dK
+            if not lo < K < hi:
+                raise NewtonFailed(f"Newton step to K = {K:.6g} leaves the bracket ({lo:.4g}, {hi:.4g})")
+            p = self.branch.move(p, K)
+            if abs(dK) < KTOL:
+                return p
+        raise NewtonFailed(f"Newton did not converge in {MAXIT} steps (last K = {p.K:.6g})")
+
+    def bracketed_max(self, a: Point, b: Point) -> Point:
+        """The maximum between a and b (Omega_r' > 0 at a, <= 0 at b): Newton on
+        Omega_r' = 0, a bisection step wherever Newton would leave the bracket or
+        Omega_r'' >= 0 (safeguarded Newton, always converging)."""
+        lo, hi = a, b
+        p = a if a.K > 0 and a.d2.real < 0 else b
+        for _ in range(4 * MAXIT):
+            d2 = p.d2.real
+            K = p.K - p.d1.real / d2 if d2 < 0 else None
+            if K is None or not lo.K < K < hi.K:
+                K = 0.5 * (lo.K + hi.K)
+            step = abs(K - p.K)
+            p = self.branch.move(p, K)
+            if p.d1.real > 0:
+                lo = p
+            else:
+                hi = p
+            if step < KTOL or hi.K - lo.K < KTOL:
+                return p
+        raise NewtonFailed(f"no maximum located between K = {a.K:.6g} and {b.K:.6g}")
+
+    def ghost(self, p: Point, lo: float, hi: float) -> Point:
+        """The local maximum of dOmega_r/dK near p (Omega_r'' = 0, Omega_r''' < 0) by secant
+        steps on the exact Omega_r''."""
+        K1 = min(max(p.K + GHOST_H, lo + GHOST_H), hi - GHOST_H)
+        p0, p1 = p, self.branch.move(p, K1)
+        for _ in range(MAXIT):
+            f0, f1 = p0.d2.real, p1.d2.real
+            if f1 == f0:
+                raise NewtonFailed("Omega_r'' is flat: no ghost located")
+            slope = (f1 - f0) / (p1.K - p0.K)
+            K = p1.K - f1 / slope
+            if not lo < K < hi:
+                raise NewtonFailed(f"the ghost's secant step to K = {K:.4g} leaves ({lo:.4g}, {hi:.4g})")
+            p0, p1 = p1, self.branch.move(p1, K)
+            if abs(p1.K - p0.K) < GHOST_KTOL:
+                if slope >= 0:
+                    raise NewtonFailed("the zero of Omega_r'' is a minimum of Omega_r'")
+                return p1
+        raise NewtonFailed("the ghost's secant did not converge")
+
+    # ---- the chiefs at one point (called by ChiefSearch.at) ---------------------------------
+    def L_test(self, e0, q0, delta):
+        """(L test, Point at K = 0 or None): the curvature test of chiefs.L_is_chief,
+        Omega_r(delta) < Omega_r(0), with Omega(delta) followed from K = 0 (exact to
+        round-off); a fine solve if that fails."""
+        try:
+            p0 = self.branch.correct(0.0, q0, e0.omega)
+            pd = self.branch.move(p0, delta)
+            return bool(pd.omega.real < p0.omega.real), p0
+        except BranchError:
+            e, _ = self.fine(delta)
+            return bool(e.re < e0.re), None
+
+    def sweep(self, p0: Point, L_chief: bool):
+        """The leading branch followed from K = 0 to K_max in steps of SWEEP_STEPS K_step with its
+        exact derivatives: ("S", [(Point, Point)] brackets where Omega_r' turns from + to -),
+        ("ghost", Point) (Omega_r' has an interior local maximum below 0) or ("none", None);
+        None if the branch cannot be followed or Omega_r still rises at K_max."""
+        cfg = self.search.search
+        Ks = np.arange(0.0, cfg.K_max + 1e-9, SWEEP_STEPS * cfg.K_step)[1:]
+        pts, p = [p0], p0
+        try:
+            for K in Ks:
+                p = self.branch.move(p, float(K))
+                pts.append(p)
+        except BranchError:
+            return None
+        if pts[-1].d1.real > 0:
+            return None
+        # The branch of K = 0 need not stay the leading one (another may overtake it): one
+        # full solve at CHECK_K, inside the range where S chiefs lie in the paper's map.
+        check = min(pts[1:], key=lambda x: abs(x.K - CHECK_K))
+        e, _ = self.fine(check.K)
+        if not _same(e.omega, check.omega):
+            return None
+        # at K = 0, Omega_r' = 0: the sign just right of it is that of -(L test)
+        slope = [(-1.0 if L_chief else 1.0)] + [x.d1.real for x in pts[1:]]
+        brackets = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)
+                    if slope[i] > 0 >= slope[i + 1]]
+        if brackets:
+            return ("S", brackets)
+        ghosts = [i for i in range(1, len(pts) - 1)
+                  if pts[i].d2.real > 0 >= pts[i + 1].d2.real]
+        for i in sorted(ghosts, key=lambda j: -max(pts[j].d1.real, pts[j + 1].d1.real)):
+            try:
+                g = self.ghost(pts[i], pts[i].K, pts[i + 1].K)
+            except (BranchError, NewtonFailed):
+                continue
+            if g.d1.real < 0:
+                return ("ghost", g)
+        return ("none", None)
+
+    def start(self, key_prev, K_hint: float, lo: float, hi: float):
+        """A Point at K_hint on the leading branch: the previous point's eigenpair corrected
+        (if the previous call computed the neighbour), else one fine solve."""
+        t = self.track
+        # the last point's S eigenpair, if the hint is its K_S (whichever point the caller
+        # took the hint from): only a start, the result is checked by a full solve
+        if t is not None and t[1] == "max" and (t[0] == key_prev or abs(t[2].K - K_hint) < 1e-12):
+            try:
+                return self.branch.correct(K_hint, t[2].q, t[2].omega), True
+            except BranchError:
+                pass
+        e, q = self.fine(K_hint)
+        return self.branch.correct(K_hint, q, e.omega), False
+
+    def follow_S(self, key_prev, K_hint, notes):
+        """(Chief-ready eigenvalue, Point) of the S chief followed from K_hint, or raise
+        NewtonFailed."""
+        cfg = self.search.search
+        lo, hi = max(cfg.delta, K_hint - 2 * cfg.K_step), min(cfg.K_limit, K_hint + 2 * cfg.K_step)
+        for attempt in range(2):
+            try:
+                p, reused = self.start(key_prev if attempt == 0 else None, K_hint, lo, hi)
+                p = self.newton_max(p, lo, hi)
+            except BranchError as exc:
+                raise NewtonFailed(str(exc)) from None
+            e, _ = self.resolved(p.K)
+            if _same(e.omega, p.omega):
+                return e, p
+            if not reused:
+                break
+        raise NewtonFailed(f"the maximum followed to K = {p.K:.6g} (Omega = {p.omega:.6g}) is "
+                           f"not the leading eigenvalue there ({e.omega:.6g})")
+
+    def follow_absence(self, key_prev, L_prev, L_now, p0):
+        """The track of an S chief absent at the previous point: ("ghost", Point) while the
+        ghost's slope stays negative; else the branch swept from K = 0 (`sweep`): ("none",
+        None), ("ghost", Point), or an S chief found there as ("max", Point) with its
+        eigenvalue resolved; None (scan) if none of this works."""
+        t = self.track
+        cfg = self.search.search
+        if t is not None and t[0] == key_prev and t[1] == "ghost" and L_prev == L_now:
+            K = t[2].K
+            try:
+                p = self.branch.correct(K, t[2].q, t[2].omega)
+                g = self.ghost(p, max(cfg.delta, K - 2 * cfg.K_step), min(cfg.K_limit, K + 2 * cfg.K_step))
+                if g.d1.real < 0:
+                    return ("ghost", g), None
+            except (BranchError, NewtonFailed):
+                pass
+        return self.swept(p0, L_now)
+
+    def swept(self, p0, L_chief):
+        """The chiefs' track from `sweep` at this point: ("none", None) or ("ghost", Point)
+        with eigenvalue None, or ("max", Point) with the S chief's resolved eigenvalue (the
+        largest maximum, each located by Newton in its bracket); (None, None) on failure."""
+        if p0 is None:
+            return None, None
+        cfg = self.search.search
+        found = self.sweep(p0, L_chief)
+        if found is None or found[0] != "S":
+            return found, None
+        best = None
+        for a, b in found[1]:
+            try:
+                p = self.bracketed_max(a, b)
+            except (BranchError, NewtonFailed):
+                return None, None
+            if p.K <= cfg.delta:
+                return None, None       # a maximum merging into K = 0: the scan decides
+            if best is None or p.omega.real > best.omega.real:
+                best = p
+        e, _ = self.resolved(best.K)
+        if not _same(e.omega, best.omega):
+            return None, None
+        return ("max", best), e
+
+    def at(self, Mt, Qt, material, K_hint, search_S, neighbour):
+        """ChiefSearch.at for the newton method (module docstring)."""
+        from .chiefs import Chief, Chiefs
+
+        search = self.search
+        state = search.spectrum.set_point(Mt, Qt, material)
+        cfg, nw = search.search, self
+        material = search.spectrum.material
+        notes: list[str] = []
+        e0, q0 = nw.resolved(0.0)
+        L_chief, p0 = nw.L_test(e0, q0, cfg.delta)
+        prev = None if neighbour is None else (float(neighbour.Mt), float(neighbour.Qt), material)
+        S, track = None, None
+        if not search_S:
+            notes.append("S chief not searched")
+        elif K_hint is not None and K_hint > 0:
+            try:
+                e, p = nw.follow_S(prev, K_hint, notes)
+                S, track = Chief.of("S", p.K, e), ("max", p)
+            except NewtonFailed as exc:
+                track, e = nw.swept(p0, L_chief)
+                S = Chief.of("S", track[1].K, e) if e is not None else None
+                notes.append(f"Newton from K_S = {K_hint:.6g} failed ({exc}): "
+                             + ("scan" if track is None else "branch swept from K = 0"))
+        elif neighbour is not None and neighbour.S is None:
+            track, e = nw.follow_absence(prev, neighbour.L_is_chief, L_chief, p0)
+            if e is not None:
+                S = Chief.of("S", track[1].K, e)
+        if search_S and track is None:
+            S, track = self.scan(L_chief, K_hint, notes)
+        key = (float(Mt), float(Qt), material)
+        nw.track = (key, *track) if track else None
+        nw.points = {"key": key, "L": p0, "S": track[1] if track and track[0] == "max" else None}
+        return Chiefs(Mt=float(Mt), Qt=float(Qt), H_over_dp=state.H_over_dp,
+                      K0=Chief.of("L", 0.0, e0), L_is_chief=L_chief, S=S, notes=notes)
+
+    def scan(self, L_chief, K_hint, notes):
+        """The scan's brackets (`maximum_brackets` on the K_step grid), each maximum located
+        by Newton from its grid point (Brent where Newton fails); (S chief, track)."""
+        from .chiefs import Chief, brent_max, maximum_brackets
+
+        search = self.search
+        cfg, nw = search.search, self
+        search.scans += 1
+        re, lead = search._fine_function()
+        grid, values = search._scan_grid(re, notes)
+        best = None
+        for a, b in maximum_brackets(grid, values, L_chief, cfg.delta, K_hint, cfg.K_step):
+            inside = [(v, K) for K, v in zip(grid, values) if a < K < b]
+            K0 = max(inside)[1] if inside else 0.5 * (a + b)
+            try:
+                e, q = nw.fine(K0)
+                p = nw.newton_max(nw.branch.correct(K0, q, e.omega), a, b)
+                K, value = p.K, p.omega.real
+                if value < max(re(a), re(b)):
+                    continue
+            except (NewtonFailed, BranchError):
+                K = brent_max(re, a, b, cfg.xtol)
+                if K is None:
+                    continue
+                value = re(K)
+            if best is None or value > best[1]:
+                best = (K, value)
+        if best is None:
+            g = ghost_start(nw, grid, values)
+            return None, ("ghost", g) if g is not None else ("none", None)
+        e, q = nw.resolved(best[0])
+        try:
+            p = nw.branch.correct(best[0], q, e.omega)
+        except BranchError:
+            return Chief.of("S", best[0], e), None
+        return Chief.of("S", best[0], e), ("max", p)
+
+
+def ghost_start(nw: NewtonChiefs, grid, values):
+    """The ghost of a scan without S chief: where the grid slope of Omega_r has its
+    largest interior local maximum, refined by `NewtonChiefs.ghost`; None if none."""
+    slopes = np.diff(values) / np.diff(grid)
+    peaks = [i for i in range(1, len(slopes) - 1)
+             if slopes[i] > slopes[i - 1] and slopes[i] >= slopes[i + 1]]
+    if not peaks:
+        return None
+    i = max(peaks, key=lambda j: slopes[j])
+    K = 0.5 * (grid[i] + grid[i + 1])
+    cfg = nw.search.search
+    try:
+        e, q = nw.fine(K)
+        p = nw.branch.correct(K, q, e.omega)
+        g = nw.ghost(p, max(cfg.delta, grid[i - 1]), grid[min(i + 2, len(grid) - 1)])
+    except (BranchError, NewtonFailed):
+        return None
+    return g if g.d1.real < 0 else None
+
+
+def _same(a: complex, b: complex) -> bool:
+    """The leading eigenvalue of a full solve is the followed one: the same real part, and
+    the same |imaginary part| (a travelling pair's members share the real part; an
+    imaginary part below the error estimate is reported as 0, see fem_granular.spectrum)."""
+    tol = 1e-8 * max(1.0, abs(a))
+    return abs(a.real - b.real) < tol and abs(abs(a.imag) - abs(b.imag)) < max(tol, 1e-3 * abs(b))

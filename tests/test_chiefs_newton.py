@@ -1,0 +1,128 @@
+"""The chiefs by Newton with exact K-derivatives (KSearch(method="newton"),
+fem_granular.chief_newton and fem_granular.branch) against the scan-and-Brent reference
+(method="scan"), at the shared operating points and both materials; the exact derivatives
+of a followed eigenvalue against finite differences; the contract of the method setting.
+Resolution: the diagram's default (P4, 16 cells)."""
+
+import pytest
+
+from fem_granular.branch import Branch
+from fem_granular.chief_newton import eigenvector_of
+from fem_granular.diagram import make_search
+from fem_granular.errors import InputError
+from fem_granular.neutral import KSearch
+from fem_granular.parameters import SWEEP_RESOLUTION
+
+from conftest import MATERIAL_IDS, MATERIALS, POINTS
+
+CASES = [(p, m) for p in POINTS for m in MATERIALS]
+IDS = [f"{p[0]:g},{p[1]:g}-{i}" for p in POINTS for i in MATERIAL_IDS]
+SCAN_XTOL = 1e-6     # the reference's Brent tolerance in K
+
+
+def _searches(material):
+    return (make_search(SWEEP_RESOLUTION, material, KSearch(method="newton")),
+            make_search(SWEEP_RESOLUTION, material, KSearch(method="scan", xtol=SCAN_XTOL)))
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, material", CASES, ids=IDS)
+def test_newton_chiefs_equal_scan_chiefs(point, material):
+    """Continued from a neighbour 2 below in Q_t (the sweep's path): the same chiefs as the
+    scan (existence, L test, dominant set), Omega to 1e-8 (S) and 1e-10 (L, the same
+    solve), K_S within the reference's own resolution. K itself to 1e-8: next test."""
+    newton, scan = _searches(material)
+    Mt, Qt = point
+    before = newton.at(Mt, Qt - 2.0, material)
+    n = newton.at(Mt, Qt, material, neighbour=before)
+    s = scan.at(Mt, Qt, material)
+    assert n.L_is_chief == s.L_is_chief
+    assert (n.S is None) == (s.S is None)
+    assert (n.dominant.set if n.dominant else None) == (s.dominant.set if s.dominant else None)
+    assert abs(n.K0.re - s.K0.re) < 1e-10 and abs(n.K0.im - s.K0.im) < 1e-10
+    if n.S is not None:
+        assert abs(n.S.re - s.S.re) < 1e-8
+        # Omega_i is not stationary at the maximum of Omega_r: it follows K's difference
+        assert abs(abs(n.S.im) - abs(s.S.im)) < 1e-8 + 2 * abs(n.S.K - s.S.K)
+        # Brent on function values resolves a maximum to ~sqrt(round-off / Omega_r'')
+        assert abs(n.S.K - s.S.K) < 20 * SCAN_XTOL
+        assert n.S.kind == s.S.kind
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, material", CASES, ids=IDS)
+def test_newton_K_is_the_finite_difference_maximum(point, material):
+    """At Newton's K*, central differences of the fine leading eigenvalue (SLEPc solves,
+    steps h and 2h, one Richardson extrapolation) give dOmega_r/dK = 0: the maximum they
+    imply lies within 1e-8 of K*; and the exact derivatives match the differences."""
+    newton, _ = _searches(material)
+    c = newton.at(*point, material)
+    if c.S is None:
+        pytest.skip("no S chief at this point")
+    sp = newton.spectrum
+
+    def re(K):
+        return sp.leading(K, nev=4, target=2.0, variant="fine").re
+
+    K, h = c.S.K, 1e-3
+    d1 = {s: (re(K + s) - re(K - s)) / (2 * s) for s in (h, 2 * h)}
+    slope = (4 * d1[h] - d1[2 * h]) / 3
+    d2 = (re(K + h) - 2 * re(K) + re(K - h)) / h**2
+    assert d2 < 0
+    assert abs(slope / d2) < 1e-8
+    # the exact first and second derivatives at a point off the maximum
+    K1 = K + 0.1
+    e = sp.leading(K1, nev=4, target=2.0, variant="fine")
+    p = Branch(sp.fine).correct(K1, eigenvector_of(sp.fine, e.omega), e.omega)
+    fd1 = {s: (re(K1 + s) - re(K1 - s)) / (2 * s) for s in (h, 2 * h)}
+    assert p.d1.real == pytest.approx((4 * fd1[h] - fd1[2 * h]) / 3, rel=1e-6)
+    fd2 = (re(K1 + h) - 2 * re(K1) + re(K1 - h)) / h**2
+    assert p.d2.real == pytest.approx(fd2, rel=1e-4)     # truncation O(h^2)
+
+
+@pytest.mark.consistency
+def test_absence_and_appearance_followed_along_a_row():
+    """Along M_t = 3.75 (S present up to Q_t ~ 70, absent above; fig 8) the newton search
+    continued point to point finds the chiefs the scan finds at every point, with a
+    handful of eigen solves per point."""
+    material = MATERIALS[0]
+    newton, scan = _searches(material)
+    prev, n_points = None, 0
+    for Qt in (60.0, 65.0, 70.0, 75.0, 80.0, 75.0, 70.0, 65.0):
+        c = newton.at(3.75, Qt, material, neighbour=prev)
+        prev, n_points = c, n_points + 1
+        r = scan.at(3.75, Qt, material)
+        assert (c.S is None) == (r.S is None), Qt
+        assert c.L_is_chief == r.L_is_chief
+        if c.S is not None:
+            assert abs(c.S.re - r.S.re) < 1e-8
+    assert newton.solves < scan.solves / 5
+
+
+@pytest.mark.contract
+def test_method_setting():
+    assert KSearch().method == "newton"
+    assert KSearch(method="scan").as_dict()["method"] == "scan"
+    with pytest.raises(InputError):
+        KSearch(method="bisection")
+    # the method is part of the search, hence of every cache key
+    assert KSearch(method="scan") != KSearch()
+
+
+@pytest.mark.consistency
+def test_branch_follows_every_base_state_change():
+    """A Branch's copies of the K-polynomial's matrices are renewed whenever the base state
+    changes, however often (its key is the polynomial's fingerprint array itself: an id()
+    can be reused by a new array once the old one is freed): corrections after many
+    changes equal those of a fresh Branch."""
+    search = make_search(SWEEP_RESOLUTION, MATERIALS[0], KSearch(method="newton"))
+    sp = search.spectrum
+    kept = Branch(sp.fine)
+    for Qt in (50.0, 52.0, 54.0, 50.0, 56.0, 51.31):
+        sp.set_point(4.75, Qt)
+        e = sp.leading(2.2, nev=4, target=2.0, variant="fine")
+        q = eigenvector_of(sp.fine, e.omega)
+        a = kept.correct(2.2, q, e.omega)
+        b = Branch(sp.fine).correct(2.2, q, e.omega)
+        assert abs(a.omega - b.omega) < 1e-12 and abs(a.d1 - b.d1) < 1e-10
+        assert abs(a.omega - e.omega) < 1e-10

@@ -1,0 +1,118 @@
+"""Neutral points and mode changes by Newton in Q_t with the exact dOmega_r/dQ_t
+(fem_granular.sensitivity at the chief, where dOmega_r/dK = 0) against the brentq reference
+(--method scan); dQ_tc/dp of every crossing (implicit function theorem) against central
+finite differences of the neutral Q_t itself; the CLI contract (--method, "dQt", "stats")."""
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from conftest import cli_json
+
+from fem_granular.cli import main
+from fem_granular.diagram import make_search
+from fem_granular.neutral import CRITICAL_PARAMS, KSearch, QtLine, neutral
+from fem_granular.parameters import SWEEP_RESOLUTION, Material
+from fem_granular.sensitivity import MATERIAL_FIELDS
+
+XTOL = 1e-10      # both methods' root tolerance in Q_t for the comparison
+# (M_t, Q_t bracket, set): the S crossing near B, the L crossing of fig 10a
+CROSSINGS = [(4.75, [50.0, 55.0], "S"), (2.75, [15.0, 20.0], "L")]
+
+
+def _search(method, material=Material()):
+    return make_search(SWEEP_RESOLUTION, material, KSearch(method=method))
+
+
+@pytest.fixture(scope="module")
+def newton_search():
+    return _search("newton")
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("Mt, bracket, which", CROSSINGS, ids=["S-4.75", "L-2.75"])
+def test_newton_crossing_equals_brentq_crossing(Mt, bracket, which):
+    n = neutral(_search("newton"), Mt, bracket, xtol=XTOL)
+    s = neutral(_search("scan"), Mt, bracket, xtol=XTOL)
+    (a,), (b,) = n.crossings, s.crossings
+    assert a.set == b.set == which
+    assert abs(a.Qt - b.Qt) < 1e-8
+    assert a.residual < 1e-12 and n.solves < s.solves / 5
+
+
+@pytest.mark.consistency
+def test_newton_mode_change_equals_brentq_mode_change():
+    """The L -> S switch along M_t = 4.75 (Omega_L = Omega_S), both methods."""
+    n = QtLine(_search("newton"), 4.75).mode_changes([40.0, 45.0], XTOL)
+    s = QtLine(_search("scan"), 4.75).mode_changes([40.0, 45.0], XTOL)
+    (a,), (b,) = n, s
+    assert (a.from_set, a.to_set, a.kind) == (b.from_set, b.to_set, b.kind) == ("L", "S", "crossing")
+    assert abs(a.Qt - b.Qt) < 1e-8
+
+
+def _critical(Mt, bracket, material):
+    (c,) = neutral(_search("newton", material), Mt, bracket, material, xtol=XTOL).crossings
+    return c
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("Mt, bracket, which", CROSSINGS, ids=["S-4.75", "L-2.75"])
+def test_critical_Qt_sensitivities_match_finite_differences(Mt, bracket, which):
+    """dQ_tc/dp = -(dOmega_r/dp) / (dOmega_r/dQ_t) against (Q_tc(p + h) - Q_tc(p - h)) / 2h
+    of the neutral Q_t solved again (h = 1e-4 relative: truncation ~1e-8, root noise
+    ~1e-10 / h)."""
+    base = Material()
+    c = _critical(Mt, bracket, base)
+    assert set(c.dQt) == set(CRITICAL_PARAMS)
+    for p in CRITICAL_PARAMS:
+        if p == "Mt":
+            x, h = Mt, 1e-4 * Mt
+            lo = _critical(Mt - h, bracket, base).Qt
+            hi = _critical(Mt + h, bracket, base).Qt
+        else:
+            field = MATERIAL_FIELDS[p]
+            x = getattr(base, field)
+            h = 1e-4 * x
+            lo = _critical(Mt, bracket, dataclasses.replace(base, **{field: x - h})).Qt
+            hi = _critical(Mt, bracket, dataclasses.replace(base, **{field: x + h})).Qt
+        fd = (hi - lo) / (2 * h)
+        assert c.dQt[p] == pytest.approx(fd, rel=1e-5, abs=1e-5), p
+
+
+# ---- contract -----------------------------------------------------------------------------------
+@pytest.mark.contract
+def test_cli_neutral_method_and_dQt_keys():
+    rec = cli_json("neutral", "--Mt", "4.75", "--Qt-range", "50:55", "--json")
+    assert rec["search"]["method"] == "newton"
+    (c,) = rec["crossings"]
+    assert set(c["dQt"]) == {"Mt", "ep", "ew", "phi", "alpha", "vm"}
+    assert all(isinstance(v, float) for v in c["dQt"].values())
+    ref = cli_json("neutral", "--Mt", "4.75", "--Qt-range", "50:55", "--method", "scan", "--json")
+    assert ref["search"]["method"] == "scan"
+    assert "dQt" not in ref["crossings"][0]      # the reference has no derivatives
+    assert rec["eigen_solves"] < ref["eigen_solves"]
+
+
+@pytest.mark.contract
+@pytest.mark.parametrize("command", ["neutral", "diagram"])
+def test_cli_bad_method(capsys, command, tmp_path):
+    argv = [command, "--Mt", "4.75", "--method", "brent"]
+    if command == "diagram":
+        argv += ["--out", str(tmp_path / "d")]
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and err.startswith("error:")
+
+
+@pytest.mark.contract
+@pytest.mark.parametrize("method", ["newton", "scan"])
+def test_diagram_json_stats(tmp_path, method):
+    out = tmp_path / method
+    summary = cli_json("diagram", "--Mt", "4.75", "--Qt", "45,50", "--cells", "8", "--out",
+                       str(out), "--no-cache", "--no-progress", "--method", method, "--json")
+    stats = json.loads((Path(out) / "diagram.json").read_text())["stats"]
+    assert {"points", "eigen_solves", "runtime_s"} <= set(stats)
+    assert stats["points"] == 2 and stats["eigen_solves"] > 0 and stats["runtime_s"] > 0
+    assert summary["stats"]["points"] == 2
