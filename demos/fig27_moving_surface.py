@@ -28,13 +28,12 @@
 # Every comparison sentence of the report is computed from these data (`claims`).
 #
 # Run: `.venv/bin/python demos/fig27_moving_surface.py [--out results/] [--quick]`: about
-# 2 minutes on 2 cores shared with other jobs (1 minute of CPU; the two diagrams a little more
-# than half of it, the neutral lines and the dispersion relations about a sixth each); less
-# when the flat diagram's points are in OUT/cache from figure 8. `--quick`: about 1 minute.
-# Part of `fem-granular reproduce`.
+# 3 minutes on 2 cores (the two diagrams about two thirds of it, the neutral lines and the
+# dispersion relations the rest); less when the flat diagram's points are in OUT/cache from
+# figure 8. `--quick`: about 1 minute. Part of `fem-granular reproduce`.
 #
-# Grid: the diagram uses figure 8's quick grid (8 x 14 points, M_t step 0.5, Q_t step 10),
-# not figure 8's 15 x 27, to keep the run time near 2 minutes; `--quick` halves it again.
+# Grid: figure 8's grid (15 x 27 points, M_t step 0.25, Q_t step 5); `--quick` uses a
+# 4 x 7 grid.
 # Resolution: the diagram's (P4 on 16 cells, grading 3) with the error estimate of every
 # chief against 8 cells, and a check of the moving chiefs against P4 on 48 cells at four
 # points; the dispersion, mass balances and patterns use the CLI default (P3, 48 cells).
@@ -63,7 +62,7 @@ from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
 
-MT_GRID, QT_GRID = "2:5.5:0.5", "10:140:10"
+MT_GRID, QT_GRID = "2:5.5:0.25", "10:140:5"     # figure 8's grid
 MT_QUICK, QT_QUICK = "2:5.5:1.0", "10:130:20"
 K_GRID, K_QUICK = "0:4:0.05", "0:4:0.2"
 LINES_MT = (3.0, 4.75)
@@ -394,8 +393,9 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "![fig27 diagram](fig27_moving_surface_diagram.png)",
         "",
         f"Figure 8, both surfaces ({len(Mt)} x {len(Qt)} points, M_t {Mt[0]:g}-{Mt[-1]:g}, Q_t "
-        f"{Qt[0]:g}-{Qt[-1]:g}: coarser than figure 8's 15 x 27 to keep this scene near two "
-        f"minutes); P{SWEEP_RESOLUTION.degree} on {SWEEP_RESOLUTION.cells} cells; black "
+        f"{Qt[0]:g}-{Qt[-1]:g}"
+        + ("; the --quick grid" if (len(Mt), len(Qt)) != (15, 27) else "; figure 8's grid")
+        + f"); P{SWEEP_RESOLUTION.degree} on {SWEEP_RESOLUTION.cells} cells; black "
         "circles: neutral points found by root finding on the lines below. Data: "
         "`fig27_moving_surface.csv`.",
         "",
