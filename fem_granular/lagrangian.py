@@ -145,14 +145,9 @@ class LagrangianProblem:
         return ufl.split(self.u)[1 + i]
 
     def set_base(self, state: BaseState):
-        if state.resolution != self.resolution:
-            raise SolverError("base state and Lagrangian problem live on different meshes")
-        self.base_fn.x.array[:] = state.function.x.array
-        self.h.value = state.H_over_dp
-        self.Mt.value = state.Mt
-        self.Qt.value = state.Qt
-        state.material.update(self.params)
-        self.state = state
+        from .stability import bind_base
+
+        bind_base(self, state, "Lagrangian problem")
         self.balance = None
         self.balance = self.base_residual()
 

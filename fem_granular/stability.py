@@ -94,6 +94,20 @@ class Mode(HasOmega):
         return self.problem.fields_at(self.vector, Y, self.state)
 
 
+def bind_base(problem, state: BaseState, what: str) -> None:
+    """Load `state` into a problem built on the base-state mesh: its base function, bed
+    height, operating point and parameter constants (every form then sees the new state
+    without recompiling)."""
+    if state.resolution != problem.resolution:
+        raise SolverError(f"base state and {what} live on different meshes")
+    problem.base_fn.x.array[:] = state.function.x.array
+    problem.h.value = state.H_over_dp
+    problem.Mt.value = state.Mt
+    problem.Qt.value = state.Qt
+    state.material.update(problem.params)
+    problem.state = state
+
+
 class StabilityProblem:
     """The eigenproblem on one mesh: compiled once; `solve` changes Constants only."""
 
@@ -201,14 +215,7 @@ class StabilityProblem:
     # ---- solver --------------------------------------------------------------------------
     def set_base(self, state: BaseState):
         """Use `state` (solved on this problem's mesh) as the base state."""
-        if state.resolution != self.resolution:
-            raise SolverError("base state and eigenproblem live on different meshes")
-        self.base_fn.x.array[:] = state.function.x.array
-        self.h.value = state.H_over_dp
-        self.Mt.value = state.Mt
-        self.Qt.value = state.Qt
-        state.material.update(self.params)
-        self.state = state
+        bind_base(self, state, "eigenproblem")
 
     def base(self, Mt: float, Qt: float, material: Material | None = None) -> BaseState:
         """Solve the base state on this mesh (continuing from the last) and use it."""
