@@ -135,8 +135,14 @@ def _label_contours(ax, cs, placer, fmt):
         pts = [tuple(p) for seg in segs if len(seg) > 3 for p in seg[1:-1]]
         pos = placer.best(pts)
         if pos is not None:
-            ax.clabel(cs, levels=[level], manual=[pos], fontsize=7, fmt=fmt, inline=True,
-                      inline_spacing=2)
+            try:
+                ax.clabel(cs, levels=[level], manual=[pos], fontsize=7, fmt=fmt, inline=True,
+                          inline_spacing=2)
+            except IndexError:
+                # matplotlib >= 3.9 attaches a manual label to the nearest line of *any*
+                # level and fails when that level is not in `levels` (a tiny grid, where
+                # lines of two levels lie close): that label is left out.
+                pass
 
 
 def _regions(diagram):

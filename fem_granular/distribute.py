@@ -217,7 +217,7 @@ def sweep(Mt_values, Qt_values, material: Material = Material(),
         raise SolverError("the sweep failed: " + "; ".join(errors))
     points, rows, total = payload
     return Diagram(Mt=Mt_values, Qt=Qt_values, points=points, rows=rows, material=material,
-                   resolution=resolution, search=search, stats=total)
+                   resolution=resolution, search=search, stats=total, surface=surface)
 
 
 def _sweep_rows(block, Mt_values, Qt_values, material, resolution, search, cache, roots, xtol,

@@ -166,6 +166,20 @@ class PolynomialOperator:
         return out
 
 
+def _ordered(found):
+    """(omega, index) pairs by descending real part, the member with Im >= 0 of a complex
+    conjugate pair first: the two real parts differ only by round-off, and which one comes out
+    larger changes with the PETSc/SLEPc release, so the order must not depend on it."""
+    found = sorted(found, key=lambda t: (-t[0].real, -t[0].imag))
+    for i in range(len(found) - 1):
+        a, b = found[i][0], found[i + 1][0]
+        scale = max(1.0, abs(a))
+        if a.imag < 0 < b.imag and abs(a.real - b.real) <= 1e-9 * scale \
+                and abs(a.imag + b.imag) <= 1e-9 * scale:
+            found[i], found[i + 1] = found[i + 1], found[i]
+    return found
+
+
 class GeneralisedEigenSolver:
     """The pencil (A, B) of one problem and its SLEPc solvers.
 
@@ -286,7 +300,7 @@ class GeneralisedEigenSolver:
         if not found:
             raise SolverError(f"SLEPc found no eigenvalue near target {target:g} "
                               f"(converged reason {eps.getConvergedReason()})")
-        found.sort(key=lambda t: (-t[0].real, -t[0].imag))
+        found = _ordered(found)
         out = []
         for omega, i in found[:nev]:     # residuals and vectors only for the pairs returned
             vr = A.createVecRight() if vectors or left else None

@@ -109,6 +109,8 @@ class Diagram:
     # The curves of fig 8 located by root finding (fem_granular.diagram_curves.Curves.as_dict),
     # None when not located: diagram.json then has "curves" with empty lists.
     curves: dict | None = None
+    # "flat" (the paper's fixed top) or "moving" (the mass-conserving free surface)
+    surface: str = "flat"
 
     def chiefs(self, i, j) -> Chiefs | None:
         rec = self.points[i][j]
@@ -144,7 +146,7 @@ class Diagram:
 
         return {"Mt": [float(x) for x in self.Mt], "Qt": [float(x) for x in self.Qt],
                 "material": self.material.as_dict(), "resolution": self.resolution.as_dict(),
-                "search": self.search.as_dict(), "accuracy": ACCURACY,
+                "search": self.search.as_dict(), "surface": self.surface, "accuracy": ACCURACY,
                 "version": code_version(), "stats": self.stats,
                 "max_error_estimate": self.max_error_estimate(),
                 "points": [r for row in self.points for r in row], "rows": self.rows,
@@ -166,7 +168,7 @@ class Diagram:
                    resolution=Resolution(**d["resolution"]), search=KSearch(**d["search"]),
                    stats=d["stats"],
                    curves={k: v for k, v in d.items() if k.startswith("curve")}
-                   if "curve_points" in d else None)
+                   if "curve_points" in d else None, surface=d.get("surface", "flat"))
 
     CSV_HEADER = ["Mt", "Qt", "status", "H_over_dp", "K0_re", "K0_im", "K0_error",
                   "L_is_chief", "S_K", "S_re", "S_im", "S_error", "S_kind", "dominant",

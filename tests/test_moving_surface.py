@@ -342,3 +342,21 @@ def test_report_scene_compute_small():
     assert all(isinstance(c, str) and c for c in demo.claims(data) + demo.dispersion_claims(data))
     assert any(m is not None and m["residual"] is not None and m["residual"] < 1e-8
                for (s, _, _), m in data["mass"].items() if s == "moving")
+
+
+@pytest.mark.contract
+def test_diagram_json_records_the_surface(tmp_path):
+    """diagram.json says which top it was computed with ("surface"), and reads back."""
+    import json
+
+    from fem_granular.cli import main
+    from fem_granular.sweep import Diagram
+
+    for surface in ("flat", "moving"):
+        out = tmp_path / surface
+        assert main(["diagram", "--Mt", "3.0", "--Qt", "20,30", "--cells", "8", "--no-cache",
+                     "--no-curves", "--no-roots", "--no-progress", "--files", "json",
+                     "--surface", surface, "--out", str(out)]) == 0
+        d = json.loads((out / "diagram.json").read_text())
+        assert d["surface"] == surface
+        assert Diagram.from_dict(d).surface == surface
