@@ -96,6 +96,8 @@ def plot_work_precision(wp, path):
     for r in wp["rows"]:
         ax.annotate(f"tol {r['tol']:.0e}", (r["runtime_s"], r["error"]), fontsize=7,
                     textcoords="offset points", xytext=(5, 3))
+    # room on the right for the last point's label
+    ax.set_xlim(min(secs) / 1.5, max(secs) * 2.5)
     ax.axhline(wp["reference_error"], color="0.5", ls=":", label="reference's own error")
     ax.set_xlabel("run time (s)")
     ax.set_ylabel("max error of the final state / amplitude")
