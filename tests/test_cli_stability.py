@@ -27,8 +27,13 @@ def test_eig_json_contract(capsys):
     assert len(vals) == 6
     for e in vals:
         assert set(("re", "im", "error_estimate", "converged")) <= set(e)
-    res = [e["re"] for e in vals]
-    assert res == sorted(res, reverse=True)
+    # by Re descending; the two members of a conjugate pair (real parts equal up to
+    # round-off) with Im >= 0 first
+    for a, b in zip(vals, vals[1:]):
+        tie = abs(a["re"] - b["re"]) <= 1e-9 * max(1.0, abs(a["re"]))
+        assert a["re"] >= b["re"] or tie
+        if tie and abs(a["im"] + b["im"]) <= 1e-9 * max(1.0, abs(a["im"])) and a["im"] != 0:
+            assert a["im"] > 0 > b["im"]
     best = next(e for e in vals if e["converged"])
     assert rec["leading"]["re"] == best["re"] and rec["leading"]["im"] == best["im"]
     assert rec["runtime_s"] > 0
