@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -129,20 +130,45 @@ def _level_segments(cs):
     return cs.allsegs
 
 
+def _level_colours(cs):
+    """The line colour of each level (matplotlib >= 3.8: ContourSet.get_edgecolor; before:
+    one collection per level)."""
+    try:
+        colours = list(cs.get_edgecolor())
+        if len(colours) == len(cs.levels):
+            return colours
+    except (AttributeError, TypeError):
+        pass
+    try:
+        return [c.get_edgecolor()[0] for c in cs.collections]
+    except (AttributeError, IndexError):
+        return ["0.2"] * len(cs.levels)
+
+
 def _label_contours(ax, cs, placer, fmt):
-    """One label per level, where it is furthest from the other labels and the markers."""
-    for level, segs in zip(cs.levels, _level_segments(cs)):
+    """One label per level, where it is furthest from the other labels and the markers:
+    drawn as text on a white box along the line, not with ax.clabel, whose placement of
+    manual labels differs between matplotlib releases (and fails on some)."""
+    colours = _level_colours(cs)
+    for level, segs, colour in zip(cs.levels, _level_segments(cs), colours):
         pts = [tuple(p) for seg in segs if len(seg) > 3 for p in seg[1:-1]]
         pos = placer.best(pts)
-        if pos is not None:
-            try:
-                ax.clabel(cs, levels=[level], manual=[pos], fontsize=7, fmt=fmt, inline=True,
-                          inline_spacing=2)
-            except IndexError:
-                # matplotlib >= 3.9 attaches a manual label to the nearest line of *any*
-                # level and fails when that level is not in `levels` (a tiny grid, where
-                # lines of two levels lie close): that label is left out.
-                pass
+        if pos is None:
+            continue
+        # the line's direction at the label, in display coordinates, for the rotation
+        seg = min((s for s in segs if len(s) > 3),
+                  key=lambda s: min(abs(s[:, 0] - pos[0]) + abs(s[:, 1] - pos[1])))
+        k = int(min(range(1, len(seg) - 1),
+                    key=lambda i: abs(seg[i, 0] - pos[0]) + abs(seg[i, 1] - pos[1])))
+        (x0, y0), (x1, y1) = ax.transData.transform([seg[k - 1], seg[k + 1]])
+        angle = math.degrees(math.atan2(y1 - y0, x1 - x0))
+        if angle > 90:
+            angle -= 180
+        elif angle < -90:
+            angle += 180
+        ax.text(pos[0], pos[1], fmt % level, fontsize=7, color=colour, rotation=angle,
+                rotation_mode="anchor", ha="center", va="center", zorder=6,
+                bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.6})
 
 
 def _regions(diagram):
