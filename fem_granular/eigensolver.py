@@ -166,7 +166,7 @@ class PolynomialOperator:
         return out
 
 
-def _ordered(found):
+def order_by_real_part(found):
     """(omega, index) pairs by descending real part, the member with Im >= 0 of a complex
     conjugate pair first: the two real parts differ only by round-off, and which one comes out
     larger changes with the PETSc/SLEPc release, so the order must not depend on it."""
@@ -300,7 +300,7 @@ class GeneralisedEigenSolver:
         if not found:
             raise SolverError(f"SLEPc found no eigenvalue near target {target:g} "
                               f"(converged reason {eps.getConvergedReason()})")
-        found = _ordered(found)
+        found = order_by_real_part(found)
         out = []
         for omega, i in found[:nev]:     # residuals and vectors only for the pairs returned
             vr = A.createVecRight() if vectors or left else None

@@ -70,7 +70,7 @@ def follow_zero(search: ChiefSearch, which: str, Mt: float, Qt_guess: float,
             if (f1 > 0) != (f0 > 0):
                 break
             q0, f0, h = q1, f1, 2 * h
-        root = brentq(value, min(q0, q1), max(q0, q1), xtol=xtol)
+        root = _root(value, q0, f0, q1, f1, xtol)
         c = search.at(Mt, root, material, K_hint=hint["K"], local=True, search_S=which == "S")
     except _Vanished:
         return None
@@ -79,6 +79,25 @@ def follow_zero(search: ChiefSearch, which: str, Mt: float, Qt_guess: float,
         return None
     return Crossing(Qt=float(root), set=which, K=chief.K, residual=abs(chief.re),
                     error_estimate=chief.error_estimate)
+
+
+def _root(value, q0, f0, q1, f1, xtol):
+    """The root of `value` between q0 and q1, whose values f0, f1 differ in sign. brentq
+    evaluates both ends again, and a chief followed by continuation may give an end a value
+    of the other sign there (it depends on the path); bisection on the signs already known
+    then finds the root."""
+    try:
+        return brentq(value, min(q0, q1), max(q0, q1), xtol=xtol)
+    except ValueError:
+        pass
+    while abs(q1 - q0) > xtol:
+        mid = 0.5 * (q0 + q1)
+        fm = value(mid)
+        if (fm > 0) == (f0 > 0):
+            q0, f0 = mid, fm
+        else:
+            q1 = mid
+    return 0.5 * (q0 + q1)
 
 
 def neutral_curve(search: ChiefSearch, Mt_values, Qt_guess: float,

@@ -207,9 +207,9 @@ class Spectrum:
             raise InputError(f"variant must be one of {VARIANTS}, got {variant!r}")
         vals, target = self._safe(K, Kz, nev, target, vectors, vals, variant)
         if variant != "resolved":
-            from .eigensolver import _ordered    # largest real part; Im >= 0 of a pair
+            from .eigensolver import order_by_real_part    # largest real part; Im >= 0 of a pair
 
-            return _ordered([(e.omega, e) for e in vals])[0][1]
+            return order_by_real_part([(e.omega, e) for e in vals])[0][1]
         good = [e for e in vals if e.converged]
         above = [e for e in vals if not e.converged and (not good or e.re > good[0].re)]
         if above and self.refinements_left > 0:
