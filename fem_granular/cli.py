@@ -192,6 +192,21 @@ def build_parser():
     return parser
 
 
+def joined_petsc_options(argv: list[str]) -> list[str]:
+    """`--petsc-option -NAME=VALUE` as `--petsc-option=-NAME=VALUE`: argparse takes a value
+    that starts with a dash for an option of its own and refuses the spaced form."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] == "--petsc-option" and i + 1 < len(argv) and argv[i + 1].startswith("-") \
+                and not argv[i + 1].startswith("--"):
+            out.append(f"--petsc-option={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 def _report(message: str):
     """One `error:` line for the whole run: under mpirun every rank reaches the same error
     (bad arguments are seen by all), so only rank 0 prints it."""
@@ -228,7 +243,8 @@ def main(argv=None):
     logging.basicConfig(level=logging.WARNING)
     logging.getLogger().setLevel(logging.WARNING)
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(joined_petsc_options(
+            sys.argv[1:] if argv is None else list(argv)))
         from .options import apply_user_options, remove_options
 
         applied = apply_user_options(args.petsc_option)

@@ -4,7 +4,7 @@ import pytest
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fem_granular.cli import main
+from fem_granular.cli import joined_petsc_options, main
 from fem_granular.eigensolver import EPS_PREFIX, make_eps, subspace_size
 from fem_granular.options import apply_user_options, parse_user_options, remove_options
 
@@ -47,3 +47,14 @@ def test_cli_option_reaches_the_base_state_solver(capsys):
     err = capsys.readouterr().err
     assert code == 1 and err.startswith("error: ") and len(err.strip().splitlines()) == 1
     assert not PETSc.Options().hasName("fem_granular_base_snes_max_it")
+
+
+def test_spaced_option_form_as_the_help_shows_it(capsys):
+    """`--petsc-option -NAME=VALUE` (with a space, as --help writes it) is the same option as
+    `--petsc-option=-NAME=VALUE`, not an argparse error."""
+    code = main(["base", "--Mt", "3", "--Qt", "19.83", "--json",
+                 "--petsc-option", "-snes_max_it=1"])
+    err = capsys.readouterr().err
+    assert code == 1 and err.startswith("error: ") and "argument" not in err
+    assert joined_petsc_options(["--petsc-option", "-a=1", "--petsc-option", "--json"]) == \
+        ["--petsc-option=-a=1", "--petsc-option", "--json"]
