@@ -304,13 +304,22 @@ def wavenumber_terms(form, variables, degree: int = 2):
     is not such a polynomial (a derivative of order degree + 1 does not vanish)."""
     zero = {x: ufl.as_ufl(0.0) for x in variables}
     n = len(variables)
-    exps = [e for total in range(degree + 1) for e in _exponents(n, total)]
+    # Each derivative from the one of one order lower (memoised): symbolic differentiation
+    # of the full form is the costly part of building a problem.
+    derivatives = {(0,) * n: form}
+
+    def derivative(e):
+        if e not in derivatives:
+            i = next(j for j, k in enumerate(e) if k > 0)
+            lower = derivative(e[:i] + (e[i] - 1,) + e[i + 1:])
+            derivatives[e] = lower if lower.empty() else constant_derivative(lower, variables[i])
+        return derivatives[e]
+
+    if any(not derivative(e).empty() for e in _exponents(n, degree + 1)):
+        return None
     terms = []
-    for e in exps:
-        d = form
-        for x, k in zip(variables, e):
-            for _ in range(k):
-                d = constant_derivative(d, x) if not d.empty() else d
+    for e in (e for total in range(degree + 1) for e in _exponents(n, total)):
+        d = derivative(e)
         if d.empty():
             if not any(e):
                 return None
@@ -320,14 +329,6 @@ def wavenumber_terms(form, variables, degree: int = 2):
         if d.empty():
             continue
         terms.append((cf.compilable(scale * d if scale != 1.0 else d), e))
-    for e in _exponents(n, degree + 1):
-        d = form
-        for x, k in zip(variables, e):
-            for _ in range(k):
-                if not d.empty():
-                    d = constant_derivative(d, x)
-        if not d.empty():
-            return None
     if not terms or any(terms[0][1]):
         return None
     return terms
