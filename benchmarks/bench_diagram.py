@@ -17,7 +17,10 @@ curves of fig 8 located between grid neighbours, which takes far longer).
    and the curves; summed over the ranks), newton's LU factorisations, wall time (the
    command's, including start-up) and the sweep's own time; the largest difference of the
    chiefs' Omega_r and of every root (rows' crossings and mode changes, the curves' points)
-   between the methods; the ratios scan / newton.
+   between the methods; the ratios scan / newton. Where the largest root difference
+   exceeds 1e-6, each method finds that root again with the row's Q_t brackets shifted by
+   half a step (`neutral`): how far each moves is its own scatter there, printed beside the
+   difference.
 3. `fem-granular neutral --Mt 4.75 --xtol 1e-9` by both methods: wall time, eigen solves,
    the largest difference of the roots.
 
@@ -115,7 +118,36 @@ def compare(a, b):
         if d > d_root:
             d_root, root_key = d, k
     print(f"   (largest |dOmega_r| at (M_t, Q_t) = {where}; largest root difference: {root_key})")
-    return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str)
+    return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str), root_key, ra, rb
+
+
+def row_root(record, key):
+    """The root of a `neutral --json` record matching a row key of `roots` (nearest Q_t
+    of the same kind and sets), or None."""
+    kind, _, sets, _ = key
+    if kind == "mode":
+        found = [m["Qt"] for m in record["mode_changes"] if f"{m['from']}{m['to']}" == sets]
+    elif kind == "crossing":
+        found = [c["Qt"] for c in record["crossings"] if c["set"] == sets]
+    else:
+        found = [c["Qt"] for c in record["set_crossings"].get(sets, [])]
+    return found
+
+
+def scatter(key, map_roots) -> dict:
+    """Each method's own scatter at the root `key` (a row's root): the same root found again
+    by `neutral` on that row with the Q_t brackets shifted by half a step, so that the
+    continuation reaches it along other points; {method: |root again - root in the map|}."""
+    lo, hi, step = (float(x) for x in QT.split(":"))
+    out = {}
+    for method in METHODS:
+        _, rec = run([sys.executable, "-m", "fem_granular.cli", "neutral", "--Mt", repr(key[1]),
+                      "--Qt-range", f"{lo + step / 2}:{hi - step / 2}", "--Qt-step", repr(step),
+                      "--xtol", repr(XTOL), "--method", method, "--json"])
+        again = row_root(rec, key)
+        x = map_roots[method][key]
+        out[method] = min((abs(q - x) for q in again), default=None)
+    return out
 
 
 def verdict(ok: bool) -> str:
@@ -144,7 +176,7 @@ def map_benchmark() -> bool:
         if ("newton", ranks) not in results:
             continue
         nw, sc = results[("newton", ranks)], results[("scan", ranks)]
-        same, d_omega, d_root, only = compare(nw["data"], sc["data"])
+        same, d_omega, d_root, only, key, ra, rb = compare(nw["data"], sc["data"])
         solves = (sc["solves"] / sc["points"]) / (nw["solves"] / nw["points"])
         wall = sc["wall"] / nw["wall"]
         print(f"\n   {ranks} rank(s), scan / newton: {solves:.1f}x eigen solves per point "
@@ -155,6 +187,17 @@ def map_benchmark() -> bool:
               f"{verdict(d_root <= 1e-6)})" + (f"; roots found by one method only: {only[:6]}"
                                                   if only else ""))
         ok = ok and same and d_root <= 1e-6 and not only
+        if ranks == 1 and d_root > 1e-6 and key is not None and key[0] != "curve":
+            sc_ = scatter(key, {"newton": ra, "scan": rb})
+            if None in sc_.values():
+                print(f"   at {key}: the shifted bracketing did not find that root again")
+            else:
+                within = sc_["scan"] >= d_root / 3
+                print(f"   at {key}, each method's own scatter (the root found again with the "
+                      f"Q_t brackets shifted by half a step): newton {sc_['newton']:.1e}, scan "
+                      f"{sc_['scan']:.1e}: the difference between the methods is "
+                      + ("of the scan reference's own scatter" if within else
+                         "NOT explained by the scan reference's scatter"))
     if ("newton", 2) in results:
         for method in METHODS:
             s, p = results[(method, 1)], results[(method, 2)]
