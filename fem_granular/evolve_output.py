@@ -9,9 +9,6 @@ viewer can plot any of them against Y.
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -47,21 +44,13 @@ def write_xdmf(path: Path, frames) -> Path:
 
     path = Path(path)
     msh, fns, order = _series_functions(frames[0][1].size)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
-    try:
-        with dio.XDMFFile(MPI.COMM_SELF, str(scratch / path.name), "w") as f:
+    with io.atomic_xdmf(path) as tmp:
+        with dio.XDMFFile(MPI.COMM_SELF, str(tmp), "w") as f:
             f.write_mesh(msh)
             for t, *fields in frames:
                 for fn, values in zip(fns, fields):
                     fn.x.array[:] = values[order]
                     f.write_function(fn, float(t))
-        h5 = path.with_suffix(".h5")
-        with io.atomic_path(h5) as tmp_h5:
-            os.replace(scratch / h5.name, tmp_h5)
-        with io.atomic_path(path) as tmp:
-            os.replace(scratch / path.name, tmp)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
     return path
 
 

@@ -51,6 +51,33 @@ def atomic_directory(path):
         shutil.rmtree(scratch, ignore_errors=True)
 
 
+@contextlib.contextmanager
+def atomic_xdmf(path):
+    """Yield a path with `path`'s name in a temporary directory next to it, for an XDMF
+    writer; on success its HDF5 side file (same stem, .h5) and then the .xdmf are each
+    moved into place atomically, on failure neither is. The XDMF file refers to its HDF5
+    file by name, so both are written under their final names; HDF5 first, so the new
+    .xdmf never stands beside a missing or stale .h5."""
+    import shutil
+
+    from .errors import InputError
+
+    path = Path(path)
+    if path.suffix != ".xdmf":
+        raise InputError(f"the XDMF file name must end in .xdmf, got {str(path)!r}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    h5 = path.with_suffix(".h5")
+    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
+    try:
+        yield scratch / path.name
+        with atomic_path(h5) as tmp_h5:
+            os.replace(scratch / h5.name, tmp_h5)
+        with atomic_path(path) as tmp:
+            os.replace(scratch / path.name, tmp)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
 def write_text(path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text)

@@ -24,15 +24,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, SolverError
-from .io import atomic_directory, atomic_path
+from .io import atomic_directory, atomic_xdmf
 
 # Pattern field names (CLI) -> eigenvector field names (StabilityProblem).
 FIELDS = {"v": "nu", "V": "V", "T": "T", "U": "U", "W": "W"}
@@ -150,28 +147,16 @@ def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
 
 
 def write_xdmf(pattern: VerticalPattern, path) -> Path:
-    """XDMF refers to its HDF5 file by name: both are written under their final names in
-    a temporary directory, then each is moved into place atomically (HDF5 first)."""
+    """The mesh and the field as XDMF + HDF5 side file (`path` with .h5), both written
+    whole or not at all (io.atomic_xdmf)."""
     from dolfinx import io as dio
     from mpi4py import MPI
 
-    path = Path(path)
-    if path.suffix != ".xdmf":
-        raise InputError(f"the XDMF file name must end in .xdmf, got {str(path)!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    h5 = path.with_suffix(".h5")
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
-    try:
-        with dio.XDMFFile(MPI.COMM_SELF, str(scratch / path.name), "w") as f:
+    with atomic_xdmf(path) as tmp:
+        with dio.XDMFFile(MPI.COMM_SELF, str(tmp), "w") as f:
             f.write_mesh(pattern.function.function_space.mesh)
             f.write_function(pattern.function)
-        with atomic_path(h5) as tmp_h5:
-            os.replace(scratch / h5.name, tmp_h5)
-        with atomic_path(path) as tmp:
-            os.replace(scratch / path.name, tmp)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
-    return path
+    return Path(path)
 
 
 def require_vtx():
