@@ -47,117 +47,36 @@
 # surface's search (step 0.25, extension to 32) and reports the largest difference.
 
 # +
-import time
 from pathlib import Path
 
 import numpy as np
 
 from fem_granular import io
-from fem_granular.diagram import POINT_A, POINT_B, grid, make_search, sweep
+from fem_granular.diagram import POINT_A, POINT_B, grid
 from fem_granular.dispersion import k_grid
-from fem_granular.moving_surface import mass_balance
-from fem_granular.neutral import KSearch, neutral
-from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
+from fem_granular.parameters import SWEEP_RESOLUTION
 from fem_granular.plotting import close, figure
 from fem_granular.reproduce import run_scene
 from fem_granular.session import Session
+from fem_granular.surface_compare import CHECK_POINTS, REFERENCE, SURFACES, compute
 
 MT_GRID, QT_GRID = "2:5.5:0.25", "10:140:5"     # figure 8's grid
 MT_QUICK, QT_QUICK = "2:5.5:1.0", "10:130:20"
 K_GRID, K_QUICK = "0:4:0.05", "0:4:0.2"
-LINES_MT = (3.0, 4.75)
 LINES_QT = "10:140:10"
-SURFACES = ("flat", "moving")
-SEARCH = {"flat": KSearch(), "moving": KSearch(K_max=9.0, K_limit=9.0)}
-CHECK_POINTS = (POINT_A, POINT_B, (2.0, 140.0), (5.5, 140.0))
-REFERENCE = Resolution(cells=48, degree=4, grading=3.0)
 PAPER_B = {"Qt": 51.31, "K": 2.2}     # the paper's S-C zero at M_t = 4.75 (text), K_x near 2.2
 # -
 
 
 # ## Computation
 #
-# A pure function of the grids and resolutions. The diagrams are the package's sweep
+# A pure function of the grids and resolutions: `compute`, in fem_granular/surface_compare.py
+# with the surfaces' K searches (SEARCH), the neutral lines' M_t, the check points and the
+# reference resolution. The diagrams are the package's sweep
 # (fem_granular.diagram.sweep, `surface=`), the neutral points fem_granular.neutral.neutral
 # (brentq on the dominant chief's Omega_r, K_x maximised at every evaluation), the
 # dispersion relations Session.dispersion, the mass balances
 # fem_granular.moving_surface.mass_balance of the leading eigenvectors.
-
-def _leading_mass(session, Mt, Qt, K, surface):
-    """The mass balance of the leading converged eigenpair that has a solids fraction (at
-    K_x = 0 the U shear mode, v' = 0, may lead; it has no mass to balance)."""
-    for e in session.eigenvalues(Mt, Qt, K, vectors=True, surface=surface):
-        b = mass_balance(e.mode, K)
-        if e.converged and b["residual"] is not None:
-            return {"omega": e.omega, "residual": b["residual"], "eta": b["eta"]}
-    return None
-
-
-def _pattern(session, Mt, Qt, K, label, surface, ny=121):
-    e = session.leading(Mt, Qt, K, vectors=True, surface=surface)
-    Y = np.linspace(0.0, 1.0, ny)
-    nu = e.mode.fields(Y)["nu"]
-    return {"K": K, "omega": e.omega, "Y": Y, "nu": nu, "eta": e.mode.eta, "set": label}
-
-
-def compute(Mt_values, Qt_values, Ks, lines_Qt, lines_Mt=LINES_MT, check_points=CHECK_POINTS,
-            resolution=SWEEP_RESOLUTION, material=Material(), cache_dir=None, session=None):
-    session = session or Session()
-    t0 = time.perf_counter()
-    times, diagrams, searches, lines = {}, {}, {}, {}
-    for s in SURFACES:
-        t = time.perf_counter()
-        diagrams[s] = sweep(Mt_values, Qt_values, material, resolution, SEARCH[s],
-                            cache_dir=cache_dir, roots=False, progress=False, surface=s)
-        times[f"diagram_{s}"] = time.perf_counter() - t
-        searches[s] = make_search(resolution, material, SEARCH[s], surface=s)
-    t = time.perf_counter()
-    for s in SURFACES:
-        for Mt in lines_Mt:
-            lines[s, Mt] = neutral(searches[s], Mt, lines_Qt, material, xtol=1e-3)
-    times["neutral"] = time.perf_counter() - t
-    t = time.perf_counter()
-    points = {"A": POINT_A, "B": POINT_B}
-    disp, mass, chiefs = {}, {}, {}
-    for name, (Mt, Qt) in points.items():
-        for s in SURFACES:
-            disp[s, name] = session.dispersion(Mt, Qt, Ks, material, surface=s)
-            chiefs[s, name] = searches[s].at(Mt, Qt, material)
-        Ks_mass = {0.0} | {chiefs[s, name].dominant.K for s in SURFACES
-                           if chiefs[s, name].dominant is not None}
-        for K in sorted(Ks_mass):
-            for s in SURFACES:
-                mass[s, name, K] = _leading_mass(session, Mt, Qt, K, s)
-    # the dominant chief's mode at B; without a chief, the leading mode at the other
-    # surface's dominant K_x
-    patterns = {}
-    for s in SURFACES:
-        own = chiefs[s, "B"].dominant
-        other = chiefs[[o for o in SURFACES if o != s][0], "B"].dominant
-        if own is not None:
-            patterns[s] = _pattern(session, *POINT_B, own.K, f"set {own.set}", s)
-        elif other is not None:
-            patterns[s] = _pattern(session, *POINT_B, other.K, "no chief: leading", s)
-    times["dispersion_patterns"] = time.perf_counter() - t
-    t = time.perf_counter()
-    checks = {"resolution": [], "search": []}
-    if check_points:
-        refs = {"resolution": make_search(REFERENCE, material, SEARCH["moving"], surface="moving"),
-                "search": make_search(resolution, material, SEARCH["flat"], surface="moving")}
-        for Mt, Qt in check_points:
-            ours = searches["moving"].at(Mt, Qt, material)
-            for what, ref in refs.items():
-                theirs = ref.at(Mt, Qt, material)
-                diffs = [abs(a.re - b.re) for a, b in ((ours.L, theirs.L), (ours.S, theirs.S))
-                         if a is not None and b is not None]
-                same = ((ours.L is None) == (theirs.L is None)
-                        and (ours.S is None) == (theirs.S is None))
-                checks[what].append({"Mt": Mt, "Qt": Qt, "max_diff": max(diffs) if diffs else 0.0,
-                                     "same_structure": same})
-    times["checks"] = time.perf_counter() - t
-    return {"diagrams": diagrams, "lines": lines, "dispersion": disp, "mass": mass,
-            "chiefs": chiefs, "patterns": patterns, "checks": checks,
-            "K": np.asarray(Ks), "times": times, "runtime_s": time.perf_counter() - t0}
 
 
 # ## What the comparison says
