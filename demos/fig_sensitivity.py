@@ -20,7 +20,8 @@
 # the implicit function theorem gives
 # $dQ_{tc}/dp = -(\partial\Omega_r/\partial p)/(\partial\Omega_r/\partial Q_t)$, with the
 # exact eigenvalue derivatives of fem_granular.sensitivity (left and right eigenvectors,
-# the base state's tangent). Checked in this run: $\partial\Omega_r/\partial K$ at the
+# the base state's tangent), as every zero fem_granular.neutral.follow_zero finds carries
+# them. Checked in this run: $\partial\Omega_r/\partial K$ at the
 # chiefs (should vanish), $dQ_{tc}/dM_t$ against the slope of the computed curve, and
 # $dQ_{tc}/dp$ against the neutral point re-found at $p \pm h$ on two rows.
 #
@@ -43,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular import io
+from fem_granular.errors import SolverError
 from fem_granular.neutral import follow_zero
 from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
 from fem_granular.plotting import close, figure
@@ -68,9 +70,10 @@ LABELS = {"K": "K_x", "Mt": "M_t", "Qt": "Q_t", "ep": "e_p", "ew": "e_w", "phi":
 
 # ## Computation
 #
-# (a) The neutral curve first (both chiefs' zeros followed along $M_t$; the lower one is the
+# (a) The neutral curve (both chiefs' zeros followed along $M_t$; the lower one is the
 # neutral point; where the lower set changes, the L/S dividing point is interpolated
-# linearly between the rows), then the exact derivatives at each neutral point.
+# linearly between the rows), each zero with its exact derivatives (follow_zero's Crossing:
+# dQt, and dOmega_r with the chief's dOmega_r/dK_x and dOmega_r/dQ_t).
 
 def neutral_sensitivities(Mt_values=MT_VALUES, resolution=SWEEP_RESOLUTION, material=Material(),
                           fd_rows=2):
@@ -84,27 +87,16 @@ def neutral_sensitivities(Mt_values=MT_VALUES, resolution=SWEEP_RESOLUTION, mate
             rows.append({"Mt": r["Mt"], "Qt": None})
             continue
         chief = r[r["set"]]
-        search.spectrum.set_point(r["Mt"], r["Qt"], material)
-        d = sensitivity(search.spectrum, chief.K, params=("K", "Mt", "Qt", *MAP_PARAMS))
-        dQt = {p: -d[p].real / d["Qt"].real for p in ("Mt", *MAP_PARAMS)}
+        if chief.dQt is None:       # the newton search always gives them, unless dOmega_r/dQt = 0
+            raise SolverError(f"no dQ_tc/dp at the neutral point M_t = {r['Mt']:g}, "
+                              f"Q_t = {r['Qt']:.6g} (dOmega_r/dQ_t = 0?)")
         rows.append({"Mt": r["Mt"], "Qt": r["Qt"], "set": r["set"], "K": chief.K,
-                     "dOmega_r_dK": d["K"].real, "dOmega_r_dQt": d["Qt"].real, "dQt": dQt})
-    t_sens = time.perf_counter() - t0 - t_curve
+                     "dOmega_r_dK": chief.dOmega_r["K"], "dOmega_r_dQt": chief.dOmega_r["Qt"],
+                     "dQt": {p: chief.dQt[p] for p in ("Mt", *MAP_PARAMS)}})
     checks = refound(search, rows, material, fd_rows)
     return {"rows": rows, "dividing": curve["dividing"], "checks": checks,
-            "resolution": resolution, "runtime_curve_s": t_curve, "runtime_sens_s": t_sens,
+            "resolution": resolution, "runtime_curve_s": t_curve,
             "runtime_s": time.perf_counter() - t0}
-
-
-def zero(search, which, Mt, guess, material, K_hint, xtol):
-    """follow_zero, with a second try from a guess 2 % higher: its brentq re-evaluates the
-    bracket's ends, and a guess that lands on the root itself may change sign then."""
-    for g in (guess, 1.02 * guess):
-        try:
-            return follow_zero(search, which, Mt, g, material, K_hint=K_hint, xtol=xtol)
-        except ValueError:
-            continue
-    return None
 
 
 def zeros_along(search, Mt_values, material):
@@ -115,8 +107,9 @@ def zeros_along(search, Mt_values, material):
     for Mt in Mt_values:
         z = {}
         for which in ("L", "S"):
-            z[which] = zero(search, which, float(Mt), guess[which], material,
-                            K_hint if which == "S" else None, XTOL)
+            z[which] = follow_zero(search, which, float(Mt), guess[which], material,
+                                   K_hint=K_hint if which == "S" else None, xtol=XTOL,
+                                   derivatives=True)
             if z[which] is not None:
                 guess[which] = z[which].Qt
                 if which == "S":
@@ -154,8 +147,9 @@ def refound(search, rows, material, n):
             x0 = getattr(material, field)
             qs = []
             for x in (x0 + FD_H, x0 - FD_H, x0 + FD_H / 2, x0 - FD_H / 2):
-                z = zero(search, r["set"], r["Mt"], r["Qt"], material.replace(**{field: x}),
-                         r["K"] if r["set"] == "S" else None, FD_XTOL)
+                z = follow_zero(search, r["set"], r["Mt"], r["Qt"],
+                                material.replace(**{field: x}),
+                                K_hint=r["K"] if r["set"] == "S" else None, xtol=FD_XTOL)
                 qs.append(None if z is None else z.Qt)
             fd = None
             if None not in qs:     # central differences at h and h/2, Richardson: O(h^4)
@@ -378,8 +372,8 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"Data: `fig_sensitivity.csv`. (a) Neutral curve on {len(m['rows'])} values of M_t "
         f"({m['rows'][0]['Mt']:g}-{m['rows'][-1]['Mt']:g}; {n} with a neutral point), zeros "
         f"by brentq to {XTOL:g} in Q_t, P{res.degree} on {res.cells} cells: "
-        f"{m['runtime_curve_s']:.1f} s for the curve, {m['runtime_sens_s']:.1f} s for the "
-        f"exact derivatives at every neutral point. dQ_tc/dp = -(dOmega_r/dp) / "
+        f"{m['runtime_curve_s']:.1f} s for the curve with the exact derivatives at every "
+        f"zero (fem_granular.neutral.follow_zero). dQ_tc/dp = -(dOmega_r/dp) / "
         f"(dOmega_r/dQ_t) at the chief (implicit function theorem). Checks in this run:",
         "",
         *summary(data),

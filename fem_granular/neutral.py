@@ -43,6 +43,9 @@ from .parameters import Material
 
 # dQ_tc/dp of every crossing is reported for these (fem_granular.sensitivity names)
 CRITICAL_PARAMS = ("Mt", "ep", "ew", "phi", "alpha", "vm")
+# dOmega_r/dp of the chief kept on every crossing: K (checks the theorem's dOmega_r/dK = 0)
+# and Q_t, the denominator, besides the numerators
+CHIEF_PARAMS = ("K", "Qt") + CRITICAL_PARAMS
 NEWTON_QTOL = 1e-7      # Newton in Q_t stops at steps below this (the root then errs by ~its square)
 
 
@@ -55,6 +58,9 @@ class Crossing:
     residual: float         # |Omega_r| of the chief at the root (round-off unless a jump)
     error_estimate: float = 0.0   # of the chief's Omega_r there (against half the cells)
     dQt: dict | None = None       # dQ_tc/dp for p in CRITICAL_PARAMS (newton search)
+    # Re dOmega/dp of the chief for p in CHIEF_PARAMS, dQt's ingredients (newton search; not
+    # in as_dict, so `neutral --json` reports dQt alone)
+    dOmega_r: dict | None = None
 
     def as_dict(self) -> dict:
         out = {"Qt": self.Qt, "set": self.set, "K": self.K, "residual": self.residual,
@@ -189,21 +195,12 @@ class QtLine:
                                   f"{self.Mt:g}) although it changes sign between {a.Qt:g} "
                                   f"and {b.Qt:g}: no crossing reported")
                 continue
-            out.append(Crossing(Qt=float(root), set=chief.set, K=chief.K, residual=abs(chief.re),
-                                error_estimate=chief.error_estimate,
-                                dQt=self.critical_sensitivity(c, chief.set)))
+            out.append(crossing_at(self.search, c, chief, root))
         return out
 
     def critical_sensitivity(self, c: Chiefs, which: str) -> dict | None:
-        """dQ_tc/dp at a crossing of the `which` chief (implicit function theorem on
-        Omega_r(K*, Q_t, p) = 0 with dOmega_r/dK = 0 at the chief:
-        dQ_tc/dp = -(dOmega_r/dp) / (dOmega_r/dQ_t)); None with the scan search."""
-        if not self.newton:
-            return None
-        d = self.search.sensitivity(c, which, ("Qt",) + CRITICAL_PARAMS)
-        if d is None or d["Qt"].real == 0.0:
-            return None
-        return {p: -d[p].real / d["Qt"].real for p in CRITICAL_PARAMS}
+        """dQ_tc/dp at a crossing of the `which` chief (`onset_derivatives`)."""
+        return onset_derivatives(self.search, c, which)[0]
 
     def mode_changes(self, Qt_values, xtol: float = 1e-4) -> list[ModeChange]:
         scan = self.scan(Qt_values)
@@ -273,6 +270,34 @@ class QtLine:
         L, dL = self.slope(q, "L")
         S, dS = self.slope(q, "S")
         return L - S, dL - dS
+
+
+def onset_derivatives(search: ChiefSearch, c: Chiefs,
+                      which: str) -> tuple[dict | None, dict | None]:
+    """(dQ_tc/dp for p in CRITICAL_PARAMS, Re dOmega/dp for p in CHIEF_PARAMS) of the
+    `which` ("L" or "S") chief of `c` at a crossing: the implicit function theorem on
+    Omega_r(K*, Q_t, p) = 0 with dOmega_r/dK = 0 at the chief gives
+    dQ_tc/dp = -(dOmega_r/dp) / (dOmega_r/dQ_t). (None, None) with the scan search or
+    without the chief; dQ_tc/dp None where dOmega_r/dQ_t = 0."""
+    if search.search.method != "newton":
+        return None, None
+    d = search.sensitivity(c, which, CHIEF_PARAMS)
+    if d is None:
+        return None, None
+    dr = {p: d[p].real for p in CHIEF_PARAMS}
+    if dr["Qt"] == 0.0:
+        return None, dr
+    return {p: -dr[p] / dr["Qt"] for p in CRITICAL_PARAMS}, dr
+
+
+def crossing_at(search: ChiefSearch, c: Chiefs, chief: Chief, Qt: float,
+                derivatives: bool = True) -> Crossing:
+    """The Crossing of `chief` (one of `c`, the chiefs at its root Qt), with its derivatives
+    (`onset_derivatives`) if `derivatives`: QtLine.crossings and
+    neutral_contour.follow_zero build theirs here."""
+    dQt, dr = onset_derivatives(search, c, chief.set) if derivatives else (None, None)
+    return Crossing(Qt=float(Qt), set=chief.set, K=chief.K, residual=abs(chief.re),
+                    error_estimate=chief.error_estimate, dQt=dQt, dOmega_r=dr)
 
 
 class _Vanished(Exception):

@@ -13,7 +13,7 @@ from __future__ import annotations
 from scipy.optimize import brentq
 
 from .errors import InputError
-from .neutral import ChiefSearch, Crossing, _Vanished
+from .neutral import ChiefSearch, Crossing, _Vanished, crossing_at
 from .parameters import Material
 
 
@@ -21,11 +21,13 @@ from .parameters import Material
 def follow_zero(search: ChiefSearch, which: str, Mt: float, Qt_guess: float,
                 material: Material | None = None, K_hint: float | None = None,
                 step: float = 5.0, xtol: float = 1e-3, Qt_min: float = 0.5,
-                Qt_max: float = 1000.0) -> Crossing | None:
+                Qt_max: float = 1000.0, derivatives: bool = False) -> Crossing | None:
     """The zero of the `which` ("L" or "S") chief's Omega_r along Q_t at fixed M_t nearest
     Qt_guess: steps of doubling length from the guess (upward while Omega_r < 0: growth
     rates rise with Q_t, paper section 4) until the sign changes, then brentq. The S chief
-    is followed locally from K_hint. None if the chief vanishes or the range is left."""
+    is followed locally from K_hint. None if the chief vanishes or the range is left. With
+    `derivatives` the Crossing carries dQ_tc/dp and the chief's dOmega_r/dp as
+    QtLine.crossings' do (newton search; None with the scan search)."""
     if which not in ("L", "S"):
         raise InputError(f"which must be 'L' or 'S', got {which!r}")
     hint = {"K": K_hint}
@@ -77,8 +79,7 @@ def follow_zero(search: ChiefSearch, which: str, Mt: float, Qt_guess: float,
     chief = c.L if which == "L" else c.S
     if chief is None:
         return None
-    return Crossing(Qt=float(root), set=which, K=chief.K, residual=abs(chief.re),
-                    error_estimate=chief.error_estimate)
+    return crossing_at(search, c, chief, root, derivatives)
 
 
 def _root(value, q0, f0, q1, f1, xtol):
