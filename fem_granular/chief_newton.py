@@ -46,7 +46,7 @@ def eigenvector_of(problem, omega) -> np.ndarray:
     A = problem.eig.A
     best, vec = None, None
     for i in range(eps.getConverged()):
-        w = complex(eps.getEigenvalue(i))
+        w = complex(eps.getEigenvalue(i)) + problem.eig.added
         if best is None or abs(w - omega) < abs(best - omega):
             best, vec = w, i
     if vec is None:
@@ -62,6 +62,9 @@ class NewtonChiefs:
     def __init__(self, search):
         self.search = search
         self.branch = Branch(search.spectrum.fine)
+        # the coarse eigenpairs of the error estimates, followed like the fine ones
+        self.coarse_branch = Branch(search.spectrum.coarse)
+        self.coarse_track = {}   # "L" | "S": Point on the coarse mesh
         self.track = None        # (point key, "max" | "ghost" | "none", Point | None)
         self.points = {}         # the last point: its key and the Points of its L and S chiefs
 
@@ -71,13 +74,38 @@ class NewtonChiefs:
         return P.polynomial is not None and getattr(P.eig, "border", None) is None
 
     # ---- pieces ----------------------------------------------------------------------------
-    def resolved(self, K: float):
-        """The fine leading eigenvalue at K with its error estimate (fine + coarse solves) and
-        the fine eigenvector."""
+    def resolved(self, K: float, slot: str = "S"):
+        """The fine leading eigenvalue at K with its error estimate, and the fine
+        eigenvector: Spectrum.leading(variant="this_mesh"), except that the coarse
+        counterpart of the estimate is the coarse eigenpair of `slot` ("L": K = 0, "S": the
+        S chief) followed from the last point by Newton, and a coarse solve is made only
+        when there is none, the correction fails, or the estimate it gives exceeds the
+        accuracy (the coarse solve's nearest eigenvalue is never farther than the followed
+        one, so the estimate is then the spectrum's own)."""
         cfg = self.search.search
-        e = self.search.spectrum.leading(K, nev=cfg.nev, target=cfg.target, variant="this_mesh")
-        self.search.solves += 2
-        return e, eigenvector_of(self.search.spectrum.fine, e.omega)
+        spectrum = self.search.spectrum
+        e = spectrum.leading(K, nev=cfg.nev, target=cfg.target, variant="fine")
+        self.search.solves += 1
+        q = eigenvector_of(spectrum.fine, e.omega)
+        followed = self.coarse_track.get(slot)
+        if followed is not None:
+            try:
+                p = self.coarse_branch.correct(K, followed.q, e.omega)
+                estimate = spectrum.estimated(e.mode, [p.omega], e.target)
+                if estimate.converged:
+                    self.coarse_track[slot] = p
+                    return estimate, q
+            except BranchError:
+                pass
+        coarse = spectrum.coarse_eigenvalues(K, 0.0, cfg.nev, e.target)
+        self.search.solves += 1
+        try:
+            nearest = min(coarse, key=lambda w: abs(w - e.omega))
+            self.coarse_track[slot] = self.coarse_branch.correct(
+                K, eigenvector_of(spectrum.coarse, nearest), nearest)
+        except BranchError:
+            self.coarse_track.pop(slot, None)
+        return spectrum.estimated(e.mode, coarse, e.target), q
 
     def fine(self, K: float):
         cfg = self.search.search
@@ -278,7 +306,7 @@ class NewtonChiefs:
         cfg, nw = search.search, self
         material = search.spectrum.material
         notes: list[str] = []
-        e0, q0 = nw.resolved(0.0)
+        e0, q0 = nw.resolved(0.0, "L")
         L_chief, p0 = nw.L_test(e0, q0, cfg.delta)
         prev = None if neighbour is None else (float(neighbour.Mt), float(neighbour.Qt), material)
         S, track = None, None

@@ -241,7 +241,8 @@ class ChiefSearch:
 
     @property
     def factorisations(self) -> int:
-        return self._newton.branch.factorisations if self._newton is not None else 0
+        nw = self._newton
+        return 0 if nw is None else nw.branch.factorisations + nw.coarse_branch.factorisations
 
     def at(self, Mt: float, Qt: float, material: Material | None = None,
            K_hint: float | None = None, local: bool = False, search_S: bool = True,

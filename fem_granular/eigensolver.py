@@ -215,6 +215,7 @@ class GeneralisedEigenSolver:
         self._shifted = None         # A - sigma B on A's pattern (fast path)
         # (A, B) -> (A_ext, B_ext): the moving surface's bordering (fem_granular.moving_surface)
         self.border = None
+        self.added = 0.0
 
     @property
     def eps(self):
@@ -276,6 +277,7 @@ class GeneralisedEigenSolver:
         self.assemble(reassemble)
         A, B, sigma, added = self.pencil(target, reassemble)
         eps = self._solver(left, reassemble, vectors)
+        self.added = added    # the EPS's eigenvalues are Omega - added (the shifted pencil)
         # New matrix values: hand them to EPS again so ST refactorises (numerically only:
         # the KSP keeps its symbolic factorisation while the pattern is the same).
         eps.setOperators(A, B)

@@ -171,19 +171,25 @@ class Spectrum:
             raise InputError(f"K_z = {Kz:g} > 0 needs the three-dimensional problem "
                              "(Spectrum(..., three_d=True))")
         fine = _solve(self.fine, K, Kz, nev, target, vectors)
-        coarse = np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + 4, target)])
-        out = []
-        factor = 2.0**self.degree - 1.0
-        for m in fine:
-            drift = float(np.min(np.abs(coarse - m.omega)))
-            est = drift / factor
-            ok = est <= self.atol + self.rtol * abs(m.omega)
-            if 0.0 < abs(m.omega.imag) <= est:
-                # An imaginary part below the discretisation error cannot be told from zero.
-                m.omega = complex(m.omega.real, 0.0)
-            out.append(Eigenvalue(omega=m.omega, drift=drift, error_estimate=est, converged=bool(ok),
-                                  residual=m.residual, mode=m, cells=self.cells, target=target))
-        return out
+        coarse = self.coarse_eigenvalues(K, Kz, nev, target)
+        return [self.estimated(m, coarse, target) for m in fine]
+
+    def coarse_eigenvalues(self, K: float, Kz: float, nev: int, target: float) -> np.ndarray:
+        """The coarse mesh's eigenvalues for the error estimates of `nev` fine ones (nev + 4
+        of them, so that each fine eigenvalue finds its counterpart)."""
+        return np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + 4, target)])
+
+    def estimated(self, m: Mode, coarse, target: float) -> Eigenvalue:
+        """The fine mode m as an Eigenvalue with its error estimate: the drift to the
+        nearest of the coarse eigenvalues `coarse`, over 2^degree - 1 (Richardson)."""
+        drift = float(np.min(np.abs(np.asarray(coarse, dtype=complex) - m.omega)))
+        est = drift / (2.0**self.degree - 1.0)
+        ok = est <= self.atol + self.rtol * abs(m.omega)
+        if 0.0 < abs(m.omega.imag) <= est:
+            # An imaginary part below the discretisation error cannot be told from zero.
+            m.omega = complex(m.omega.real, 0.0)
+        return Eigenvalue(omega=m.omega, drift=drift, error_estimate=est, converged=bool(ok),
+                          residual=m.residual, mode=m, cells=self.cells, target=target)
 
     def refined(self) -> "Spectrum":
         """The same problem on twice the cells (built once), at the same operating point."""

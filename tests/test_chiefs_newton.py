@@ -126,3 +126,23 @@ def test_branch_follows_every_base_state_change():
         b = Branch(sp.fine).correct(2.2, q, e.omega)
         assert abs(a.omega - b.omega) < 1e-12 and abs(a.d1 - b.d1) < 1e-10
         assert abs(a.omega - e.omega) < 1e-10
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, material", CASES, ids=IDS)
+def test_followed_coarse_estimate_is_the_spectrums(point, material):
+    """The error estimates of newton's chiefs, whose coarse counterparts are followed by
+    Newton from the previous point (NewtonChiefs.resolved), equal those of the spectrum's
+    own fine + coarse solves at the same K (Spectrum.leading, variant "this_mesh")."""
+    newton, _ = _searches(material)
+    Mt, Qt = point
+    before = newton.at(Mt, Qt - 2.0, material)
+    c = newton.at(Mt, Qt, material, neighbour=before)
+    assert newton._newton.coarse_track, "no coarse eigenpair was followed"
+    spectrum, cfg = newton.spectrum, newton.search
+    for chief in (c.K0, c.S):
+        if chief is None:
+            continue
+        ref = spectrum.leading(chief.K, nev=cfg.nev, target=cfg.target, variant="this_mesh")
+        assert abs(chief.error_estimate - ref.error_estimate) < 1e-12 + 1e-8 * ref.error_estimate
+        assert chief.converged == ref.converged
