@@ -190,3 +190,21 @@ def test_resume_without_checkpoint_is_refused(tmp_path, capsys):
 
     code = main(["evolve", "--Mt", "3", "--Qt", "19.83", "--out", str(tmp_path), "--resume"])
     assert code == 2 and "checkpoint" in capsys.readouterr().err
+
+
+@pytest.mark.contract
+def test_failed_run_is_an_error_with_its_files(tmp_path, capsys):
+    """A run the integrator cannot continue (here: no Newton iteration allowed in a stage,
+    one failure per run) ends with outcome "failed" in result.json, one `error:` line
+    naming the cause, and exit status 1: a numerical failure is not an answer."""
+    from fem_granular.cli import main
+
+    code = main(["evolve", "--Mt", "3.0", "--Qt", "19.83", "--cells", "16", "--t-end", "1.5",
+                 "--amplitude", "1e-3", "--no-images", "--out", str(tmp_path / "f"),
+                 "--petsc-option=-fem_granular_evolve_snes_max_it=0",
+                 "--petsc-option=-fem_granular_evolve_ts_max_snes_failures=1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    assert [line for line in err if line.startswith("error:")] and "failed" in err[-1]
+    rec = json.loads((tmp_path / "f" / "result.json").read_text())
+    assert rec["outcome"] == "failed" and rec["cause"]

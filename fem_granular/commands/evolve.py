@@ -3,6 +3,8 @@
 from ..cli import (
     add_material_args,
     add_point_args,
+    EXIT_NUMERICAL,
+    _report,
     add_resolution_args,
     emit_json,
     material_from,
@@ -97,4 +99,9 @@ def cmd_evolve(args):
         print(f"  files in {out}")
         for w in o["warnings"]:
             print(f"  warning: {w}")
+    if record["outcome"] == "failed":
+        # A numerical failure is an error, not an answer; the run up to it stays in the files.
+        _report(f"the evolution failed at t = {record['final_state']['t']:.6g}: "
+                f"{record['cause']} (the history up to there is in {out})")
+        return EXIT_NUMERICAL
     return 0
