@@ -6,7 +6,9 @@ The S chief is a zero of dOmega_r/dK with d2Omega_r/dK2 < 0. Both derivatives ar
 quadratically from the neighbouring point's K_S (continuation along a sweep), starting from
 the neighbour's eigenvector when the previous call computed it, else from one fine solve
 at the neighbour's K_S. The result is accepted only if the eigenvalue followed is the
-leading one at K* (a full solve on both meshes there, which also gives its error estimate).
+leading one at K* (a full solve on the fine mesh there). Its error estimate needs the coarse
+mesh's counterpart: that eigenpair is followed by Newton too, from the last point's
+(`NewtonChiefs.resolved`), with a coarse solve only where it cannot be.
 
 Where the neighbour has no S chief, its absence is followed too: where the S maximum
 vanished (merging with a minimum), dOmega_r/dK keeps a local maximum below zero, the
