@@ -176,13 +176,27 @@ class NewtonChiefs:
         """(L test, Point at K = 0 or None): the curvature test of chiefs.L_is_chief,
         Omega_r(delta) < Omega_r(0), with Omega(delta) followed from K = 0 (exact to
         round-off); a fine solve if that fails."""
+        margin, p0 = self.L_margin(e0, q0, delta)
+        return bool(margin < 0), p0
+
+    def L_margin(self, e0, q0, delta):
+        """(Omega_r(delta) - Omega_r(0), Point at K = 0 or None) for the L test: negative iff
+        the L chief exists; a smooth function of the operating point, whose zero is where the
+        S chief is born from K = 0."""
         try:
             p0 = self.branch.correct(0.0, q0, e0.omega)
             pd = self.branch.move(p0, delta)
-            return bool(pd.omega.real < p0.omega.real), p0
+            return pd.omega.real - p0.omega.real, p0
         except BranchError:
             e, _ = self.fine(delta)
-            return bool(e.re < e0.re), None
+            return e.re - e0.re, None
+
+    def L_margin_at(self, Mt, Qt, material):
+        """L_margin at (M_t, Q_t) alone (no S search): the base states and the K = 0
+        eigenpair; the next point's continuation starts from here."""
+        self.search.spectrum.set_point(Mt, Qt, material)
+        e0, q0 = self.resolved(0.0, "L")
+        return self.L_margin(e0, q0, self.search.search.delta)[0]
 
     def sweep(self, p0: Point, L_chief: bool):
         """The leading branch followed from K = 0 to K_max in steps of SWEEP_STEPS K_step with its

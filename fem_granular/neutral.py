@@ -46,6 +46,7 @@ CRITICAL_PARAMS = ("Mt", "ep", "ew", "phi", "alpha", "vm")
 # dOmega_r/dp of the chief kept on every crossing: K (checks the theorem's dOmega_r/dK = 0)
 # and Q_t, the denominator, besides the numerators
 CHIEF_PARAMS = ("K", "Qt") + CRITICAL_PARAMS
+MERGE_CHECK = 1e-6      # the dominant set is checked this far (relative) each side of a merge
 NEWTON_QTOL = 1e-7      # Newton in Q_t stops at steps below this (the root then errs by ~its square)
 
 
@@ -241,7 +242,7 @@ class QtLine:
         """Bisection on which set dominates; as soon as both chiefs exist at both ends of
         the bracket, the switch is a crossing and brentq finishes it."""
         lo, hi = a, b
-        start = a.dominant.set
+        start, tried = a.dominant.set, False
         while hi.Qt - lo.Qt > xtol:
             if all(c.L is not None and c.S is not None for c in (lo, hi)):
                 try:
@@ -253,12 +254,42 @@ class QtLine:
                         return brentq(self._gap, lo.Qt, hi.Qt, xtol=xtol), "crossing"
                 except _Vanished:
                     pass
+            if self.newton and lo.L_is_chief != hi.L_is_chief and not tried:
+                tried = True
+                root = self._merge_root(lo, hi, start, xtol)
+                if root is not None:
+                    return root, "merge"
             mid = self.at(0.5 * (lo.Qt + hi.Qt))
             if mid.dominant is not None and mid.dominant.set == start:
                 lo = mid
             else:
                 hi = mid
         return 0.5 * (lo.Qt + hi.Qt), "merge"
+
+    def _merge_root(self, lo: Chiefs, hi: Chiefs, start: str, xtol: float) -> float | None:
+        """Where the L test flips between lo and hi (newton search): brentq on its smooth
+        margin Omega_r(delta) - Omega_r(0) (NewtonChiefs.L_margin_at), instead of bisection on
+        the dominant set; accepted if the dominant set is `start` just below the root and
+        not just above it (the switch is the L chief's end or start), else None. "Just":
+        MERGE_CHECK relative, beyond the scatter of the margin's zero (round-off over a
+        slope that vanishes with the curvature at K = 0), or xtol if larger."""
+        nw = self.search._newton
+        if nw is None:
+            return None
+
+        def margin(q):
+            return nw.L_margin_at(self.Mt, q, self.material)
+
+        try:
+            root = brentq(margin, lo.Qt, hi.Qt, xtol=xtol)
+        except ValueError:      # the ends' signs did not hold on re-evaluation
+            return None
+        h = max(xtol, MERGE_CHECK * max(1.0, abs(root)))
+        below, above = self.at(max(lo.Qt, root - h)), self.at(min(hi.Qt, root + h))
+        if (below.dominant is not None and below.dominant.set == start
+                and (above.dominant is None or above.dominant.set != start)):
+            return root
+        return None
 
     def _gap(self, q):
         c = self.at(q)

@@ -52,6 +52,23 @@ def test_newton_mode_change_equals_brentq_mode_change():
     assert abs(a.Qt - b.Qt) < 1e-8
 
 
+@pytest.mark.consistency
+def test_newton_merge_is_the_zero_of_the_L_test_margin():
+    """The L -> S merge along M_t = 2 (the S chief born from K = 0): newton's root of the
+    L test's margin Omega_r(delta) - Omega_r(0) against the scan's bisection on the dominant
+    set, within the scan's own scatter there (its L test differences two SLEPc solves;
+    benchmarks/bench_diagram.py measures that scatter); the margin changes sign across it."""
+    search = _search("newton")
+    line = QtLine(search, 2.0)
+    (a,) = line.mode_changes([75.0, 85.0], 1e-9)
+    (b,) = QtLine(_search("scan"), 2.0).mode_changes([75.0, 85.0], 1e-9)
+    assert (a.from_set, a.to_set, a.kind) == (b.from_set, b.to_set, b.kind) == ("L", "S", "merge")
+    assert abs(a.Qt - b.Qt) < 1e-4
+    nw = search._newton
+    h = 1e-5
+    assert nw.L_margin_at(2.0, a.Qt - h, Material()) < 0 < nw.L_margin_at(2.0, a.Qt + h, Material())
+
+
 def _critical(Mt, bracket, material):
     (c,) = neutral(_search("newton", material), Mt, bracket, material, xtol=XTOL).crossings
     return c
