@@ -18,7 +18,7 @@ on the shared machine affects both alike:
       `full=True`, the reference path (GeneralisedEigenSolver(..., reassemble=True): full
       assembly of A and B, SLEPc shifting the full-pattern pencil, BASELINE_NCV): the
       code as it was before the fast path;
-  (b) Spectrum.eigenvalues(K, nev=6): (a) plus the solve on cells // 2 (nev + 4) for the
+  (b) Spectrum.eigenvalues(K, nev=6): (a) plus the solve on cells // 2 (nev + 1) for the
       error estimates, against the same two solves on the reference path.
 Profile: per solve, from PETSc's log events (EPSSolve and its parts: LU factorisation,
 the ST's and EPS's other set-up, the Krylov iteration's operator applications (LU solves
@@ -39,7 +39,7 @@ import time
 from petsc4py import PETSc
 
 from fem_granular.parameters import SWEEP_RESOLUTION, Resolution
-from fem_granular.spectrum import Spectrum
+from fem_granular.spectrum import COARSE_EXTRA, Spectrum
 from fem_granular.stability import StabilityProblem
 
 CASES = {"A": ((3.0, 19.83), 0.5), "B": ((4.75, 51.31), 2.2)}
@@ -152,13 +152,13 @@ def profile(P, K0, full, steps):
 
 def spectrum_pair(spectrum):
     """(fast, reference) callables of K: Spectrum.eigenvalues, and the two solves it makes
-    (the fine mesh at nev, cells // 2 at nev + 4) on the reference path."""
+    (the fine mesh at nev, cells // 2 at nev + COARSE_EXTRA) on the reference path."""
     def fast(K):
         spectrum.eigenvalues(K, nev=NEV)
 
     def ref(K):
         spectrum.fine.solve(K, nev=NEV, full=True)
-        spectrum.coarse.solve(K, nev=NEV + 4, full=True)
+        spectrum.coarse.solve(K, nev=NEV + COARSE_EXTRA, full=True)
 
     return {"fast": fast, "reassembly": ref}
 

@@ -48,6 +48,11 @@ from .stability import DEFAULT_TARGET, HasOmega, Mode, StabilityProblem
 DEFAULT_ATOL = 1e-5
 DEFAULT_RTOL = 1e-4
 MAX_REFINEMENTS = 2
+# Extra coarse eigenvalues per solve for the error estimates. Few: left of the first few
+# eigenvalues the discrete spectrum crowds (a cluster near Re Omega ~ -4 at the paper's
+# points), and every eigenvalue asked for inside it multiplies Krylov-Schur's restarts; a
+# fine eigenvalue whose counterpart is not among them gets a larger (conservative) estimate.
+COARSE_EXTRA = 1
 SAFE_MARGIN = 0.5      # every computed eigenvalue must lie this far left of the target
 MAX_RETARGETS = 6      # target moves right at most this often (steps 1, 2, 4, ... )
 VARIANTS = ("resolved", "this_mesh", "fine")
@@ -175,9 +180,10 @@ class Spectrum:
         return [self.estimated(m, coarse, target) for m in fine]
 
     def coarse_eigenvalues(self, K: float, Kz: float, nev: int, target: float) -> np.ndarray:
-        """The coarse mesh's eigenvalues for the error estimates of `nev` fine ones (nev + 4
-        of them, so that each fine eigenvalue finds its counterpart)."""
-        return np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + 4, target)])
+        """The coarse mesh's eigenvalues for the error estimates of `nev` fine ones
+        (nev + COARSE_EXTRA of them, so that the last fine one finds its counterpart when a
+        conjugate pair straddles the end of the list)."""
+        return np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + COARSE_EXTRA, target)])
 
     def estimated(self, m: Mode, coarse, target: float) -> Eigenvalue:
         """The fine mode m as an Eigenvalue with its error estimate: the drift to the
