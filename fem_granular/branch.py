@@ -61,11 +61,6 @@ class Point:
         return self.lu.solve(e, trans="H")[:-1]
 
 
-def _csr(M) -> sp.csr_matrix:
-    indptr, indices, values = M.getValuesCSR()
-    return sp.csr_matrix((values, indices, indptr), shape=M.getSize())
-
-
 class Branch:
     """Eigenpairs of one StabilityProblem followed in K (module docstring).
     `factorisations` counts LU factorisations of the bordered matrix."""
@@ -90,28 +85,46 @@ class Branch:
             return
         P.eig.assemble()            # coefficient matrices and B up to date
         n = P.eig.A.getSize()[0]
-        coef = [sp.csr_matrix((n, n), dtype=complex) for _ in range(3)]
-        for (_, exps), M in zip(P.polynomial.terms, P.polynomial.matrices):
+        parts = []                  # (power of K or "B", scale, CSR of the PETSc matrix)
+        for (_, exps), M in zip(poly.terms, poly.matrices):
             scale = Kz ** (exps[1] if len(exps) > 1 else 0)
             if scale != 0:
-                coef[exps[0]] = coef[exps[0]] + _csr(M) * scale
-        B = _csr(P.eig.B)
-        parts = [m.tocoo() for m in (*coef, B)]
-        # the union pattern, column-major, and every matrix's values on it
-        keys = np.unique(np.concatenate([m.col.astype(np.int64) * n + m.row for m in parts]))
-        self._indices = (keys % n).astype(np.int32)
-        self._indptr = np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int32)
-        self._values = []
-        for m in parts:
-            v = np.zeros(keys.size, dtype=complex)
-            np.add.at(v, np.searchsorted(keys, m.col.astype(np.int64) * n + m.row), m.data)
-            self._values.append(v)
-        self._sparse = [sp.csc_matrix((v, self._indices, self._indptr), shape=(n, n))
-                        for v in self._values]
+                parts.append((exps[0], scale, M.getValuesCSR()))
+        parts.append(("B", 1.0, P.eig.B.getValuesCSR()))
+        structure = [(k, csr[0], csr[1]) for k, _, csr in parts]
+        if not self._same_layout(structure):
+            self._layout_for(structure, n)
+        self._values = [np.zeros(self._indices.size, dtype=complex) for _ in range(4)]
+        for (k, scale, (_, _, data)), pos in zip(parts, self._positions):
+            self._values[3 if k == "B" else k][pos] += scale * data
+        for M, v in zip(self._sparse, self._values):
+            M.data = v
         self._work = [m.copy() for m in self._sparse[:2]]    # A(K), A'(K): values replaced
-        self._borders = {}
         self.n = n
         self._key = (poly._key, Kz)
+
+    def _same_layout(self, structure) -> bool:
+        old = getattr(self, "_structure", None)
+        return old is not None and len(old) == len(structure) and all(
+            a[0] == b[0] and np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
+            for a, b in zip(old, structure))
+
+    def _layout_for(self, structure, n):
+        """The union pattern (column-major) of the matrices' CSR structures, and where each
+        matrix's entries go in it; built once, kept while the sparsity stays the same
+        (every base state: only the values change)."""
+        keys = []
+        for _, indptr, indices in structure:
+            rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+            keys.append(indices.astype(np.int64) * n + rows)
+        union = np.unique(np.concatenate(keys))
+        self._indices = (union % n).astype(np.int32)
+        self._indptr = np.searchsorted(union // n, np.arange(n + 1)).astype(np.int32)
+        self._positions = [np.searchsorted(union, k) for k in keys]
+        self._structure = [(k, indptr.copy(), indices.copy()) for k, indptr, indices in structure]
+        self._sparse = [sp.csc_matrix((np.zeros(union.size, dtype=complex), self._indices,
+                                       self._indptr), shape=(n, n)) for _ in range(4)]
+        self._borders = {}
 
     def _combined(self, i, values):
         """Work matrix i with the union pattern and these values (no format checks)."""
