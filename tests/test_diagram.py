@@ -143,9 +143,11 @@ def test_cache_key_covers_every_input(tmp_path):
 
 @pytest.mark.contract
 def test_killed_sweep_resumes(tmp_path):
-    """A real interruption: SIGKILL the command once a few points are cached, then rerun."""
+    """A real interruption: SIGKILL the command once a few points are cached, then rerun.
+    Six rows, so that the sweep cannot end between two looks at the cache."""
     out = tmp_path / "killed"
-    argv = [CLI, "diagram", "--Mt", "3,3.5", "--Qt", "10:140:5", "--cells", "8", "--out",
+    total = 6 * 27
+    argv = [CLI, "diagram", "--Mt", "3:4.25:0.25", "--Qt", "10:140:5", "--cells", "8", "--out",
             str(out), "--no-progress", "--no-roots", "--json"]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 60
@@ -155,13 +157,13 @@ def test_killed_sweep_resumes(tmp_path):
         proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = len(_files(out / "cache"))
-    assert 5 <= done < 54            # interrupted, with some points cached
+    assert 5 <= done < total         # interrupted, with some points cached
     for p in (out / "cache" / "point").glob("*.json"):
         json.loads(p.read_text())          # every cached file is whole
     rerun = subprocess.run(argv, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     stats = json.loads(rerun.stdout)["stats"]
-    assert stats["cached"] == done and stats["computed"] == 54 - done
+    assert stats["cached"] == done and stats["computed"] == total - done
 
 
 @pytest.mark.contract
