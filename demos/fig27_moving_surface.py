@@ -53,6 +53,7 @@ import numpy as np
 
 from fem_granular import io
 from fem_granular.diagram import POINT_A, POINT_B, grid
+from fem_granular.diagram_figure import label_contours
 from fem_granular.dispersion import k_grid
 from fem_granular.parameters import SWEEP_RESOLUTION
 from fem_granular.plotting import close, figure
@@ -198,20 +199,25 @@ def plot_diagrams(data, path):
         d = data["diagrams"][s]
         X, Y = np.meshgrid(d.Mt, d.Qt, indexing="ij")
         L, S, dom = d.field("L"), d.field("S"), d.field("dominant")
+        labelled = []
         if L.count() > 3:
-            ax.clabel(ax.contour(X, Y, L, levels=levels, colors="0.45", linewidths=2.0),
-                      fontsize=7, fmt="%g")
+            labelled.append(ax.contour(X, Y, L, levels=levels, colors="0.45", linewidths=2.0))
         if S.count() > 3:
-            ax.clabel(ax.contour(X, Y, S, levels=levels, colors="C0", linewidths=0.8),
-                      fontsize=7, fmt="%g")
+            labelled.append(ax.contour(X, Y, S, levels=levels, colors="C0", linewidths=0.8))
         if dom.count() > 3:
             ax.contour(X, Y, dom, levels=[0.0], colors="k", linewidths=2.2)
+        avoid = []
         for Mt in sorted({m for _, m in data["lines"]}):
             for c in data["lines"][s, Mt].crossings:
                 ax.plot([Mt], [c.Qt], "ko", ms=5, mfc="w")
+                avoid.append((Mt, c.Qt))
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
         for name, (Mt, Qt) in (("A", POINT_A), ("B", POINT_B)):
             ax.plot([Mt], [Qt], "k*", ms=10)
             ax.annotate(name, (Mt, Qt), xytext=(5, 4), textcoords="offset points")
+            # the marker and its letter (up and right of it)
+            avoid += [(Mt, Qt), (Mt + 0.03 * (x1 - x0), Qt + 0.03 * (y1 - y0))]
+        label_contours(ax, labelled, avoid)
         ax.set_xlabel("$M_t$")
         ax.set_ylabel("$Q_t$")
         ax.set_title(f"{s} surface: L (grey), S (blue), neutral (black)", fontsize=9)

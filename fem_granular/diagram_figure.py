@@ -171,6 +171,17 @@ def _label_contours(ax, cs, placer, fmt):
                 bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.6})
 
 
+def label_contours(ax, contour_sets, avoid=(), fmt="%g"):
+    """Each level of `contour_sets` labelled once along its line, clear of the other labels
+    and of the points `avoid` (data coordinates: markers and their annotations), as in
+    figure 8; call it once the axes' limits are final."""
+    placer = _Placer(ax.get_xlim(), ax.get_ylim())
+    for x, y in avoid:
+        placer.take(x, y)
+    for cs in contour_sets:
+        _label_contours(ax, cs, placer, fmt)
+
+
 def _regions(diagram):
     """Grid masks of the labelled regions."""
     n, m = len(diagram.Mt), len(diagram.Qt)
