@@ -193,7 +193,9 @@ class NewtonChiefs:
 
     def L_margin_at(self, Mt, Qt, material):
         """L_margin at (M_t, Q_t) alone (no S search): the base states and the K = 0
-        eigenpair; the next point's continuation starts from here."""
+        eigenpair; the next point's continuation starts from here. The base state moves,
+        so the chiefs kept for sensitivities (`points`) no longer belong to it."""
+        self.points = {}
         self.search.spectrum.set_point(Mt, Qt, material)
         e0, q0 = self.resolved(0.0, "L")
         return self.L_margin(e0, q0, self.search.search.delta)[0]

@@ -133,3 +133,15 @@ def test_diagram_json_stats(tmp_path, method):
     assert {"points", "eigen_solves", "runtime_s"} <= set(stats)
     assert stats["points"] == 2 and stats["eigen_solves"] > 0 and stats["runtime_s"] > 0
     assert summary["stats"]["points"] == 2
+
+
+@pytest.mark.consistency
+def test_sensitivity_after_a_margin_evaluation_elsewhere(newton_search):
+    """L_margin_at moves the base state to another Q_t: a chief's sensitivity asked for
+    afterwards is still that of its own point (the kept Points are dropped, the point
+    solved again), not of the moved base state."""
+    c = newton_search.at(4.75, 51.3)
+    before = newton_search.sensitivity(c, "S", ("Qt",))["Qt"]
+    newton_search._newton.L_margin_at(4.75, 60.0, Material())
+    after = newton_search.sensitivity(c, "S", ("Qt",))["Qt"]
+    assert abs(after - before) < 1e-9 * abs(before)
