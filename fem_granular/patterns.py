@@ -72,6 +72,9 @@ class VerticalPattern:
     function: object          # dolfinx.fem.Function (float64, Q1 on the (X, Y) mesh)
     Y: np.ndarray             # heights of the mesh rows
     profile: np.ndarray       # phi_e at Y (complex)
+    # the mode's surface displacement (moving surface: the top at Y = 1 + Re{eta exp(iKX)}
+    # in the eigenvector's normalisation); None with the flat surface
+    eta: complex | None = None
 
     @property
     def label(self) -> str:
@@ -143,7 +146,8 @@ def vertical_pattern(mode, K: float, field: str = "v", nx: int = DEFAULT_NX,
     fn.interpolate(values)
     return VerticalPattern(field=field, K=K, omega=complex(mode.omega),
                            error_estimate=error_estimate, width=width, nx=int(nx), ny=int(ny),
-                           function=fn, Y=Y, profile=profile)
+                           function=fn, Y=Y, profile=profile,
+                           eta=None if getattr(mode, "eta", None) is None else complex(mode.eta))
 
 
 def write_xdmf(pattern: VerticalPattern, path) -> Path:

@@ -127,6 +127,22 @@ def pattern_grid(pattern: VerticalPattern):
     return grid, scale
 
 
+# The moving surface's crest is drawn this far (in units of H) above Y = 1: the eigenvector's
+# scale is arbitrary, so only the surface's shape and its phase against the field are shown.
+SURFACE_DRAWN = 0.05
+
+
+def _draw_surface(ax, pat: VerticalPattern, x_physical: bool):
+    """The displaced free surface Y = 1 + Re{eta exp(i K X)}, its crest at SURFACE_DRAWN."""
+    x = np.linspace(0.0, 1.0, 201)
+    X = x * pat.width
+    Ys = 1.0 + SURFACE_DRAWN * np.real(pat.eta * np.exp(1j * pat.K * X)) / abs(pat.eta)
+    ax.plot(X if x_physical else x, Ys, color="k", lw=1.2,
+            label=f"surface $1 + \\eta$ (crest drawn at {SURFACE_DRAWN:g} H)")
+    ax.set_ylim(0.0, 1.0 + 2.5 * SURFACE_DRAWN)
+    ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
+
+
 def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: int = 3,
                     heading: str | None = None, pixels: int = 420,
                     x_physical: bool = False) -> Path:
@@ -161,6 +177,8 @@ def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: i
         ax.imshow(image, extent=extent, origin="upper", interpolation="bilinear")
         ax.set_aspect("auto")
         ax.grid(False)
+        if pat.eta is not None and abs(pat.eta) > 0:
+            _draw_surface(ax, pat, x_physical)
         if not x_physical:
             ax.set_xticks([0.0, 0.5, 1.0])
         ax.set_yticks([0.0, 0.5, 1.0])

@@ -287,6 +287,23 @@ def test_cli_pattern(cli_pattern_run):
     assert png.stat().st_size > 10000 and xdmf.exists() and xdmf.with_suffix(".h5").exists()
 
 
+@pytest.mark.contract
+@needs_renderer
+def test_cli_pattern_moving_surface_draws_and_reports_eta(tmp_path_factory, cli_pattern_run):
+    """With --surface moving the record has the mode's surface displacement "eta" (that
+    of `eig --json`'s leading eigenpair) and the image draws it; the flat surface has none."""
+    code, rec, out = _cli_once(tmp_path_factory, "pattern", "--Mt", "4.75", "--Qt", "51.31",
+                               "--K", "2.2", "--surface", "moving", "--out", "OUT/m.png",
+                               "--cells", str(SMALL), "--nx", "40", "--ny", "30", "--json")
+    assert code == 0 and (out / "m.png").stat().st_size > 10000
+    assert set(rec["eta"]) == {"re", "im"} and abs(complex(rec["eta"]["re"], rec["eta"]["im"])) > 0
+    assert "eta" not in cli_pattern_run[1]
+    lead = _cli_once(tmp_path_factory, "eig", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2",
+                     "--surface", "moving", "--cells", str(SMALL), "--json")[1]["leading"]
+    assert abs(lead["eta"]["re"] - rec["eta"]["re"]) < 1e-9
+    assert abs(lead["eta"]["im"] - rec["eta"]["im"]) < 1e-9
+
+
 @pytest.mark.regression
 @pytest.mark.paper
 @needs_renderer

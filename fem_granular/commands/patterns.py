@@ -111,6 +111,8 @@ def cmd_pattern(args):
               "cores": [{"Y": y, "value": v} for y, v in cores],
               "png": str(args.out), "xdmf": args.xdmf, "vtx": args.vtx,
               "runtime_s": time.perf_counter() - t0}
+    if pat.eta is not None:      # moving surface: the displacement the image draws
+        record["eta"] = {"re": pat.eta.real, "im": pat.eta.imag}
     if args.json:
         emit_json(record)
     else:
