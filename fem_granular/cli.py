@@ -207,7 +207,7 @@ def joined_petsc_options(argv: list[str]) -> list[str]:
     return out
 
 
-def _report(message: str):
+def report_error(message: str):
     """One `error:` line for the whole run: under mpirun every rank reaches the same error
     (bad arguments are seen by all), so only rank 0 prints it."""
     if _rank() == "0":
@@ -257,28 +257,28 @@ def main(argv=None):
         finally:
             remove_options(applied)  # main() may run many times in one process (tests)
     except InputError as exc:
-        _report(str(exc))
+        report_error(str(exc))
         return EXIT_INPUT
     except SolverError as exc:
-        _report(str(exc))
+        report_error(str(exc))
         return EXIT_NUMERICAL
     except BrokenPipeError:
         return 0
     except (OverflowError, FloatingPointError, ZeroDivisionError, RuntimeWarning) as exc:
-        _report(f"numerical overflow or invalid value ({exc}): the input lies outside the range "
+        report_error(f"numerical overflow or invalid value ({exc}): the input lies outside the range "
                 "in which the model can be evaluated in double precision")
         return EXIT_NUMERICAL
     except KeyboardInterrupt:
-        _report("interrupted")
+        report_error("interrupted")
         return 130
     except Exception as exc:  # an internal error still gets the one-line contract
         if os.environ.get("FEM_GRANULAR_DEBUG"):
             raise
         petsc = _petsc_failure(exc)
         if petsc:
-            _report(petsc)
+            report_error(petsc)
             return EXIT_NUMERICAL
-        _report(f"internal error ({type(exc).__name__}: {exc}); rerun with "
+        report_error(f"internal error ({type(exc).__name__}: {exc}); rerun with "
                 "FEM_GRANULAR_DEBUG=1 for the traceback")
         return EXIT_NUMERICAL
 

@@ -215,12 +215,18 @@ class GeneralisedEigenSolver:
         self._shifted = None         # A - sigma B on A's pattern (fast path)
         # (A, B) -> (A_ext, B_ext): the moving surface's bordering (fem_granular.moving_surface)
         self.border = None
-        self.added = 0.0
+        self._added = {}             # per EPS (as _solver's key): the shift of its eigenvalues
 
     @property
     def eps(self):
         """The one-sided EPS of the fast path (options, views)."""
         return self._solver(False, False, False)
+
+    @property
+    def added(self) -> float:
+        """What `eps` (the fast path's EPS) subtracted from the eigenvalues of its last
+        solve: its eigenvalue i is Omega_i - added."""
+        return self._added.get((False, False, False), 0.0)
 
     def assemble(self, full: bool = False):
         """A and B at the forms' current Constants: A by combining the polynomial's
@@ -277,7 +283,8 @@ class GeneralisedEigenSolver:
         self.assemble(reassemble)
         A, B, sigma, added = self.pencil(target, reassemble)
         eps = self._solver(left, reassemble, vectors)
-        self.added = added    # the EPS's eigenvalues are Omega - added (the shifted pencil)
+        # this EPS's eigenvalues are Omega - added (the shifted pencil)
+        self._added[(bool(left), bool(reassemble), bool(vectors or left))] = added
         # New matrix values: hand them to EPS again so ST refactorises (numerically only:
         # the KSP keeps its symbolic factorisation while the pattern is the same).
         eps.setOperators(A, B)

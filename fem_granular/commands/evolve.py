@@ -1,13 +1,13 @@
 """`fem-granular evolve`: the nonlinear evolution of the layer (K_x = 0) from its base state."""
 
 from ..cli import (
+    EXIT_NUMERICAL,
     add_material_args,
     add_point_args,
-    EXIT_NUMERICAL,
-    _report,
     add_resolution_args,
     emit_json,
     material_from,
+    report_error,
     resolution_from,
 )
 from ..argtypes import finite_float, integer
@@ -101,7 +101,7 @@ def cmd_evolve(args):
             print(f"  warning: {w}")
     if record["outcome"] == "failed":
         # A numerical failure is an error, not an answer; the run up to it stays in the files.
-        _report(f"the evolution failed at t = {record['final_state']['t']:.6g}: "
+        report_error(f"the evolution failed at t = {record['final_state']['t']:.6g}: "
                 f"{record['cause']} (the history up to there is in {out})")
         return EXIT_NUMERICAL
     return 0
