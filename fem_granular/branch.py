@@ -4,7 +4,9 @@ The operator is a polynomial in K (stability.wavenumber_terms): A(K) = A0 + K A1
 (at the problem's K_z), and B does not depend on K. The coefficient matrices are taken
 from the problem's PolynomialOperator (assembled once per base state) as scipy CSR
 matrices, so following an eigenvalue in K costs sparse LU factorisations of size n + 1,
-not eigen solves.
+not eigen solves. The bordered matrix is a PETSc AIJ matrix factorised by a KSP (preonly,
+LU: SuperLU, which pivots, where PETSc has it) under the options prefix BRANCH_PREFIX;
+per factorisation only its values change, so the symbolic factorisation is kept.
 
 Eigenpair correction. At fixed K, Newton on (A - Omega B) q = 0, c^H q = 1 (c the starting
 vector, normalised): the bordered matrix M = [[A - Omega B, -B q], [c^H, 0]] is regular for
@@ -28,12 +30,37 @@ import dataclasses
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+from petsc4py import PETSc
 
 from .errors import SolverError
+from .options import set_defaults
+
+BRANCH_PREFIX = "fem_granular_branch_"
 
 
 CHORD_RATE = 0.1
+# Real and imaginary parts of a vector normalised to max 1 (and of the eigenvalue and its
+# derivatives, relative to their modulus) that lie below this are set to 0. They are far
+# below round-off and cannot change any result, but carried from point to point (a part
+# at round-off shrinks further at every correction) they become subnormal floats, and
+# arithmetic on those is slower by one to two orders of magnitude in every LU solve and
+# product they enter.
+FLUSH = 1e-30
+
+
+def _flush(v: np.ndarray) -> np.ndarray:
+    """v (complex, normalised to max 1 or of that scale) with the real and imaginary parts
+    below FLUSH set to 0 (each part on its own: a part can be subnormal while the other
+    is not)."""
+    parts = v.view(float)
+    parts[np.abs(parts) < FLUSH] = 0.0
+    return v
+
+
+def _flushed(z: complex) -> complex:
+    """z with a real or imaginary part below FLUSH |z| set to 0 (as _flush)."""
+    small = FLUSH * abs(z)
+    return complex(0.0 if abs(z.real) < small else z.real, 0.0 if abs(z.imag) < small else z.imag)
 
 
 class BranchError(SolverError):
@@ -51,14 +78,8 @@ class Point:
     d1: complex            # dOmega/dK
     d2: complex            # d2Omega/dK2
     dq: np.ndarray         # dq/dK (dq_k = 0 for the normalisation q_k = 1)
-    lu: object = dataclasses.field(default=None, repr=False, compare=False)
-
-    @property
-    def left(self) -> np.ndarray:
-        """a with a^H (A - Omega B) = 0, a^H B q = -1 (from the bordered factorisation)."""
-        e = np.zeros(self.q.size + 1, dtype=complex)
-        e[-1] = 1.0
-        return self.lu.solve(e, trans="H")[:-1]
+    # a with a^H (A - Omega B) = 0, a^H B q = -1 (from the bordered factorisation)
+    left: np.ndarray = dataclasses.field(default=None, repr=False, compare=False)
 
 
 class Branch:
@@ -86,10 +107,10 @@ class Branch:
         P.eig.assemble()            # coefficient matrices and B up to date
         n = P.eig.A.getSize()[0]
         parts = []                  # (power of K or "B", scale, CSR of the PETSc matrix)
-        for (_, exps), M in zip(poly.terms, poly.matrices):
+        for i, (_, exps) in enumerate(poly.terms):
             scale = Kz ** (exps[1] if len(exps) > 1 else 0)
             if scale != 0:
-                parts.append((exps[0], scale, M.getValuesCSR()))
+                parts.append((exps[0], scale, poly.matrix(i).getValuesCSR()))
         parts.append(("B", 1.0, P.eig.B.getValuesCSR()))
         structure = [(k, csr[0], csr[1]) for k, _, csr in parts]
         if not self._same_layout(structure):
@@ -110,21 +131,21 @@ class Branch:
             for a, b in zip(old, structure))
 
     def _layout_for(self, structure, n):
-        """The union pattern (column-major) of the matrices' CSR structures, and where each
-        matrix's entries go in it; built once, kept while the sparsity stays the same
-        (every base state: only the values change)."""
+        """The union pattern (CSR) of the matrices' CSR structures, and where each matrix's
+        entries go in it; built once, kept while the sparsity stays the same (every base
+        state: only the values change)."""
         keys = []
         for _, indptr, indices in structure:
             rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
-            keys.append(indices.astype(np.int64) * n + rows)
+            keys.append(rows * n + indices.astype(np.int64))
         union = np.unique(np.concatenate(keys))
-        self._indices = (union % n).astype(np.int32)
-        self._indptr = np.searchsorted(union // n, np.arange(n + 1)).astype(np.int32)
+        self._indices = (union % n).astype(PETSc.IntType)
+        self._indptr = np.searchsorted(union // n, np.arange(n + 1)).astype(PETSc.IntType)
         self._positions = [np.searchsorted(union, k) for k in keys]
         self._structure = [(k, indptr.copy(), indices.copy()) for k, indptr, indices in structure]
-        self._sparse = [sp.csc_matrix((np.zeros(union.size, dtype=complex), self._indices,
+        self._sparse = [sp.csr_matrix((np.zeros(union.size, dtype=complex), self._indices,
                                        self._indptr), shape=(n, n)) for _ in range(4)]
-        self._borders = {}
+        self._bordered = _Bordered(self._indptr, self._indices)
 
     def _combined(self, i, values):
         """Work matrix i with the union pattern and these values (no format checks)."""
@@ -139,26 +160,10 @@ class Branch:
         return out if omega is None else out - omega * vB
 
     def _lu(self, K, omega, Bq, k):
-        """LU of the bordered matrix [[A(K) - omega B, -B q], [e_k^T, 0]] (the
+        """The factorised bordered matrix [[A(K) - omega B, -B q], [e_k^T, 0]] (the
         normalisation q_k = 1 keeps the last row sparse)."""
-        n = self.n
-        if k not in self._borders:
-            ip = self._indptr
-            pos = ip[k + 1]
-            indices = np.concatenate([np.insert(self._indices, pos, n),
-                                      np.arange(n, dtype=np.int32)])
-            counts = np.append(np.diff(ip), n)
-            counts[k] += 1
-            indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
-            data = np.zeros(indices.size, dtype=complex)
-            self._borders[k] = (pos, sp.csc_matrix((data, indices, indptr), shape=(n + 1, n + 1)))
-        pos, M = self._borders[k]
-        M.data = np.concatenate([np.insert(self._op(K, omega), pos, 1.0), -Bq])
         self.factorisations += 1
-        try:
-            return splu(M, permc_spec="COLAMD", options={"Equil": False})
-        except RuntimeError as exc:       # exactly singular: not a simple eigenvalue
-            raise BranchError(f"bordered eigen system singular at Omega = {omega:.6g} ({exc})") from None
+        return self._bordered.factorise(self._op(K, omega), Bq, k, omega)
 
     def correct(self, K: float, q, omega: complex, maxit: int = 16, tol: float = 1e-11) -> Point:
         """The eigenpair at K nearest (q, omega), by Newton (chord) iteration on the
@@ -172,7 +177,8 @@ class Branch:
             raise BranchError("eigenvector start is zero, not finite or of the wrong size")
         k = int(np.argmax(np.abs(q)))
         q /= q[k]
-        omega = complex(omega)
+        _flush(q)
+        omega = _flushed(complex(omega))
         n = self.n
         AK = self._combined(0, self._op(K))
         # Chord iteration: one factorisation at the start, refactorised only when the
@@ -187,7 +193,8 @@ class Branch:
             if not np.all(np.isfinite(d)):
                 raise BranchError("eigenpair correction produced non-finite values")
             q += d[:n]
-            omega += d[n]
+            _flush(q)
+            omega = _flushed(omega + d[n])
             size = abs(d[n]) / max(1.0, abs(omega))
             # after an update this small the error is far below it (round-off ~1e-14)
             if size <= tol and np.linalg.norm(d[:n]) <= 10 * tol * np.linalg.norm(q):
@@ -200,11 +207,13 @@ class Branch:
         # Derivatives from the last factorisation (the left vector too, on demand).
         Ap = self._combined(1, self._values[1] + (2 * K) * self._values[2])
         s1 = lu.solve(np.append(-(Ap @ q), 0.0))
-        dq, d1 = s1[:n], s1[n]
+        dq, d1 = _flush(s1[:n]), s1[n]
         rhs2 = -(2 * (A2 @ q)) - 2 * (Ap @ dq - d1 * (B @ dq))
         s2 = lu.solve(np.append(rhs2, 0.0))
-        return Point(K=float(K), omega=complex(omega), q=q, d1=complex(d1), d2=complex(s2[n]),
-                     dq=dq, lu=lu)
+        e = np.zeros(n + 1, dtype=complex)
+        e[-1] = 1.0
+        return Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
+                     dq=dq, left=lu.solve(e, hermitian=True)[:-1])
 
     def move(self, p: Point, K: float, **kw) -> Point:
         """The eigenpair of p's branch at K: Taylor predictor from p, then correction."""
@@ -222,3 +231,84 @@ class Branch:
         vec.x.array[:] = p.q
         left.x.array[:] = p.left
         return Mode(omega=p.omega, residual=0.0, vector=vec, state=P.state, problem=P, left=left)
+
+
+class _Bordered:
+    """The bordered matrices of one union pattern (CSR: row i holds A's row i, then the
+    border column n; row n holds e_k), one PETSc matrix and KSP per k, factorised in place:
+    `factorise` returns a solver valid until the next factorisation with the same k."""
+
+    def __init__(self, indptr, indices):
+        n = indptr.size - 1
+        self.n, self.nnz = n, indices.size
+        rows = np.repeat(np.arange(n), np.diff(indptr))
+        self.pos_A = np.arange(self.nnz) + rows             # A's entries, shifted by the
+        self.pos_b = indptr[1:] + np.arange(n)              # border entries before them
+        self.indptr = np.append(indptr + np.arange(n + 1), self.nnz + n + 1).astype(PETSc.IntType)
+        self.indices = np.empty(self.nnz + n + 1, dtype=PETSc.IntType)
+        self.indices[self.pos_A] = indices
+        self.indices[self.pos_b] = n
+        self._solvers = {}
+
+    def factorise(self, op_values, Bq, k, omega):
+        if k not in self._solvers:
+            indices = self.indices.copy()
+            indices[-1] = k
+            self._solvers[k] = _Factor(self.indptr, indices)
+        solver = self._solvers[k]
+        values = solver.values            # PETSc's own value array: filled in place
+        values[self.pos_A] = op_values
+        values[self.pos_b] = -Bq
+        values[-1] = 1.0
+        try:
+            solver.factorise()
+        except BranchError as exc:
+            del self._solvers[k]          # a failed factorisation leaves the PC unusable
+            raise BranchError(f"bordered eigen system singular at Omega = {omega:.6g} ({exc})") from None
+        return solver
+
+
+class _Factor:
+    """One bordered matrix (fixed pattern) and its LU (KSP preonly under BRANCH_PREFIX)."""
+
+    def __init__(self, indptr, indices):
+        n = indptr.size - 1
+        # The matrix uses these arrays itself (no copy): new values are written into
+        # `values`, and assembling the matrix marks it changed for the factorisation.
+        self.indptr, self.indices = indptr, indices
+        self.values = np.zeros(indices.size, dtype=PETSc.ScalarType)
+        self.mat = PETSc.Mat().createAIJWithArrays((n, n), (indptr, indices, self.values),
+                                                   comm=PETSc.COMM_SELF)
+        self.mat.assemble()
+        self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        defaults = {"ksp_type": "preonly", "pc_type": "lu"}
+        # SuperLU pivots (the bordered matrix has a zero diagonal entry and A - Omega B is
+        # nearly singular); PETSc's own LU does not. MUMPS pivots too, where SuperLU is absent.
+        defaults["pc_factor_mat_solver_type"] = \
+            "superlu" if PETSc.Sys.hasExternalPackage("superlu") else "mumps"
+        set_defaults(self.ksp, BRANCH_PREFIX, defaults)
+        self.ksp.setOperators(self.mat)
+        self.x, self.b = self.mat.createVecs()
+
+    def factorise(self):
+        self.mat.assemble()
+        try:
+            self.ksp.setOperators(self.mat)
+            self.ksp.setUp()
+        except (PETSc.Error, SystemError) as exc:
+            raise BranchError(str(exc).strip().splitlines()[-1] if str(exc).strip() else "LU failed") from None
+        failed = getattr(self.ksp.getPC(), "getFailedReason", None)   # petsc4py >= 3.20
+        if failed is not None and failed() != 0:
+            raise BranchError(f"LU factorisation failed (PC failed reason {failed()})")
+
+    def solve(self, rhs: np.ndarray, hermitian: bool = False) -> np.ndarray:
+        """M x = rhs, or M^H x = rhs (a transposed solve of the conjugates)."""
+        self.b.array[:] = np.conj(rhs) if hermitian else rhs
+        if hermitian:
+            self.ksp.solveTranspose(self.b, self.x)
+        else:
+            self.ksp.solve(self.b, self.x)
+        if self.ksp.getConvergedReason() < 0:
+            raise BranchError(f"bordered solve failed (KSP reason {self.ksp.getConvergedReason()})")
+        x = self.x.array.copy()
+        return np.conj(x) if hermitian else x

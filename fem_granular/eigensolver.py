@@ -115,6 +115,7 @@ class PolynomialOperator:
         self.dependencies = list(dependencies)
         self.matrices = [compat.create_matrix(pattern) for _ in self.terms]
         self._key = None
+        self._bcs, self._fresh = [], [False] * len(self.terms)
 
     def fingerprint(self) -> np.ndarray:
         parts = [_values(d) for d in self.dependencies]
@@ -125,13 +126,23 @@ class PolynomialOperator:
         return self._key is None or key.shape != self._key.shape or not np.array_equal(key, self._key)
 
     def update(self, bcs) -> bool:
-        """Assemble the coefficient matrices if a dependency changed; True if it did."""
+        """Mark the coefficient matrices out of date if a dependency changed (True if one
+        did); each is assembled when first needed (`matrix`), so a term whose coefficient
+        is 0 at the variables' values (the K_z terms of a K_z = 0 problem) costs nothing."""
         if not self.stale():
             return False
-        for (form, exps), M in zip(self.terms, self.matrices):
-            compat.assemble_matrix(M, form, bcs, 0.0 if any(exps) else 1.0)
         self._key = self.fingerprint()
+        self._bcs = bcs
+        self._fresh = [False] * len(self.terms)
         return True
+
+    def matrix(self, i: int):
+        """Coefficient matrix i, assembled for the current dependencies (after `update`)."""
+        if not self._fresh[i]:
+            form, exps = self.terms[i]
+            compat.assemble_matrix(self.matrices[i], form, self._bcs, 0.0 if any(exps) else 1.0)
+            self._fresh[i] = True
+        return self.matrices[i]
 
     def _x(self) -> list[complex]:
         return [complex(_values(v)[0]) for v in self.variables]
@@ -145,7 +156,7 @@ class PolynomialOperator:
             compat.assemble_matrix(out, self.terms[0][0], [], 0.0)
         x = self._x()
         first = True
-        for (_, exps), M in zip(self.terms, self.matrices):
+        for i, (_, exps) in enumerate(self.terms):
             coef, e = 1.0 + 0j, list(exps)
             if derivative is not None:
                 if e[derivative] == 0:
@@ -153,12 +164,15 @@ class PolynomialOperator:
                 coef, e[derivative] = complex(e[derivative]), e[derivative] - 1
             for xi, ei in zip(x, e):
                 coef *= xi**ei
+            if coef == 0.0:
+                continue
+            M = self.matrix(i)
             if first:
                 M.copy(out, SAME)
                 if coef != 1.0:
                     out.scale(coef)
                 first = False
-            elif coef != 0.0:
+            else:
                 out.axpy(coef, M, SAME)
         if first:
             out.zeroEntries()

@@ -28,11 +28,11 @@ def mass_drift(problem, states) -> float:
     the height Y over the deformed cells, the map s -> Y inverted by Newton
     (fem_granular.profile): the Eulerian check of the Lagrangian bookkeeping (heights, the
     written profiles in Y), which the mass coordinate satisfies by construction."""
-    from .profile import GAUSS_POINTS, MassCoordinateMap
+    from .profile import GAUSS_POINTS, MassCoordinateMap, legendre_gauss
 
     ev = problem.evaluator
     Mt = float(np.real(problem.Mt.value))
-    xi, wt = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+    xi, wt = legendre_gauss(GAUSS_POINTS)
     worst = 0.0
     for x in states:
         v_of_s = problem.density_of(x)

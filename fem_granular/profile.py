@@ -13,6 +13,7 @@ An empty surface (zero normal stress: v(1) = 0) makes y(1) infinite: AtmosphereM
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -26,6 +27,15 @@ GAUSS_POINTS = 12
 # round-off (it approaches its surface value like exp(-sigma)).
 SIGMA_MAX = 700.0
 TAIL_SIGMA = 40.0
+
+
+@functools.lru_cache(maxsize=None)
+def legendre_gauss(n: int):
+    """Gauss-Legendre nodes and weights on [-1, 1] (read-only arrays), computed once per n:
+    numpy's leggauss solves an eigenproblem every call, and every base state needs them."""
+    xi, wt = np.polynomial.legendre.leggauss(n)
+    xi.flags.writeable = wt.flags.writeable = False
+    return xi, wt
 
 
 class IntervalEvaluator:
@@ -55,7 +65,7 @@ class IntervalEvaluator:
 
     def gauss(self, n: int = GAUSS_POINTS):
         """Gauss points and weights of every cell, left to right: arrays (ncells, n)."""
-        xi, wt = np.polynomial.legendre.leggauss(n)
+        xi, wt = legendre_gauss(n)
         half = 0.5 * (self.right - self.left)[:, None]
         mid = 0.5 * (self.right + self.left)[:, None]
         return mid + half * xi[None, :], half * wt[None, :]
@@ -79,7 +89,7 @@ class MassCoordinateMap:
         s = np.asarray(s, dtype=np.float64).ravel()
         k = self.ev.locate(s)
         a = self.ev.left[k]
-        xi, wt = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+        xi, wt = legendre_gauss(GAUSS_POINTS)
         half = 0.5 * (s - a)[:, None]
         pts = (a[:, None] + half) + half * xi[None, :]
         inc = self.Mt * np.sum(half * wt[None, :] / self.v_of_s(pts.ravel()).reshape(pts.shape), axis=1)
@@ -125,7 +135,7 @@ class AtmosphereMap:
         self.Mt = Mt
         self.mass_above = mass_above
         self.sigma_left = -np.log1p(-self.ev.left)
-        xi, wt = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+        xi, wt = legendre_gauss(GAUSS_POINTS)
         a, b = self.sigma_left[:-1, None], -np.log1p(-self.ev.right[:-1, None])
         pts = 0.5 * (a + b) + 0.5 * (b - a) * xi[None, :]
         per_cell = Mt * np.sum(0.5 * (b - a) * wt[None, :] / self._psi_sigma(pts), axis=1)
@@ -149,7 +159,7 @@ class AtmosphereMap:
         a = self.sigma_left[k]
         top = np.minimum(sig, a + TAIL_SIGMA)
         n = int(max(1, np.ceil(np.max(top - a, initial=0.0))))
-        xi, wt = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+        xi, wt = legendre_gauss(GAUSS_POINTS)
         edges = a[:, None] + (top - a)[:, None] * np.linspace(0.0, 1.0, n + 1)[None, :]
         lo, hi = edges[:, :-1, None], edges[:, 1:, None]
         pts = 0.5 * (lo + hi) + 0.5 * (hi - lo) * xi[None, None, :]

@@ -28,7 +28,7 @@ from forms import constitutive as law
 
 from .errors import SolverError
 from .parameters import Material, Resolution
-from .profile import AtmosphereMap, IntervalEvaluator, MassCoordinateMap
+from .profile import AtmosphereMap, IntervalEvaluator, MassCoordinateMap, legendre_gauss
 
 # Every returned state closes its energy balance and mass constraint to these (relative)
 # tolerances: far above what converged states show even on coarse meshes (README,
@@ -204,7 +204,7 @@ class BaseState:
         p = self._params()
         s_targets = self.map.s_of_Y(Y)
         bal = self.energy_balance()
-        xi, wt = np.polynomial.legendre.leggauss(16)
+        xi, wt = legendre_gauss(16)
         out = np.empty_like(s_targets)
         ev = self.evaluator
         # cumulative dissipation per cell, then a partial cell
@@ -228,7 +228,7 @@ class BaseState:
         the evaluation of profiles in Y that every output goes through."""
         Yn = self.node_Y()
         # v(Y) can change by orders of magnitude inside one cell of a dilute bed.
-        xi, wt = np.polynomial.legendre.leggauss(40)
+        xi, wt = legendre_gauss(40)
         a, b = Yn[:-1, None], Yn[1:, None]
         Yq = 0.5 * (a + b) + 0.5 * (b - a) * xi[None, :]
         v, _ = self.profiles(Yq.ravel())

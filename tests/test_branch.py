@@ -1,0 +1,96 @@
+"""fem_granular.branch: the eigenpair correction on the bordered system (PETSc LU under the
+prefix fem_granular_branch_) against the operator itself, at the shared operating points
+and both materials; repeated corrections keep no subnormal parts and the same pair;
+the LU is the user's to choose through the prefix. Resolution: the diagram's default."""
+
+import numpy as np
+import pytest
+from petsc4py import PETSc
+
+from fem_granular.branch import BRANCH_PREFIX, Branch
+from fem_granular.chief_newton import eigenvector_of
+from fem_granular.parameters import SWEEP_RESOLUTION
+from fem_granular.stability import StabilityProblem
+
+from conftest import MATERIAL_IDS, MATERIALS, POINTS
+
+CASES = [(p, m) for p in POINTS for m in MATERIALS]
+IDS = [f"{p[0]:g},{p[1]:g}-{i}" for p in POINTS for i in MATERIAL_IDS]
+K = 1.3
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return StabilityProblem(SWEEP_RESOLUTION)
+
+
+def _start(problem, point, material, at=K):
+    problem.base(*point, material)
+    mode = problem.solve(at, nev=4)[0]
+    return eigenvector_of(problem, mode.omega), mode.omega
+
+
+def _subnormal_parts(*values) -> int:
+    parts = np.abs(np.concatenate([np.atleast_1d(np.asarray(v, dtype=complex)).view(float)
+                                   for v in values]))
+    return int(np.sum((parts > 0) & (parts < np.finfo(float).tiny)))
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, material", CASES, ids=IDS)
+def test_corrected_pair_and_left_vector_satisfy_the_operator(problem, point, material):
+    """(A(K) - Omega B) q = 0 and a^H (A(K) - Omega B) = 0, a^H B q = -1 (the left vector of
+    the same factorisation), with A(K) and B the Branch's own copies of the operator."""
+    q0, omega0 = _start(problem, point, material)
+    branch = Branch(problem)
+    p = branch.correct(K, q0, omega0)
+    A = branch._sparse[0] + K * branch._sparse[1] + K * K * branch._sparse[2]
+    B = branch._sparse[3]
+    T = A - p.omega * B
+    scale = abs(p.omega) * np.linalg.norm(B @ p.q) + np.linalg.norm(A @ p.q)
+    assert np.linalg.norm(T @ p.q) <= 1e-10 * scale
+    a = p.left
+    assert np.linalg.norm(T.conj().T @ a) <= 1e-9 * np.linalg.norm(a) * scale / np.linalg.norm(p.q)
+    assert abs(np.vdot(a, B @ p.q) + 1.0) < 1e-9
+    assert abs(p.omega - omega0) < 1e-8 * max(1.0, abs(omega0))
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("K_at", [0.0, K])
+@pytest.mark.parametrize("point, material", CASES[:4], ids=IDS[:4])
+def test_repeated_corrections_keep_no_subnormal_parts(problem, point, material, K_at):
+    """A pair corrected again and again (as the chiefs carry it from point to point) stays
+    the same pair, and none of its parts becomes subnormal: without the flush, parts at
+    round-off shrink at every correction until they are (then every LU solve and product
+    with them is one to two orders of magnitude slower)."""
+    q0, omega0 = _start(problem, point, material, K_at)
+    branch = Branch(problem)
+    first = p = branch.correct(K_at, q0, omega0)
+    B = branch._sparse[3]
+    for _ in range(30):
+        p = branch.correct(K_at, p.q, p.omega)
+        assert _subnormal_parts(p.q, p.dq, p.omega, p.d1, p.d2, p.left, p.omega * (B @ p.q)) == 0
+    assert abs(p.omega - first.omega) < 1e-11 * max(1.0, abs(first.omega))
+    assert abs(p.d1 - first.d1) < 1e-9 * max(1.0, abs(first.d1))
+
+
+@pytest.mark.consistency
+def test_branch_lu_is_chosen_through_its_prefix(problem):
+    """-fem_granular_branch_pc_factor_mat_solver_type=mumps gives the same pair and
+    derivatives as the default LU (SuperLU where PETSc has it)."""
+    if not PETSc.Sys.hasExternalPackage("mumps"):
+        pytest.skip("PETSc without MUMPS")
+    q0, omega0 = _start(problem, POINTS[1], MATERIALS[0])
+    default = Branch(problem).correct(K, q0, omega0)
+    opts = PETSc.Options()
+    opts[BRANCH_PREFIX + "pc_factor_mat_solver_type"] = "mumps"
+    try:
+        branch = Branch(problem)
+        other = branch.correct(K, q0, omega0)
+        solver = next(iter(branch._bordered._solvers.values()))
+        assert solver.ksp.getPC().getFactorSolverType() == "mumps"
+    finally:
+        opts.delValue(BRANCH_PREFIX + "pc_factor_mat_solver_type")
+    assert abs(other.omega - default.omega) < 1e-12 * max(1.0, abs(default.omega))
+    assert abs(other.d1 - default.d1) < 1e-9 * max(1.0, abs(default.d1))
+    assert abs(other.d2 - default.d2) < 1e-8 * max(1.0, abs(default.d2))
