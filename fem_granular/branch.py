@@ -159,11 +159,11 @@ class Branch:
         out = v0 + K * v1 + (K * K) * v2
         return out if omega is None else out - omega * vB
 
-    def _lu(self, K, omega, Bq, k):
+    def _lu(self, AK_values, omega, Bq, k):
         """The factorised bordered matrix [[A(K) - omega B, -B q], [e_k^T, 0]] (the
-        normalisation q_k = 1 keeps the last row sparse)."""
+        normalisation q_k = 1 keeps the last row sparse), from A(K)'s values."""
         self.factorisations += 1
-        return self._bordered.factorise(self._op(K, omega), Bq, k, omega)
+        return self._bordered.factorise(AK_values - omega * self._values[3], Bq, k, omega)
 
     def correct(self, K: float, q, omega: complex, maxit: int = 16, tol: float = 1e-11) -> Point:
         """The eigenpair at K nearest (q, omega), by Newton (chord) iteration on the
@@ -180,16 +180,18 @@ class Branch:
         _flush(q)
         omega = _flushed(complex(omega))
         n = self.n
-        AK = self._combined(0, self._op(K))
+        AK_values = self._op(K)
+        AK = self._combined(0, AK_values)
         # Chord iteration: one factorisation at the start, refactorised only when the
         # updates shrink slowly (linear rate above CHORD_RATE).
         lu, last = None, None
         for _ in range(maxit):
             Bq = B @ q
             if lu is None:
-                lu = self._lu(K, omega, Bq, k)
-            r = AK @ q - omega * Bq
-            d = lu.solve(np.append(-r, 0.0))
+                lu = self._lu(AK_values, omega, Bq, k)
+            r = AK @ q
+            r -= omega * Bq
+            d = lu.solve(r, 0.0, scale=-1.0)
             if not np.all(np.isfinite(d)):
                 raise BranchError("eigenpair correction produced non-finite values")
             q += d[:n]
@@ -206,14 +208,13 @@ class Branch:
             raise BranchError(f"eigenpair correction at K = {K:g} did not converge in {maxit} steps")
         # Derivatives from the last factorisation (the left vector too, on demand).
         Ap = self._combined(1, self._values[1] + (2 * K) * self._values[2])
-        s1 = lu.solve(np.append(-(Ap @ q), 0.0))
+        s1 = lu.solve(Ap @ q, 0.0, scale=-1.0)
         dq, d1 = _flush(s1[:n]), s1[n]
         rhs2 = -(2 * (A2 @ q)) - 2 * (Ap @ dq - d1 * (B @ dq))
-        s2 = lu.solve(np.append(rhs2, 0.0))
-        e = np.zeros(n + 1, dtype=complex)
-        e[-1] = 1.0
+        s2 = lu.solve(rhs2, 0.0)
+        left = lu.solve(np.zeros(n, dtype=complex), 1.0, hermitian=True)[:-1]
         return Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
-                     dq=dq, left=lu.solve(e, hermitian=True)[:-1])
+                     dq=dq, left=left)
 
     def move(self, p: Point, K: float, **kw) -> Point:
         """The eigenpair of p's branch at K: Taylor predictor from p, then correction."""
@@ -301,9 +302,20 @@ class _Factor:
         if failed is not None and failed() != 0:
             raise BranchError(f"LU factorisation failed (PC failed reason {failed()})")
 
-    def solve(self, rhs: np.ndarray, hermitian: bool = False) -> np.ndarray:
-        """M x = rhs, or M^H x = rhs (a transposed solve of the conjugates)."""
-        self.b.array[:] = np.conj(rhs) if hermitian else rhs
+    def solve(self, top: np.ndarray, last: complex, scale: float = 1.0,
+              hermitian: bool = False) -> np.ndarray:
+        """M x = scale [top; last], or M^H x = [top; last] (a transposed solve of the
+        conjugates)."""
+        b = self.b.array
+        n = top.size
+        if hermitian:
+            b[:n], b[n] = np.conj(top), np.conj(last)
+        elif scale == 1.0:
+            b[:n], b[n] = top, last
+        else:
+            np.multiply(top, scale, out=b[:n])
+            b[n] = scale * last
+        del b                     # the Vec's array is released before PETSc reads it
         if hermitian:
             self.ksp.solveTranspose(self.b, self.x)
         else:
