@@ -41,6 +41,7 @@ DEFAULT_NX, DEFAULT_NY = 160, 120
 # Radius of the round container, in wavelengths of the dominant mode.
 DEFAULT_RADIUS_WAVELENGTHS = 4.0
 DENSE_DARK = "Greys"     # 0 -> white, 1 -> black: denser is darker
+HEIGHT_LIGHT = "Greys_r"  # 0 -> black, 1 -> white: a moving surface's crests are light
 DIVERGING = "RdBu_r"
 
 
@@ -285,14 +286,26 @@ class SurfacePattern:
     omega: complex
     error_estimate: float | None
     radius: float
+    # the surface displacement of a moving surface's mode (None for the flat surface): then
+    # the pattern drawn is the height of the surface, p(eta), not p(v')
+    eta: complex | None = None
 
     @property
     def directions(self) -> tuple[float, ...]:
         return PATTERNS[self.pattern]
 
+    @property
+    def drawn(self) -> str:
+        """What the pattern shows: "eta" (the moving surface's height) or "v" (v' at Y = 1)."""
+        return "v" if self.eta is None else "eta"
+
+    @property
+    def drawn_amplitude(self) -> complex:
+        return self.amplitude if self.eta is None else self.eta
+
     def values(self, X, Z) -> np.ndarray:
         """The pattern at (X, Z); NaN outside the container (masked)."""
-        out = surface_field(self.amplitude, self.K, self.pattern, X, Z)
+        out = surface_field(self.drawn_amplitude, self.K, self.pattern, X, Z)
         return np.where(np.hypot(X, Z) <= self.radius, out, np.nan)
 
 
@@ -316,7 +329,8 @@ def surface_pattern(mode, K: float, pattern: str, radius: float | None = None,
                     error_estimate: float | None = None) -> SurfacePattern:
     """The dominant `mode` (with eigenvector, computed at wavenumber K) at the free surface,
     superposed as `pattern` in a container of `radius` (default DEFAULT_RADIUS_WAVELENGTHS
-    wavelengths, or LAYER_MODE_WIDTH for K_x = 0)."""
+    wavelengths, or LAYER_MODE_WIDTH for K_x = 0): v' at Y = 1, and for a moving surface
+    also its displacement eta, which is then the pattern drawn (the surface's height)."""
     check_pattern(pattern)
     if mode.vector is None:
         raise SolverError("the surface pattern needs the eigenvector: compute it with vectors=True")
@@ -327,8 +341,10 @@ def surface_pattern(mode, K: float, pattern: str, radius: float | None = None,
     if not (math.isfinite(radius) and radius > 0):
         raise InputError(f"the container radius must be positive, got {radius!r}")
     amplitude = complex(mode.fields(np.array([1.0]))["nu"][0])
+    eta = getattr(mode, "eta", None)
     return SurfacePattern(pattern=pattern, K=K, amplitude=amplitude, omega=complex(mode.omega),
-                          error_estimate=error_estimate, radius=float(radius))
+                          error_estimate=error_estimate, radius=float(radius),
+                          eta=None if eta is None else complex(eta))
 
 
 # ---- rendering ------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, RendererMissing
-from .patterns import DENSE_DARK, DIVERGING, LABELS, SurfacePattern, VerticalPattern, surface_field
+from .patterns import DENSE_DARK, DIVERGING, HEIGHT_LIGHT, LABELS, SurfacePattern, VerticalPattern, surface_field
 
 
 def renderer_missing_reason(exc=None) -> str:
@@ -220,8 +220,8 @@ def surface_range(surface: SurfacePattern, pixels: int = 560) -> tuple[float, fl
     x = np.linspace(-R, R, int(pixels))
     X, Z = np.meshgrid(x, x)
     inside = np.hypot(X, Z) <= R
-    scale = abs(surface.amplitude) or 1.0
-    return _range(surface_field(surface.amplitude, surface.K, surface.pattern,
+    scale = abs(surface.drawn_amplitude) or 1.0
+    return _range(surface_field(surface.drawn_amplitude, surface.K, surface.pattern,
                                 X[inside], Z[inside]) / scale)
 
 
@@ -266,7 +266,8 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     """Figures 22-24: (a) the directions of the superposed modes (directions_panel), (b) the
     top view of the surface pattern in its round container (outside it nothing is drawn).
     The colour bar spans the values the pattern takes, p(v') / |v_e(1)|: -1 to 1 for
-    stripes, -2 to 2 for squares, -1.5 to 3 for hexagons."""
+    stripes, -2 to 2 for squares, -1.5 to 3 for hexagons; for a moving surface the pattern
+    of its height, p(eta) / |eta| (light = crest)."""
     import matplotlib.colors as mcolors
     from matplotlib import cm
 
@@ -280,8 +281,9 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     h = 2 * R / (n - 1)
     grid = pv.ImageData(dimensions=(n, n, 1), spacing=(h, h, 1.0), origin=(-R, -R, 0.0))
     X, Z = grid.points[:, 0], grid.points[:, 1]
-    scale = abs(surface.amplitude)
-    values = surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
+    amplitude = surface.drawn_amplitude
+    scale = abs(amplitude)
+    values = surface_field(amplitude, surface.K, surface.pattern, X, Z)
     values = values / scale if scale > 0 else values
     r = np.hypot(X, Z)
     lo, hi = _range(values[r <= R])
@@ -291,7 +293,9 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     disc = grid.clip_scalar(scalars="r", value=R, invert=True)
     disc.set_active_scalars("value")
     bounds = (-R, R, -R, R)
-    image = field_image(disc, DENSE_DARK, bounds, (pixels, pixels))
+    # v': dark = dense; eta (a moving surface's height): light = crest
+    cmap = DENSE_DARK if surface.drawn == "v" else HEIGHT_LIGHT
+    image = field_image(disc, cmap, bounds, (pixels, pixels))
     fig, axes = figure(ncols=2, width=4.4, height=4.4, layout="constrained",
                        gridspec_kw={"width_ratios": [0.8, 1.25]})
     directions_panel(axes[0, 0], surface)
@@ -305,10 +309,14 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     ax.set_ylabel("$Z$")
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
-    mappable = cm.ScalarMappable(norm=mcolors.Normalize(lo, hi), cmap=DENSE_DARK)
+    mappable = cm.ScalarMappable(norm=mcolors.Normalize(lo, hi), cmap=cmap)
     bar = fig.colorbar(mappable, ax=ax, shrink=0.8, pad=0.03)
-    bar.set_label(r"$p(v')\,/\,|v_e(Y{=}1)|$   (dark = dense)")
-    ax.set_title("(b) surface pattern, eq (21)", fontsize=9)
+    if surface.drawn == "v":
+        bar.set_label(r"$p(v')\,/\,|v_e(Y{=}1)|$   (dark = dense)")
+        ax.set_title("(b) surface pattern, eq (21)", fontsize=9)
+    else:
+        bar.set_label(r"$p(\eta)\,/\,|\eta|$   (light = crest)")
+        ax.set_title("(b) surface height, eq (21) with $\\eta$", fontsize=9)
     fig.suptitle(title or f"{surface.pattern}, K = {surface.K:g}", fontsize=10)
     save_figure(fig, path)
     close(fig)

@@ -323,6 +323,25 @@ def cli_surface_run(tmp_path_factory):
 
 @pytest.mark.contract
 @needs_renderer
+def test_cli_surface_moving_draws_the_height(tmp_path_factory, cli_surface_run):
+    """`surface --surface moving` draws the surface's height: "drawn" is "eta" and the
+    record has the mode's eta (that of `eig --json`); the flat surface draws v' ("v", no
+    eta). "surface_amplitude" stays v' at Y = 1 in both."""
+    args = ("--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--surface", "moving",
+            "--cells", str(SMALL), "--json")
+    code, rec, out = _cli_once(tmp_path_factory, "surface", "--pattern", "squares",
+                               "--out", "OUT/sq.png", *args)
+    assert code == 0 and (out / "sq.png").stat().st_size > 10000
+    assert rec["drawn"] == "eta" and set(rec["surface_amplitude"]) == {"re", "im"}
+    lead = _cli_once(tmp_path_factory, "eig", *args)[1]["leading"]
+    assert abs(complex(lead["eta"]["re"], lead["eta"]["im"])
+               - complex(rec["eta"]["re"], rec["eta"]["im"])) < 1e-9
+    flat = cli_surface_run[1]
+    assert flat["drawn"] == "v" and "eta" not in flat
+
+
+@pytest.mark.contract
+@needs_renderer
 def test_cli_surface_scan(cli_surface_run):
     code, rec, out = cli_surface_run
     assert code == 0

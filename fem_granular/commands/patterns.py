@@ -168,13 +168,16 @@ def cmd_surface(args):
                                     error_estimate=e.error_estimate)
     angles = ", ".join(f"{a:g}" for a in surf.directions)
     title = (f"{args.pattern} ({angles} deg) at $M_t$ = {args.Mt:g}, $Q_t$ = {args.Qt:g}, "
-             f"$K$ = {K:.4g}\n$\\Omega$ = {e.re:.5f} {e.im:+.5f}i")
+             f"$K$ = {K:.4g}\n$\\Omega$ = {e.re:.5f} {e.im:+.5f}i"
+             + (", moving surface" if surf.drawn == "eta" else ""))
     patterns.render_surface(surf, args.out, title=title)
     record = {**point_record(args, state), "pattern": args.pattern, "K": K, "K_source": source,
               "directions_deg": list(surf.directions), "radius": surf.radius,
               "surface_amplitude": {"re": surf.amplitude.real, "im": surf.amplitude.imag},
-              "eigenvalue": _eigen_record(e), "note": note, "png": str(args.out),
+              "drawn": surf.drawn, "eigenvalue": _eigen_record(e), "note": note, "png": str(args.out),
               "runtime_s": time.perf_counter() - t0}
+    if surf.eta is not None:
+        record["eta"] = {"re": surf.eta.real, "im": surf.eta.imag}
     if args.json:
         emit_json(record)
     else:
@@ -182,5 +185,6 @@ def cmd_surface(args):
               f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e})")
         if note:
             print(f"  note: {note}")
-        print(f"  wrote {args.out}")
+        print(f"  wrote {args.out} (" + ("the moving surface's height eta" if surf.drawn == "eta"
+                                          else "v' at the free surface") + ")")
     return 0
