@@ -182,14 +182,22 @@ class NewtonChiefs:
     def L_margin(self, e0, q0, delta):
         """(Omega_r(delta) - Omega_r(0), Point at K = 0 or None) for the L test: negative iff
         the L chief exists; a smooth function of the operating point, whose zero is where the
-        S chief is born from K = 0."""
+        S chief is born from K = 0. Omega(delta) is followed from K = 0, or where that fails
+        taken from a fine solve (the Point at K = 0 is kept if its own correction held)."""
         try:
             p0 = self.branch.correct(0.0, q0, e0.omega)
-            pd = self.branch.move(p0, delta)
-            return pd.omega.real - p0.omega.real, p0
         except BranchError:
-            e, _ = self.fine(delta)
-            return e.re - e0.re, None
+            p0 = None
+        if p0 is not None:
+            try:
+                pd = self.branch.move(p0, delta)
+                return pd.omega.real - p0.omega.real, p0
+            except BranchError:
+                # e.g. an exceptional point between 0 and delta (two real eigenvalues
+                # meeting into a pair): the pair at K = 0 stays valid (its sensitivities)
+                pass
+        e, _ = self.fine(delta)
+        return e.re - e0.re, p0
 
     def L_margin_at(self, Mt, Qt, material):
         """L_margin at (M_t, Q_t) alone (no S search): the base states and the K = 0

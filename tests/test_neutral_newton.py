@@ -53,6 +53,26 @@ def test_newton_mode_change_equals_brentq_mode_change():
 
 
 @pytest.mark.consistency
+def test_mode_change_past_an_exceptional_point_is_a_crossing():
+    """Along M_t = 3.75 near Q_t = 26.8 the two leading real eigenvalues at K = 0 meet into
+    a pair before K = delta, so the L test's Omega(delta) cannot be followed from K = 0;
+    the L chief's pair at K = 0 still is, with its dOmega/dQ_t. The L -> S switch there is
+    Omega_L = Omega_S (both chiefs exist on both sides): a crossing, as the scan finds it,
+    at the same Q_t; and the L chief's dOmega_r/dQ_t is central differences' to 1e-6."""
+    search = _search("newton")
+    n = QtLine(search, 3.75).mode_changes([25.0, 30.0], XTOL)
+    s = QtLine(_search("scan"), 3.75).mode_changes([25.0, 30.0], 1e-8)
+    (a,), (b,) = n, s
+    assert (a.from_set, a.to_set, a.kind) == (b.from_set, b.to_set, b.kind) == ("L", "S", "crossing")
+    assert abs(a.Qt - b.Qt) < 1e-7
+    line, h = QtLine(search, 3.75), 1e-3
+    d = search.sensitivity(line.at(26.5), "L", ("Qt",))
+    assert d is not None
+    fd = (line.at(26.5 + h).L.re - line.at(26.5 - h).L.re) / (2 * h)
+    assert abs(d["Qt"].real - fd) < 1e-6 * max(1.0, abs(fd))
+
+
+@pytest.mark.consistency
 def test_newton_merge_is_the_zero_of_the_L_test_margin():
     """The L -> S merge along M_t = 2 (the S chief born from K = 0): newton's root of the
     L test's margin Omega_r(delta) - Omega_r(0) against the scan's bisection on the dominant
