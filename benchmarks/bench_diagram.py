@@ -121,6 +121,12 @@ def compare(a, b):
     return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str), root_key, ra, rb
 
 
+def kinds(data) -> dict:
+    """{(M_t, from-to, n): "crossing" | "merge"} of every mode change of a diagram.json."""
+    return {(row["Mt"], f"{m['from']}{m['to']}", i): m["kind"]
+            for row in data["rows"] or [] if row for i, m in enumerate(row["mode_changes"])}
+
+
 def row_root(record, key):
     """The root of a `neutral --json` record matching a row key of `roots` (nearest Q_t
     of the same kind and sets), or None."""
@@ -186,7 +192,11 @@ def map_benchmark() -> bool:
               f"{d_omega:.1e}; largest root difference {d_root:.1e} (target 1e-6: "
               f"{verdict(d_root <= 1e-6)})" + (f"; roots found by one method only: {only[:6]}"
                                                   if only else ""))
-        ok = ok and same and d_root <= 1e-6 and not only
+        ka, kb = kinds(nw["data"]), kinds(sc["data"])
+        differ = sorted(k for k in set(ka) & set(kb) if ka[k] != kb[k])
+        print(f"   same kind (crossing or merge) of every mode change: "
+              + ("yes" if not differ else f"NO at {differ[:6]}"))
+        ok = ok and same and d_root <= 1e-6 and not only and not differ
         if ranks == 1 and d_root > 1e-6 and key is not None and key[0] != "curve":
             sc_ = scatter(key, {"newton": ra, "scan": rb})
             if None in sc_.values():

@@ -29,7 +29,7 @@ import numpy as np
 
 from .branch import Branch, BranchError, Point
 
-KTOL = 1e-10          # Newton stops when the K step is below this (quadratic convergence)
+KTOL = 1e-10          # Newton stops when its next K step is below this (quadratic convergence)
 MAXIT = 12
 GHOST_KTOL = 1e-4     # the ghost only needs locating roughly: dOmega_r/dK is flat there
 GHOST_H = 1e-2        # first secant step for the ghost
@@ -122,12 +122,12 @@ class NewtonChiefs:
             if not d2 < 0:
                 raise NewtonFailed(f"Omega_r'' = {d2:.3g} >= 0 at K = {p.K:.6g}: not near a maximum")
             dK = -p.d1.real / d2
+            if abs(dK) < KTOL and lo < p.K < hi:
+                return p        # within this step of the maximum (quadratic convergence)
             K = p.K + dK
             if not lo < K < hi:
                 raise NewtonFailed(f"Newton step to K = {K:.6g} leaves the bracket ({lo:.4g}, {hi:.4g})")
             p = self.branch.move(p, K)
-            if abs(dK) < KTOL:
-                return p
         raise NewtonFailed(f"Newton did not converge in {MAXIT} steps (last K = {p.K:.6g})")
 
     def bracketed_max(self, a: Point, b: Point) -> Point:

@@ -47,7 +47,7 @@ CRITICAL_PARAMS = ("Mt", "ep", "ew", "phi", "alpha", "vm")
 # and Q_t, the denominator, besides the numerators
 CHIEF_PARAMS = ("K", "Qt") + CRITICAL_PARAMS
 MERGE_CHECK = 1e-6      # the dominant set is checked this far (relative) each side of a merge
-NEWTON_QTOL = 1e-7      # Newton in Q_t stops at steps below this (the root then errs by ~its square)
+NEWTON_QTOL = 1e-7      # Newton in Q_t stops when its next step is below this (the root's error)
 
 
 # ---- along Q_t at fixed M_t --------------------------------------------------------------------
@@ -127,7 +127,8 @@ class QtLine:
     def _root(self, f_df, a, b, fa, fb, xtol):
         """Zero of f in (a, b) (f(a) f(b) < 0): Newton with the exact derivative, a
         bisection step wherever Newton leaves the bracket (safeguarded Newton). Stops once
-        a step is below min(xtol, NEWTON_QTOL), evaluating the last iterate."""
+        the next step would be below min(xtol, NEWTON_QTOL) and returns the last evaluated
+        iterate, within that step of the root."""
         q = a - fa * (b - a) / (fb - fa)
         tol = min(xtol, NEWTON_QTOL)
         for _ in range(100):
@@ -142,8 +143,10 @@ class QtLine:
             if new is None or not a < new < b:
                 new = 0.5 * (a + b)
             if abs(new - q) < tol or b - a < tol:
-                f_df(new)
-                return new
+                # q, evaluated, is within this last step of the root (Newton converges
+                # quadratically): evaluating `new` too would cost a chief search for
+                # accuracy beyond the tolerance asked for
+                return q
             q = new
         raise SolverError(f"safeguarded Newton for a root in Q_t did not converge (M_t = {self.Mt:g})")
 
