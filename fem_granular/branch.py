@@ -92,6 +92,7 @@ class Branch:
         self.problem = problem
         self.factorisations = 0
         self._key = None
+        self._last = None           # (Point, its factorisation) of the last correction
 
     def _matrices(self):
         """A(K) = C0 + K C1 + K^2 C2 and B at the current base state, as value arrays on
@@ -213,8 +214,47 @@ class Branch:
         rhs2 = -(2 * (A2 @ q)) - 2 * (Ap @ dq - d1 * (B @ dq))
         s2 = lu.solve(rhs2, 0.0)
         left = lu.solve(np.zeros(n, dtype=complex), 1.0, hermitian=True)[:-1]
-        return Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
-                     dq=dq, left=left)
+        point = Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
+                      dq=dq, left=left)
+        self._last = (point, lu)
+        return point
+
+    def value_at(self, p: Point, K: float, maxit: int = 12, tol: float = 1e-13) -> complex:
+        """The eigenvalue of p's branch at K near p.K, by chord iteration on the bordered
+        system with p's own factorisation (p must be the last correction's Point): no
+        factorisation and no derivatives, for a value a short step away (the L test's
+        Omega(delta)). Raises BranchError where the chord does not converge in `maxit`
+        steps (the step is too long for the old factorisation); `move` is then the way."""
+        if self._last is None or self._last[0] is not p:
+            raise BranchError("value_at needs the Point of the last correction")
+        lu = self._last[1]
+        h = K - p.K
+        q = p.q + h * p.dq
+        omega = p.omega + h * p.d1 + 0.5 * h * h * p.d2
+        AK = self._combined(0, self._op(K))
+        B = self._sparse[3]
+        n = self.n
+        last = None
+        for _ in range(maxit):
+            r = AK @ q
+            r -= omega * (B @ q)
+            d = lu.solve(r, 0.0, scale=-1.0)
+            if not np.all(np.isfinite(d)):
+                break
+            # the update relative to the pair (the vector's part as in `correct`)
+            size = max(abs(d[n]) / max(1.0, abs(omega)),
+                       np.linalg.norm(d[:n]) / (10 * np.linalg.norm(q)))
+            # an update that grows (above round-off): the old factorisation is too far
+            # (stop before the iterates grow without bound)
+            if size > 1.0 or (last is not None and size > max(last, 1e3 * tol)):
+                break
+            q += d[:n]
+            _flush(q)
+            omega = _flushed(omega + d[n])
+            if size <= tol:
+                return omega
+            last = size
+        raise BranchError(f"the chord from K = {p.K:g} to {K:g} did not converge")
 
     def move(self, p: Point, K: float, **kw) -> Point:
         """The eigenpair of p's branch at K: Taylor predictor from p, then correction."""

@@ -190,8 +190,11 @@ class NewtonChiefs:
             p0 = None
         if p0 is not None:
             try:
-                pd = self.branch.move(p0, delta)
-                return pd.omega.real - p0.omega.real, p0
+                try:      # delta is short: K = 0's factorisation serves (no new one)
+                    omega = self.branch.value_at(p0, delta)
+                except BranchError:
+                    omega = self.branch.move(p0, delta).omega
+                return omega.real - p0.omega.real, p0
             except BranchError:
                 # e.g. an exceptional point between 0 and delta (two real eigenvalues
                 # meeting into a pair): the pair at K = 0 stays valid (its sensitivities)

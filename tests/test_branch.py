@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from petsc4py import PETSc
 
-from fem_granular.branch import BRANCH_PREFIX, Branch
+from fem_granular.branch import BRANCH_PREFIX, Branch, BranchError
 from fem_granular.chief_newton import eigenvector_of
 from fem_granular.parameters import SWEEP_RESOLUTION
 from fem_granular.stability import StabilityProblem
@@ -94,3 +94,29 @@ def test_branch_lu_is_chosen_through_its_prefix(problem):
     assert abs(other.omega - default.omega) < 1e-12 * max(1.0, abs(default.omega))
     assert abs(other.d1 - default.d1) < 1e-9 * max(1.0, abs(default.d1))
     assert abs(other.d2 - default.d2) < 1e-8 * max(1.0, abs(default.d2))
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, material", CASES, ids=IDS)
+def test_value_at_a_short_step_is_the_corrected_eigenvalue(problem, point, material):
+    """Branch.value_at (chord iteration with the last correction's factorisation, the L
+    test's Omega(delta)) gives the eigenvalue a full correction at that K gives, or a
+    BranchError where the step is too long for the old factorisation (then the correction
+    the L test falls back to converges); never an overflow or a wrong pair."""
+    q0, omega0 = _start(problem, point, material, 0.0)
+    branch = Branch(problem)
+    p = branch.correct(0.0, q0, omega0)
+    try:
+        value = branch.value_at(p, 0.02)
+    except BranchError:
+        value = None          # too long a step here: the L test then moves (asserted below)
+    moved = branch.move(p, 0.02)
+    if value is not None:
+        assert abs(value - moved.omega) < 1e-12 * max(1.0, abs(moved.omega))
+    with np.errstate(all="raise"):
+        try:
+            far = branch.value_at(moved, 3.0)
+        except BranchError:
+            far = None
+    if far is not None:        # converged after all: then to the same pair as a correction
+        assert abs(far - branch.move(moved, 3.0).omega) < 1e-10 * max(1.0, abs(far))
