@@ -80,6 +80,7 @@ class Point:
     dq: np.ndarray         # dq/dK (dq_k = 0 for the normalisation q_k = 1)
     # a with a^H (A - Omega B) = 0, a^H B q = -1 (from the bordered factorisation)
     left: np.ndarray = dataclasses.field(default=None, repr=False, compare=False)
+    d2q: np.ndarray = dataclasses.field(default=None, repr=False, compare=False)  # d2q/dK2
 
 
 class Branch:
@@ -215,7 +216,7 @@ class Branch:
         s2 = lu.solve(rhs2, 0.0)
         left = lu.solve(np.zeros(n, dtype=complex), 1.0, hermitian=True)[:-1]
         point = Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
-                      dq=dq, left=left)
+                      dq=dq, left=left, d2q=_flush(s2[:n]))
         self._last = (point, lu)
         return point
 
@@ -230,6 +231,8 @@ class Branch:
         lu = self._last[1]
         h = K - p.K
         q = p.q + h * p.dq
+        if p.d2q is not None:
+            q += (0.5 * h * h) * p.d2q
         omega = p.omega + h * p.d1 + 0.5 * h * h * p.d2
         AK = self._combined(0, self._op(K))
         B = self._sparse[3]
@@ -257,9 +260,13 @@ class Branch:
         raise BranchError(f"the chord from K = {p.K:g} to {K:g} did not converge")
 
     def move(self, p: Point, K: float, **kw) -> Point:
-        """The eigenpair of p's branch at K: Taylor predictor from p, then correction."""
+        """The eigenpair of p's branch at K: second-order Taylor predictor from p (q and
+        Omega), then correction."""
         h = K - p.K
-        return self.correct(K, p.q + h * p.dq, p.omega + h * p.d1 + 0.5 * h * h * p.d2, **kw)
+        q = p.q + h * p.dq
+        if p.d2q is not None:
+            q += (0.5 * h * h) * p.d2q
+        return self.correct(K, q, p.omega + h * p.d1 + 0.5 * h * h * p.d2, **kw)
 
     def mode(self, p: Point):
         """A stability.Mode with p's right and left eigenvectors (for fem_granular.sensitivity)."""

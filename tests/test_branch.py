@@ -112,7 +112,7 @@ def test_value_at_a_short_step_is_the_corrected_eigenvalue(problem, point, mater
         value = None          # too long a step here: the L test then moves (asserted below)
     moved = branch.move(p, 0.02)
     if value is not None:
-        assert abs(value - moved.omega) < 1e-12 * max(1.0, abs(moved.omega))
+        assert abs(value - moved.omega) < 1e-11 * max(1.0, abs(moved.omega))   # both to tol 1e-11
     with np.errstate(all="raise"):
         try:
             far = branch.value_at(moved, 3.0)
