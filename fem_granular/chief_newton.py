@@ -213,7 +213,8 @@ class NewtonChiefs:
 
     def sweep(self, p0: Point, L_chief: bool):
         """The leading branch followed from K = 0 to K_max in steps of SWEEP_STEPS K_step with its
-        exact derivatives: ("S", [(Point, Point)] brackets where Omega_r' turns from + to -),
+        exact derivatives: ("S", [(Point, Point)] brackets where Omega_r' turns from + to -,
+        also inside one step: where the slope's interior maximum, the ghost, is positive),
         ("ghost", Point) (Omega_r' has an interior local maximum below 0) or ("none", None);
         None if the branch cannot be followed or Omega_r still rises at K_max."""
         cfg = self.search.search
@@ -241,14 +242,22 @@ class NewtonChiefs:
             return ("S", brackets)
         ghosts = [i for i in range(1, len(pts) - 1)
                   if pts[i].d2.real > 0 >= pts[i + 1].d2.real]
+        found, below = [], None
         for i in sorted(ghosts, key=lambda j: -max(pts[j].d1.real, pts[j + 1].d1.real)):
             try:
                 g = self.ghost(pts[i], pts[i].K, pts[i + 1].K)
             except (BranchError, NewtonFailed):
                 continue
             if g.d1.real < 0:
-                return ("ghost", g)
-        return ("none", None)
+                below = below or g
+            else:
+                # Omega_r' rises above 0 between two samples where it is negative: a
+                # minimum and a maximum of Omega_r inside one step, which the samples'
+                # signs miss; the maximum lies between the ghost and the next sample
+                found.append((g, pts[i + 1]))
+        if found:
+            return ("S", found)
+        return ("ghost", below) if below is not None else ("none", None)
 
     def start(self, key_prev, K_hint: float, lo: float, hi: float):
         """A Point at K_hint on the leading branch: the previous point's eigenpair corrected

@@ -146,3 +146,19 @@ def test_followed_coarse_estimate_is_the_spectrums(point, material):
         ref = spectrum.leading(chief.K, nev=cfg.nev, target=cfg.target, variant="this_mesh")
         assert abs(chief.error_estimate - ref.error_estimate) < 1e-12 + 1e-8 * ref.error_estimate
         assert chief.converged == ref.converged
+
+
+@pytest.mark.consistency
+def test_S_chief_inside_one_sweep_step_is_found():
+    """At (5.5, 20) the leading branch has a shallow minimum and maximum (K ~ 1.6 and 1.754)
+    between two samples of the K = 0 branch's sweep (1.5 and 2.0), where Omega_r' is
+    negative at both: the ghost (the slope's interior maximum) is positive there, and the S
+    chief followed from (5.5, 15), which has none, is the scan's."""
+    material = MATERIALS[0]
+    newton, scan = _searches(material)
+    prev = newton.at(5.5, 15.0, material)
+    assert prev.S is None
+    n = newton.at(5.5, 20.0, material, neighbour=prev)
+    s = scan.at(5.5, 20.0, material)
+    assert n.S is not None and s.S is not None
+    assert abs(n.S.K - s.S.K) < 1e-4 and abs(n.S.re - s.S.re) < 1e-8
