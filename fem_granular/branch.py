@@ -63,6 +63,15 @@ def _flushed(z: complex) -> complex:
     return complex(0.0 if abs(z.real) < small else z.real, 0.0 if abs(z.imag) < small else z.imag)
 
 
+def _predicted(p: "Point", K: float):
+    """(q, Omega) at K by the second-order Taylor expansion about p."""
+    h = K - p.K
+    q = p.q + h * p.dq
+    if p.d2q is not None:
+        q += (0.5 * h * h) * p.d2q
+    return q, p.omega + h * p.d1 + 0.5 * h * h * p.d2
+
+
 class BranchError(SolverError):
     """The eigenpair correction did not converge (the eigenvalue is not simple there, or
     the start was too far from any eigenpair)."""
@@ -229,11 +238,7 @@ class Branch:
         if self._last is None or self._last[0] is not p:
             raise BranchError("value_at needs the Point of the last correction")
         lu = self._last[1]
-        h = K - p.K
-        q = p.q + h * p.dq
-        if p.d2q is not None:
-            q += (0.5 * h * h) * p.d2q
-        omega = p.omega + h * p.d1 + 0.5 * h * h * p.d2
+        q, omega = _predicted(p, K)
         AK = self._combined(0, self._op(K))
         B = self._sparse[3]
         n = self.n
@@ -262,11 +267,7 @@ class Branch:
     def move(self, p: Point, K: float, **kw) -> Point:
         """The eigenpair of p's branch at K: second-order Taylor predictor from p (q and
         Omega), then correction."""
-        h = K - p.K
-        q = p.q + h * p.dq
-        if p.d2q is not None:
-            q += (0.5 * h * h) * p.d2q
-        return self.correct(K, q, p.omega + h * p.d1 + 0.5 * h * h * p.d2, **kw)
+        return self.correct(K, *_predicted(p, K), **kw)
 
     def mode(self, p: Point):
         """A stability.Mode with p's right and left eigenvectors (for fem_granular.sensitivity)."""

@@ -249,7 +249,8 @@ class NewtonChiefs:
             except (BranchError, NewtonFailed):
                 continue
             if g.d1.real < 0:
-                below = below or g
+                if below is None:
+                    below = g
             else:
                 # Omega_r' rises above 0 between two samples where it is negative: a
                 # minimum and a maximum of Omega_r inside one step, which the samples'
