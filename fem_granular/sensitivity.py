@@ -33,6 +33,7 @@ from dolfinx import fem
 from petsc4py import PETSc
 from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
 from ufl.algorithms.apply_derivatives import apply_derivatives
+from ufl.algorithms.map_integrands import map_integrands
 
 from forms import coefficients as cf
 
@@ -57,17 +58,20 @@ def _derivative(form, what, direction=None):
 
 
 def _seeded(form, constants, seeds, base_fn=None, direction=None):
-    """sum_c seed_c d form/d c (+ (d form/d base)[direction]), empty parts left out."""
-    total = None
-    parts = [(seeds[name], _derivative(form, c)) for name, c in constants.items()]
+    """sum_c seed_c d form/d c (+ (d form/d base)[direction]): the directional derivative
+    d/dt form(c + t seed_c, base + t direction) at t = 0, so one pass of ufl's
+    differentiation serves every parameter (a pass per parameter was most of the set-up
+    time of a chief search). The seeds and the direction hold real values (the operating
+    point's parameters and the base state are real), so conj(c) differentiates as c does.
+    None where the form depends on none of them."""
+    t = ufl.variable(ufl.Constant(form.ufl_domain()))
+    mapping = {c: c + t * seeds[name] for name, c in constants.items()}
     if base_fn is not None:
-        parts.append((1.0, _derivative(form, base_fn, direction)))
-    for seed, part in parts:
-        if part.empty():
-            continue
-        term = seed * part if not isinstance(seed, float) else part
-        total = term if total is None else total + term
-    return None if total is None else cf.compilable(total)
+        mapping[base_fn] = base_fn + t * direction
+    d = apply_derivatives(apply_algebra_lowering(
+        map_integrands(lambda e: ufl.diff(e, t), ufl.replace(form, mapping))))
+    d = ufl.replace(d, {t: ufl.zero()})   # t = 0 (and the terms it multiplies dropped)
+    return None if d.empty() else cf.compilable(d)
 
 
 class SensitivityForms:
