@@ -262,12 +262,42 @@ class QtLine:
                 root = self._merge_root(lo, hi, start, xtol)
                 if root is not None:
                     return root, "merge"
-            mid = self.at(0.5 * (lo.Qt + hi.Qt))
+            q = 0.5 * (lo.Qt + hi.Qt)
+            if self.newton:
+                step = self._newton_from_end(lo, hi, xtol)
+                if step is not None and step[1]:
+                    return step[0], "crossing"
+                if step is not None:
+                    q = step[0]
+            mid = self.at(q)
             if mid.dominant is not None and mid.dominant.set == start:
                 lo = mid
             else:
                 hi = mid
         return 0.5 * (lo.Qt + hi.Qt), "merge"
+
+    def _newton_from_end(self, lo: Chiefs, hi: Chiefs, xtol: float) -> tuple[float, bool] | None:
+        """Where only one end of (lo, hi) has both chiefs: the Newton step on their gap from
+        that end, (Q_t, False), where it stays inside the bracket and is new (a step to a
+        point already evaluated, beyond the end where a chief is missing, would repeat:
+        bisection instead); (that end's Q_t, True) where the step is below the tolerance
+        (the crossing is there). None: bisection. Each step costs two sensitivities where
+        bisection would cost chief searches until both chiefs exist at both ends."""
+        ends = [c for c in (lo, hi) if c.L is not None and c.S is not None]
+        if len(ends) != 1:
+            return None
+        try:
+            g, dg = self._gap_slope(ends[0].Qt)
+        except _Vanished:
+            return None
+        if dg == 0.0:
+            return None
+        q = ends[0].Qt - g / dg
+        if abs(q - ends[0].Qt) < min(xtol, NEWTON_QTOL):
+            return ends[0].Qt, True
+        if not lo.Qt < q < hi.Qt or float(q) in self.points:
+            return None
+        return q, False
 
     def _merge_root(self, lo: Chiefs, hi: Chiefs, start: str, xtol: float) -> float | None:
         """Where the L test flips between lo and hi (newton search): brentq on its smooth

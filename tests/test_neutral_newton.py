@@ -53,6 +53,22 @@ def test_newton_mode_change_equals_brentq_mode_change():
 
 
 @pytest.mark.consistency
+def test_mode_change_with_both_chiefs_at_one_end_only():
+    """The L -> S switch along M_t = 2.25 in (135, 140): the S chief does not exist at 135,
+    so the gap Omega_L - Omega_S is defined at one end only. Newton on the gap from that end
+    (steps inside the bracket) gives the scan's crossing, with fewer chief searches than
+    bisection on the dominant set until both ends had both chiefs (9 new points at this
+    tolerance)."""
+    line = QtLine(_search("newton"), 2.25)
+    n = line.mode_changes([135.0, 140.0], 1e-8)
+    s = QtLine(_search("scan"), 2.25).mode_changes([135.0, 140.0], 1e-8)
+    (a,), (b,) = n, s
+    assert (a.from_set, a.to_set, a.kind) == (b.from_set, b.to_set, b.kind) == ("L", "S", "crossing")
+    assert abs(a.Qt - b.Qt) < 1e-7
+    assert line.at(135.0).S is None and len(line.points) - 2 < 7
+
+
+@pytest.mark.consistency
 def test_mode_change_past_an_exceptional_point_is_a_crossing():
     """Along M_t = 3.75 near Q_t = 26.8 the two leading real eigenvalues at K = 0 meet into
     a pair before K = delta, so the L test's Omega(delta) cannot be followed from K = 0;
