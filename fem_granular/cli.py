@@ -81,24 +81,33 @@ def material_from(args):
 def add_resolution_args(p, default=None):
     """--cells, --degree, --grading with the defaults of `default` (a Resolution; the
     single-solve default when None). Resolution validates them (resolution_from)."""
-    from .parameters import Resolution
+    from .parameters import EMPTYING_TOP_GRADING, Resolution
 
     r = default or Resolution()
     g = p.add_argument_group("resolution")
     g.add_argument("--cells", type=integer, default=r.cells, help=f"cells of the 1D mesh ({r.cells})")
     g.add_argument("--degree", type=integer, default=r.degree,
                    help=f"Lagrange degree, 1-6; 2-6 for the eigenproblem ({r.degree})")
-    g.add_argument("--grading", type=finite_float, default=r.grading,
-                   help=f"node clustering at plate and surface, 0 = uniform ({r.grading:g})")
+    g.add_argument("--grading", type=finite_float, default=None,
+                   help=f"node clustering at plate and surface, 0 = uniform ({r.grading:g}; "
+                        f"{EMPTYING_TOP_GRADING:g} with an emptying --top)")
+    p.set_defaults(default_grading=r.grading)
 
 
 def resolution_from(args, eigen: bool = False):
     """The validated Resolution of --cells/--degree/--grading; `eigen`: the eigenproblem's
     extra needs (degree >= 2 for the P_(p-1) solids fraction, cells >= 4 for the error
-    estimate on cells/2)."""
-    from .parameters import Resolution
+    estimate on cells/2). Without --grading: the command's default, or EMPTYING_TOP_GRADING
+    with an emptying --top."""
+    from .parameters import EMPTYING_TOP_GRADING, Resolution
+    from .tops import empties
 
-    r = Resolution(args.cells, args.degree, args.grading)
+    grading = args.grading
+    if grading is None:
+        top = getattr(args, "top", None)
+        grading = (EMPTYING_TOP_GRADING if isinstance(top, str) and empties(top)
+                   else args.default_grading)
+    r = Resolution(args.cells, args.degree, grading)
     if eigen and r.degree < 2:
         raise InputError(f"--degree must be 2-6 for the eigenproblem (the solids fraction uses "
                          f"degree - 1), got {r.degree}")

@@ -194,6 +194,10 @@ class Resolution:
 
 
 SWEEP_RESOLUTION = Resolution(cells=16, degree=4, grading=3.0)
+# An emptying top (zero normal stress) ends the layer in a thin, dilute top layer that the
+# default grading under-resolves (the record warns; README, validation): base states with
+# such a top default to this grading instead (cli.resolution_from).
+EMPTYING_TOP_GRADING = 5.0
 
 
 def check_operating_point(Mt: float, Qt: float) -> None:

@@ -15,7 +15,7 @@ import pytest
 from fem_granular.basestate import BaseStateSolver
 from fem_granular.cli import main
 from fem_granular.errors import InputError
-from fem_granular.parameters import Material, Resolution
+from fem_granular.parameters import EMPTYING_TOP_GRADING, Material, Resolution
 from fem_granular.state import MASS_ABOVE_H, error_estimate, estimate_warnings
 
 from conftest import MATERIAL_IDS, MATERIALS, cli_json
@@ -163,12 +163,16 @@ def test_base_zero_stress_json():
     assert rec["Y"] == [0, 0.5, 1] and all(0 < v < 0.65 for v in rec["v"])
     assert rec["error_estimate"]["coarse_cells"] == 24
     assert "not divided" in rec["error_estimate"]["method"]
-    # the default grading 3 leaves the thin top layer under-resolved here: said; 5 resolves it
-    assert len(rec["warnings"]) == 1 and "--grading" in rec["warnings"][0]
-    graded = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--top", ZS, "--grading", 5, "--json")
-    assert graded["warnings"] == [] and graded["error_estimate"]["v_rel"] < 1e-3
+    # grading 3 (the force balance's default) leaves the thin top layer under-resolved
+    # here: said; the emptying top's default, 5, resolves it
+    assert rec["solver"]["grading"] == EMPTYING_TOP_GRADING == 5.0
+    assert rec["warnings"] == [] and rec["error_estimate"]["v_rel"] < 1e-3
+    coarse = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--top", ZS, "--grading", 3, "--json")
+    assert coarse["solver"]["grading"] == 3.0
+    assert len(coarse["warnings"]) == 1 and "--grading" in coarse["warnings"][0]
     default = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--json")
     assert default["top"] == "force-balance" and "height" not in default
+    assert default["solver"]["grading"] == 3.0
 
 
 STABILITY_ARGS = {

@@ -71,9 +71,9 @@ def cmd_eig(args):
                            "target": lead.target}
                           if lead else None),
               "runtime_s": time.perf_counter() - t1,
-              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading,
-                         "coarse_cells": args.cells // 2, "linearisation": args.linearisation,
-                         "setup_s": t1 - t0}}
+              "solver": {"cells": args.cells, "degree": args.degree,
+                         "grading": state.resolution.grading, "coarse_cells": args.cells // 2,
+                         "linearisation": args.linearisation, "setup_s": t1 - t0}}
     if lead is not None:
         # the column mass balance of the leading mode (fem_granular.moving_surface)
         from ..moving_surface import leading_mass_record
@@ -117,7 +117,8 @@ def cmd_dispersion(args):
     result = dispersion(spectrum, Ks, nev=args.nev, target=args.target)
     record = {**point_record(args, state), **result.as_dict(),
               "runtime_s": time.perf_counter() - t0,
-              "solver": {"cells": args.cells, "degree": args.degree, "grading": args.grading}}
+              "solver": {"cells": args.cells, "degree": args.degree,
+                         "grading": state.resolution.grading}}
     if args.png:
         from ..plotting import plot_dispersion
 
