@@ -60,10 +60,10 @@ def _derivative(form, what, direction=None):
 def _seeded(form, constants, seeds, base_fn=None, direction=None):
     """sum_c seed_c d form/d c (+ (d form/d base)[direction]): the directional derivative
     d/dt form(c + t seed_c, base + t direction) at t = 0, so one pass of ufl's
-    differentiation serves every parameter (a pass per parameter was most of the set-up
-    time of a chief search). The seeds and the direction hold real values (the operating
-    point's parameters and the base state are real), so conj(c) differentiates as c does.
-    None where the form depends on none of them."""
+    differentiation serves every parameter (instead of a pass and a form per parameter,
+    summed: slower to derive and a larger kernel to assemble). The seeds and the direction
+    hold real values (the operating point's parameters and the base state are real), so
+    conj(c) differentiates as c does. None where the form depends on none of them."""
     t = ufl.variable(ufl.Constant(form.ufl_domain()))
     mapping = {c: c + t * seeds[name] for name, c in constants.items()}
     if base_fn is not None:
