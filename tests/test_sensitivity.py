@@ -22,7 +22,7 @@ from fem_granular.stability import StabilityProblem
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
 FD_CASES = {"A": 0.5, "B": 2.2}
-FD_PARAMS = ("K", "Mt", "Qt", "ew", "ep")
+FD_PARAMS = PARAMS      # every parameter of the sensitivity, each Material field included
 FD_STEP = 1e-3
 
 
