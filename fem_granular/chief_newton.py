@@ -30,6 +30,7 @@ import numpy as np
 from .branch import Branch, BranchError, Point
 
 KTOL = 1e-10          # Newton stops when its next K step is below this (quadratic convergence)
+MAX_CHECK = 1e-6      # a bracketed maximum's own Newton step must be below this (a stationary point)
 MAXIT = 12
 GHOST_KTOL = 1e-4     # the ghost only needs locating roughly: dOmega_r/dK is flat there
 GHOST_H = 1e-2        # first secant step for the ghost
@@ -133,7 +134,11 @@ class NewtonChiefs:
     def bracketed_max(self, a: Point, b: Point) -> Point:
         """The maximum between a and b (Omega_r' > 0 at a, <= 0 at b): Newton on
         Omega_r' = 0, a bisection step wherever Newton would leave the bracket or
-        Omega_r'' >= 0 (safeguarded Newton, always converging)."""
+        Omega_r'' >= 0 (safeguarded Newton). The bracket always shrinks, but it holds a
+        maximum only if a and b lie on one branch: where two eigenvalues nearly cross
+        inside it, the moves from one end follow the other branch and the bracket closes on
+        an end that is no stationary point. So the point returned must be a maximum
+        (Omega_r'' < 0, Newton's next step below MAX_CHECK), else NewtonFailed."""
         lo, hi = a, b
         p = a if a.K > 0 and a.d2.real < 0 else b
         for _ in range(4 * MAXIT):
@@ -148,7 +153,12 @@ class NewtonChiefs:
             else:
                 hi = p
             if step < KTOL or hi.K - lo.K < KTOL:
-                return p
+                d2 = p.d2.real
+                if d2 < 0 and abs(p.d1.real / d2) < MAX_CHECK:
+                    return p
+                raise NewtonFailed(f"the bracket ({a.K:.6g}, {b.K:.6g}) closed at K = {p.K:.6g}, "
+                                   f"no maximum (Omega_r' = {p.d1.real:.3g}, Omega_r'' = {d2:.3g}): "
+                                   "its ends lie on different branches")
         raise NewtonFailed(f"no maximum located between K = {a.K:.6g} and {b.K:.6g}")
 
     def ghost(self, p: Point, lo: float, hi: float) -> Point:

@@ -36,6 +36,7 @@ import time
 from scipy.optimize import brentq
 
 from .chiefs import Chiefs
+from .curve_bounds import TESTS, L_boundary, _only_S, _side, joint_bisect  # noqa: F401
 from .diagram_paths import EXTRA, Curves, cell_segments, chain  # noqa: F401 (re-exported)
 from .errors import SolverError
 from .sweep import CURVE_NAMES
@@ -43,7 +44,7 @@ from .sweep import CURVE_NAMES
 CURVES = CURVE_NAMES
 XTOL = 1e-4             # in Q_t along Q_t lines
 XTOL_MT = 1e-5          # in M_t along M_t lines
-CURVE_VERSION = 2       # bump when a change alters a located point (enters the cache key)
+CURVE_VERSION = 3       # bump when a change alters a located point (enters the cache key)
 PAPER_K_MAX = 4.0       # the largest K_x the paper names (figs 16-17, K_x = 4.0)
 # Relative cost of one edge (full chief searches per evaluation x evaluations), for balance.
 COST = {"L_zero": 1.0, "S_zero": 4.0, "divide": 6.0, "S_boundary": 12.0, "only_S": 3.0}
@@ -68,10 +69,6 @@ def events(a: Chiefs, b: Chiefs) -> list[str]:
     if _only_S(a) != _only_S(b):
         out.append("only_S")
     return out
-
-
-def _only_S(c: Chiefs) -> bool:
-    return c.L is None and c.S is not None
 
 
 def grid_edges(diagram):
@@ -188,41 +185,6 @@ def locate_on(line: Line, curve: str, lo: float, hi: float, xtol: float):
     return None
 
 
-# The boolean each bisected curve changes across (on Chiefs).
-TESTS = {"divide": lambda c: c.dominant.set if c.dominant is not None else None,
-         "S_boundary": lambda c: c.S is not None,
-         "only_S": _only_S,
-         "L_exists": lambda c: c.L is not None}
-
-
-def joint_bisect(line: Line, lo: float, hi: float, names, xtol: float, how: str) -> dict:
-    """Bisection of several booleans (TESTS) at once, each changing once between lo and hi
-    ({name: (midpoint, final bracket)}):
-    the widest bracket is halved, and every bracket holding the midpoint is narrowed by it,
-    so curves through one point (e.g. where the S chief is born from K_x = 0: divide,
-    S_boundary and only_S together) share their evaluations."""
-    at_lo = line.at(lo)
-    start = {n: TESTS[n](at_lo) for n in names}
-    br = {n: [lo, hi] for n in names}
-    while True:
-        n = max(br, key=lambda m: abs(br[m][1] - br[m][0]))
-        if abs(br[n][1] - br[n][0]) <= xtol:
-            break
-        mid = 0.5 * (br[n][0] + br[n][1])
-        c = line.at(mid, how)
-        for m, (a, b) in br.items():
-            if min(a, b) < mid < max(a, b):
-                br[m] = [mid, b] if TESTS[m](c) == start[m] else [a, mid]
-    return {n: (0.5 * (a + b), (a, b)) for n, (a, b) in br.items()}
-
-
-def _side(line: Line, a: float, b: float) -> Chiefs:
-    """Of a final bracket's two (evaluated) ends, the one where set S exists, if any: the
-    K_S reported at a bisected point."""
-    ca, cb = line.at(a), line.at(b)
-    return ca if ca.S is not None or cb.S is None else cb
-
-
 def locate_edge(search, diagram, key, p, q, curves, notes, xtol=(XTOL, XTOL_MT)
                 ) -> dict[str, CurvePoint]:
     """The points of `curves` on one grid edge (p, q: grid indices); xtol: (in Q_t along Q_t
@@ -258,19 +220,19 @@ def locate_edge(search, diagram, key, p, q, curves, notes, xtol=(XTOL, XTOL_MT)
         # L chief alone decides it (no K scan).
         cheap = ["only_S"] if "only_S" in bisect and ca.S is not None and cb.S is not None else []
         if cheap:
-            x, _ = joint_bisect(line, lo, hi, ["L_exists"], tol, "L")["L_exists"]
-            found["only_S"] = (x, "bisection", None, line.at(x, "L"))
+            x, how = L_boundary(line, lo, hi, tol)
+            found["only_S"] = (x, how, None, line.at(x, "L"))
         rest = [c for c in bisect if c not in cheap]
         if rest and ca.L_is_chief != cb.L_is_chief:
             # Where the S chief is born from K_x = 0 (the L chief's curvature changes sign),
             # the other curves pass there too: the L test alone finds the point, two full
             # evaluations, one tolerance either side, confirm which curves it is.
-            x, _ = joint_bisect(line, lo, hi, ["L_exists"], tol, "L")["L_exists"]
+            x, how = L_boundary(line, lo, hi, tol)
             below, above = line.at(x - 0.5 * tol * math.copysign(1, hi - lo)), \
                 line.at(x + 0.5 * tol * math.copysign(1, hi - lo))
             for c in list(rest):
                 if TESTS[c](below) == TESTS[c](ca) and TESTS[c](above) == TESTS[c](cb):
-                    found[c] = (x, "bisection", None, above if above.S is not None else below)
+                    found[c] = (x, how, None, above if above.S is not None else below)
                     rest.remove(c)
         if rest:
             for c, (x, ends) in joint_bisect(line, lo, hi, rest, tol, "full").items():

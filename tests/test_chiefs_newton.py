@@ -162,3 +162,32 @@ def test_S_chief_inside_one_sweep_step_is_found():
     s = scan.at(5.5, 20.0, material)
     assert n.S is not None and s.S is not None
     assert abs(n.S.K - s.S.K) < 1e-4 and abs(n.S.re - s.S.re) < 1e-8
+
+
+@pytest.mark.consistency
+def test_bracket_with_ends_on_two_branches_is_no_maximum():
+    """At B the leading branch rises at K = 1.5 (Omega_r' > 0) to its maximum near 2.2; a
+    lower branch falls at 1.9. A bracket from the one to the other has no maximum inside:
+    the safeguarded Newton closes it at an end, which must be refused (NewtonFailed), not
+    returned as the S chief. On one branch (1.5 to 2.5) it finds the maximum: Omega_r'
+    there is round-off and Omega_r'' < 0."""
+    from fem_granular.chief_newton import NewtonFailed
+    from fem_granular.parameters import Material
+
+    search = make_search(SWEEP_RESOLUTION, Material(), KSearch(method="newton"))
+    search.at(4.75, 51.31, Material())
+    nw, P = search._newton, search.spectrum.fine
+
+    def on_branch(K, i):
+        m = P.solve(K, nev=6)[i]
+        return nw.branch.correct(K, eigenvector_of(P, m.omega), m.omega)
+
+    a = on_branch(1.5, 0)
+    lower = [on_branch(1.9, i) for i in range(1, 6)]
+    b = next(p for p in lower if p.d1.real < 0 and abs(p.omega - a.omega) > 0.5)
+    assert a.d1.real > 0
+    with pytest.raises(NewtonFailed, match="different branches"):
+        nw.bracketed_max(a, b)
+    top = nw.bracketed_max(a, nw.branch.move(a, 2.5))
+    assert 1.9 < top.K < 2.5 and top.d2.real < 0
+    assert abs(top.d1.real) < 1e-8 * abs(top.d2.real)

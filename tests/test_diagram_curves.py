@@ -195,3 +195,30 @@ def test_fig08_report_reads_curves_and_growth_from_the_data():
     rows = demo.growth_along_Qt(Grid())
     assert [r["rises"] for r in rows] == [False, True]
     assert rows[0]["max"] == 1.6 and rows[0]["Qt_max"] == 20.0 and rows[0]["last"] == 1.4
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 80.0), ((2.0, 2.25), 100.0)])
+def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
+    """Where the L chief vanishes along an M_t line (the only-S zone's edge of figure 8,
+    P4 on 16 cells): brentq on the L test's margin (the newton search) finds the point the
+    bisection on L_exists finds, within the tolerance, in fewer L-test evaluations."""
+    from fem_granular.curve_bounds import L_boundary, joint_bisect
+    from fem_granular.parameters import SWEEP_RESOLUTION, Material
+
+    lo, hi = Mt_line
+    found = {}
+    for method in ("brentq", "bisection"):
+        search = make_search(SWEEP_RESOLUTION, Material())
+        ends = {lo: search.at(lo, Qt, Material()), hi: search.at(hi, Qt, Material())}
+        assert (ends[lo].L is None) != (ends[hi].L is None)
+        line = dc.Line(search, "Mt", Qt, Material(), ends)
+        before = search.solves
+        if method == "brentq":
+            x, how = L_boundary(line, lo, hi, dc.XTOL_MT)
+            assert how == "brentq"
+        else:
+            x, _ = joint_bisect(line, lo, hi, ["L_exists"], dc.XTOL_MT, "L")["L_exists"]
+        found[method] = (x, search.solves - before)
+    (x1, n1), (x2, n2) = found["brentq"], found["bisection"]
+    assert abs(x1 - x2) <= dc.XTOL_MT and n1 < n2
