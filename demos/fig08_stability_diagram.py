@@ -254,7 +254,7 @@ def report(data, Mt, Qt, quick, runtime):
     st, cst = d.stats, d.curves.get("curve_stats", {})
     err = d.max_error_estimate()
     degree = d.resolution.degree
-    cur = d.curves["curves"]
+    cur, pts = d.curves["curves"], d.curves["curve_points"]
     lines = [
         "## Figure 8: stability diagram", "",
         "![fig08](fig08_stability_diagram.png)", "",
@@ -267,10 +267,13 @@ def report(data, Mt, Qt, quick, runtime):
         f"{d.search.K_step:g}, maxima to {d.search.xtol:g} in K_x.",
         f"Curves: located between grid neighbours on {cst.get('edges', 0)} grid edges "
         f"({cst.get('located', 0)} computed, {cst.get('cached', 0)} from the cache): zeros "
-        "and L = S crossings by brentq, existence boundaries by bisection, to "
+        "and L = S crossings by brentq, existence boundaries by bisection or, where the L "
+        "chief appears or vanishes, by brentq on the L test's margin, to "
         f"{d.curves['curve_settings']['xtol_Qt']:g} in Q_t along Q_t lines and "
-        f"{d.curves['curve_settings']['xtol_Mt']:g} in M_t along M_t lines. Points: "
-        + ", ".join(f"{k} {len(v)}" for k, v in cur.items()) + ".",
+        f"{d.curves['curve_settings']['xtol_Mt']:g} in M_t along M_t lines. Points (by "
+        "brentq): " + ", ".join(
+            f"{k} {len(v)} ({sum(p['method'] == 'brentq' for p in pts.get(k, []))})"
+            for k, v in cur.items()) + ".",
         f"Time: grid and curves {data['grid_s']:.1f} s on {data['ranks']} rank(s) "
         f"({'mpirun' if data['parallel'] else 'serial'}; {st['computed']} points computed, "
         f"{st['cached']} from the cache); scene {runtime:.1f} s.",
