@@ -212,6 +212,17 @@ class NewtonChiefs:
         e, _ = self.fine(delta)
         return e.re - e0.re, p0
 
+    def margin_along(self, point_of, material, memo: dict):
+        """x -> L_margin_at(*point_of(x), material) along a line of operating points, its
+        values kept in the caller's `memo`, so that root finders on one line share them."""
+        def margin(x):
+            x = float(x)
+            if x not in memo:
+                memo[x] = self.L_margin_at(*point_of(x), material)
+            return memo[x]
+
+        return margin
+
     def L_margin_at(self, Mt, Qt, material):
         """L_margin at (M_t, Q_t) alone (no S search): the base states and the K = 0
         eigenpair; the next point's continuation starts from here. The base state moves,

@@ -62,14 +62,9 @@ def L_boundary(line, lo: float, hi: float, xtol: float) -> tuple[float, str]:
     is no newton search or the signs disagree ("bisection")."""
     nw = getattr(line.search, "_newton", None)
     if nw is not None:
-        seen = {}
-
-        def margin(x):
-            if x not in seen:
-                Mt, Qt = line.point(x)
-                seen[x] = nw.L_margin_at(Mt, Qt, line.material)
-            return seen[x]
-
+        # kept on the line: an edge can need this boundary twice (the only-S edge and the
+        # other curves through the same point)
+        margin = nw.margin_along(line.point, line.material, line.memo.setdefault("margin", {}))
         try:
             fa, fb = margin(lo), margin(hi)
             if (fa < 0) == (line.at(lo).L is not None) and (fb < 0) == (line.at(hi).L is not None) \

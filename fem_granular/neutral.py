@@ -94,6 +94,7 @@ class QtLine:
         self.material = material or search.spectrum.material
         self.points: dict[float, Chiefs] = {}
         self._slopes: dict[tuple, float | None] = {}
+        self._margins: dict[float, float] = {}      # L test margins (NewtonChiefs.margin_along)
         self.notes: list[str] = []
 
     @property
@@ -309,10 +310,7 @@ class QtLine:
         nw = self.search._newton
         if nw is None:
             return None
-
-        def margin(q):
-            return nw.L_margin_at(self.Mt, q, self.material)
-
+        margin = nw.margin_along(lambda q: (self.Mt, q), self.material, self._margins)
         try:
             root = brentq(margin, lo.Qt, hi.Qt, xtol=xtol)
         except ValueError:      # the ends' signs did not hold on re-evaluation
