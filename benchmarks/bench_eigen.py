@@ -12,7 +12,8 @@ both points is found by measurement; the resolution "at 1e-6" is the fastest of 
 Warm solve: base state solved, forms compiled, solver objects made; K_x steps along a
 sweep (K0, K0 + 0.01, ..., K0 + 0.04, repeated), the situation of every step of a K_x scan
 or of a chief's Newton iteration. Timed per step, the two paths alternating so that load
-on the shared machine affects both alike:
+on the shared machine affects both alike, each on its own problem objects (as in any real
+sweep, where one path runs alone):
   (a) StabilityProblem.solve(K, nev=6): the fast path (A from its K terms, the shifted
       pencil with B's zeros dropped, solver objects and symbolic LU kept, FAST_NCV) against
       `full=True`, the reference path (GeneralisedEigenSolver(..., reassemble=True): full
@@ -150,15 +151,16 @@ def profile(P, K0, full, steps):
     return {k: 1e3 * v for k, v in parts.items()}
 
 
-def spectrum_pair(spectrum):
+def spectrum_pair(spectrum, reference):
     """(fast, reference) callables of K: Spectrum.eigenvalues, and the two solves it makes
-    (the fine mesh at nev, cells // 2 at nev + COARSE_EXTRA) on the reference path."""
+    (the fine mesh at nev, cells // 2 at nev + COARSE_EXTRA) on the reference path, each
+    on its own Spectrum (see time_resolution)."""
     def fast(K):
         spectrum.eigenvalues(K, nev=NEV)
 
     def ref(K):
-        spectrum.fine.solve(K, nev=NEV, full=True)
-        spectrum.coarse.solve(K, nev=NEV + COARSE_EXTRA, full=True)
+        reference.fine.solve(K, nev=NEV, full=True)
+        reference.coarse.solve(K, nev=NEV + COARSE_EXTRA, full=True)
 
     return {"fast": fast, "reassembly": ref}
 
@@ -166,22 +168,26 @@ def spectrum_pair(spectrum):
 def time_resolution(label, resolution, steps, dense=False):
     rows = []
     for name, ((Mt, Qt), K0) in CASES.items():
-        spectrum = Spectrum(resolution)
+        # Each path on its own problem objects: a reassembly of the shared B between two
+        # fast solves would make the fast path rebuild its zero-free copy of B every step,
+        # which no warm sweep does.
+        spectrum, reference = Spectrum(resolution), Spectrum(resolution)
         spectrum.set_point(Mt, Qt)
-        P = spectrum.fine
+        reference.set_point(Mt, Qt)
+        P, R = spectrum.fine, reference.fine
         a = alternating({"fast": lambda K: P.solve(K, nev=NEV),
-                         "reassembly": lambda K: P.solve(K, nev=NEV, full=True)},
+                         "reassembly": lambda K: R.solve(K, nev=NEV, full=True)},
                         ks(K0, steps))
-        b = alternating(spectrum_pair(spectrum), ks(K0, steps // 2))
+        b = alternating(spectrum_pair(spectrum, reference), ks(K0, steps // 2))
         diff = max(abs(x - y) for K in ks(K0, 5)
                    for x, y in zip(sorted(map(folded, (m.omega for m in P.solve(K))),
                                           key=lambda z: -z.real)[:3],
-                                   sorted(map(folded, (m.omega for m in P.solve(K, full=True))),
+                                   sorted(map(folded, (m.omega for m in R.solve(K, full=True))),
                                           key=lambda z: -z.real)[:3]))
         row = {"label": label, "name": name, "K": K0, "size": P.eig.A.getSize()[0],
                "a": a, "b": b, "diff": diff,
                "profile": {"fast": profile(P, K0, False, steps),
-                           "reassembly": profile(P, K0, True, steps)}}
+                           "reassembly": profile(R, K0, True, steps)}}
         if dense:
             P.solve(K0, nev=NEV)             # the matrices at K0 again (the profile moved K)
             t0 = time.perf_counter()
