@@ -181,6 +181,33 @@ class NewtonChiefs:
                 return p1
         raise NewtonFailed("the ghost's secant did not converge")
 
+    def bracketed_ghost(self, a: Point, b: Point) -> Point:
+        """The ghost between two samples of a sweep (Omega_r'' > 0 at a, <= 0 at b) by
+        false position (Illinois) on the exact Omega_r'': the zero stays bracketed, where
+        `ghost`'s secant from one end extrapolates out of the interval if Omega_r'' bends
+        (and the sweep then saw no ghost, so missed a maximum being born). Each step moves
+        from the nearer end. A ghost below an end's Omega_r' means the ends lie on
+        different branches: NewtonFailed."""
+        lo, hi, flo, fhi, side, K_old = a, b, a.d2.real, b.d2.real, 0, None
+        for _ in range(4 * MAXIT):
+            K = (lo.K * fhi - hi.K * flo) / (fhi - flo)
+            p = self.branch.move(lo if K - lo.K < hi.K - K else hi, K)
+            if p.d2.real > 0:
+                lo, flo = p, p.d2.real
+                fhi = fhi / 2 if side > 0 else fhi     # Illinois: the stale end's weight halves
+                side = 1
+            else:
+                hi, fhi = p, p.d2.real
+                flo = flo / 2 if side < 0 else flo
+                side = -1
+            if (K_old is not None and abs(K - K_old) < GHOST_KTOL) or hi.K - lo.K < GHOST_KTOL:
+                if p.d1.real < max(a.d1.real, b.d1.real):
+                    raise NewtonFailed(f"the ghost between K = {a.K:.4g} and {b.K:.4g} lies "
+                                       "below an end's Omega_r': the ends are on different branches")
+                return p
+            K_old = K
+        raise NewtonFailed(f"no ghost located between K = {a.K:.4g} and {b.K:.4g}")
+
     # ---- the chiefs at one point (called by ChiefSearch.at) ---------------------------------
     def L_test(self, e0, q0, delta):
         """(L test, Point at K = 0 or None): the curvature test of chiefs.L_is_chief,
@@ -266,7 +293,7 @@ class NewtonChiefs:
         found, below = [], None
         for i in sorted(ghosts, key=lambda j: -max(pts[j].d1.real, pts[j + 1].d1.real)):
             try:
-                g = self.ghost(pts[i], pts[i].K, pts[i + 1].K)
+                g = self.bracketed_ghost(pts[i], pts[i + 1])
             except (BranchError, NewtonFailed):
                 continue
             if g.d1.real < 0:

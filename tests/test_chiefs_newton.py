@@ -191,3 +191,36 @@ def test_bracket_with_ends_on_two_branches_is_no_maximum():
     top = nw.bracketed_max(a, nw.branch.move(a, 2.5))
     assert 1.9 < top.K < 2.5 and top.d2.real < 0
     assert abs(top.d1.real) < 1e-8 * abs(top.d2.real)
+
+
+@pytest.mark.consistency
+def test_ghost_bracketed_where_its_secant_would_leave_the_step():
+    """At (4.03, 85) a maximum of Omega_r is being born near K = 0.96, inside the sweep's
+    step (0.5, 1.0), where Omega_r' is negative at both samples and Omega_r'' bends: a
+    secant on Omega_r'' from K = 0.5 extrapolates to K ~ 0.13, out of the step, and the sweep
+    saw neither ghost nor maximum. Bracketed, the ghost is found: below zero at M_t = 4.025
+    (no S chief yet), above at 4.03, where the sweep's bracket holds the maximum that a
+    dense grid of full solves (independent of the branch following) also shows."""
+    import numpy as np
+
+    from fem_granular.parameters import Material
+
+    search = make_search(SWEEP_RESOLUTION, Material(), KSearch(method="newton"))
+    nw, cfg = None, search.search
+    found = {}
+    for Mt in (4.025, 4.03):
+        search.at(Mt, 85.0, Material())
+        nw = search._newton
+        e0, q0 = nw.resolved(0.0, "L")
+        L_chief, p0 = nw.L_test(e0, q0, cfg.delta)
+        found[Mt] = nw.sweep(p0, L_chief)
+    kind, ghost = found[4.025]
+    assert kind == "ghost" and 0.85 < ghost.K < 0.95 and ghost.d1.real < 0
+    kind, brackets = found[4.03]
+    assert kind == "S"
+    top = nw.bracketed_max(*brackets[0])
+    assert 0.9 < top.K < 1.0 and top.d2.real < 0
+    Ks = top.K + np.array([-0.05, 0.0, 0.05])
+    P = search.spectrum.fine
+    w = [P.solve(float(K), nev=cfg.nev, target=cfg.target)[0].omega.real for K in Ks]
+    assert w[1] > w[0] and w[1] > w[2]
