@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import BranchError
-from .chief_newton import NewtonFailed
+from .chief_newton import NewtonFailed, _same
 
 
 def scan(nw, L_chief, K_hint, notes):
@@ -40,8 +40,19 @@ def scan(nw, L_chief, K_hint, notes):
         if best is None or value > best[1]:
             best = (K, value)
     if best is None:
-        g = ghost_start(nw, grid, values)
-        return None, ("ghost", g) if g is not None else ("none", None)
+        track = ghost_start(nw, grid, values)
+        if track[0] != "S":
+            return None, track
+        # a maximum the grid's values straddle (inside one step, with the minimum before it)
+        try:
+            p = nw.bracketed_max(*track[1])
+        except (NewtonFailed, BranchError):
+            return None, ("none", None)
+        e, _ = nw.resolved(p.K)
+        if p.K <= cfg.delta or not _same(e.omega, p.omega):
+            return None, ("none", None)
+        notes.append(f"S chief at K = {p.K:.6g} inside one step of the scan's grid (its ghost)")
+        return Chief.of("S", p.K, e), ("max", p)
     e, q = nw.resolved(best[0])
     try:
         p = nw.branch.correct(best[0], q, e.omega)
@@ -51,20 +62,57 @@ def scan(nw, L_chief, K_hint, notes):
 
 
 def ghost_start(nw, grid, values):
-    """The ghost of a scan without S chief: where the grid slope of Omega_r has its
-    largest interior local maximum, refined by `NewtonChiefs.ghost`; None if none."""
+    """The track of a scan without S chief, from the branch near each interior local
+    maximum of the grid slope of Omega_r (largest first): followed to the grid points up to
+    one step either side of that grid interval, its exact Omega_r' and Omega_r'' there show
+    a maximum the grid's values straddle, inside one or two steps: where Omega_r' turns
+    from + to - between two of these points (e.g. a maximum just right of an exceptional
+    point, where the leading eigenvalue's Omega_r has a kink), or where a ghost (a zero of
+    Omega_r'' between two of them, `NewtonChiefs.bracketed_ghost`) lies above zero. Then
+    ("S", the maximum's bracket); else ("ghost", the highest ghost below zero), or ("none",
+    None). Points the branch cannot be followed to are left out."""
     slopes = np.diff(values) / np.diff(grid)
     peaks = [i for i in range(1, len(slopes) - 1)
              if slopes[i] > slopes[i - 1] and slopes[i] >= slopes[i + 1]]
-    if not peaks:
-        return None
-    i = max(peaks, key=lambda j: slopes[j])
-    K = 0.5 * (grid[i] + grid[i + 1])
     cfg = nw.search.search
-    try:
-        e, q = nw.fine(K)
-        p = nw.branch.correct(K, q, e.omega)
-        g = nw.ghost(p, max(cfg.delta, grid[i - 1]), grid[min(i + 2, len(grid) - 1)])
-    except (BranchError, NewtonFailed):
-        return None
-    return g if g.d1.real < 0 else None
+    below = None
+    for i in sorted(peaks, key=lambda j: -slopes[j]):
+        K = 0.5 * (grid[i] + grid[i + 1])
+        try:
+            e, q = nw.fine(K)
+            p = nw.branch.correct(K, q, e.omega)
+        except BranchError:
+            continue
+        pts = _followed(nw, p, [grid[i], grid[i - 1]], cfg.delta)[::-1] + [p] + \
+            _followed(nw, p, grid[i + 1:i + 3], cfg.delta)
+        for a, b in zip(pts, pts[1:]):
+            if a.d1.real > 0 >= b.d1.real:
+                return ("S", (a, b))
+        for j, (a, b) in enumerate(zip(pts, pts[1:])):
+            if not a.d2.real > 0 >= b.d2.real:
+                continue
+            try:
+                g = nw.bracketed_ghost(a, b)
+            except (BranchError, NewtonFailed):
+                continue
+            if g.d1.real < 0:
+                below = below or g
+                continue
+            r = next((x for x in pts[j + 1:] if x.d1.real < 0), None)
+            if r is not None:
+                return ("S", (g, r))
+    return ("ghost", below) if below is not None else ("none", None)
+
+
+def _followed(nw, p, Ks, delta):
+    """p's branch followed to Ks in turn (above delta), as far as it can be followed."""
+    out = []
+    for K in Ks:
+        if K <= delta:
+            break
+        try:
+            p = nw.branch.move(p, K)
+        except BranchError:
+            break
+        out.append(p)
+    return out

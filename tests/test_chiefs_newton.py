@@ -224,3 +224,22 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
     P = search.spectrum.fine
     w = [P.solve(float(K), nev=cfg.nev, target=cfg.target)[0].omega.real for K in Ks]
     assert w[1] > w[0] and w[1] > w[2]
+
+
+@pytest.mark.consistency
+def test_maximum_right_of_a_kink_between_scan_points_is_found():
+    """At (5.3125, 10) two real eigenvalues are born from a complex pair near K = 1.2 (an
+    exceptional point: the leading Omega_r has a kink there) and the larger rises to a
+    maximum at K ~ 1.345, between the scan's grid points 1.25 and 1.5, whose values fall
+    monotonically: the scan method sees no S chief. The newton search's scan (no neighbour)
+    follows the branch around the grid slope's peak and finds Omega_r' turning from + to -:
+    the maximum, which full solves either side of it confirm."""
+    from fem_granular.parameters import Material
+
+    newton, scan = _searches(Material())
+    assert scan.at(5.3125, 10.0, Material()).S is None
+    S = newton.at(5.3125, 10.0, Material()).S
+    assert S is not None and 1.3 < S.K < 1.4
+    P, cfg = newton.spectrum.fine, newton.search
+    w = [P.solve(S.K + dK, nev=cfg.nev, target=cfg.target)[0].omega.real for dK in (-0.02, 0, 0.02)]
+    assert w[1] > w[0] and w[1] > w[2]
