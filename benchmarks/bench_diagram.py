@@ -96,14 +96,18 @@ def roots(data) -> dict:
 
 
 def compare(a, b):
-    """(same chiefs everywhere, largest |dOmega_r|, largest root difference, root keys only
-    in one of them)."""
-    same, d_omega, where = True, 0.0, None
+    """(same status and L test everywhere, largest |dOmega_r|, largest root difference, root keys only
+    in one of them, the root key of the largest difference, both methods' roots, the points
+    where only one method has an S chief: [(M_t, Q_t, K_S, that method's index)])."""
+    same, d_omega, where, only_S = True, 0.0, None, []
     for p, q in zip(a["points"], b["points"]):
         if p["status"] != "ok" or q["status"] != "ok":
             same = same and p["status"] == q["status"]
             continue
-        if p["L_is_chief"] != q["L_is_chief"] or (p["S"] is None) != (q["S"] is None):
+        if (p["S"] is None) != (q["S"] is None):
+            only_S.append((p["Mt"], p["Qt"], (p["S"] or q["S"])["K"], 0 if p["S"] else 1))
+            continue
+        if p["L_is_chief"] != q["L_is_chief"]:
             same = False
             continue
         d = max(abs(p["K0"]["re"] - q["K0"]["re"]),
@@ -118,7 +122,43 @@ def compare(a, b):
         if d > d_root:
             d_root, root_key = d, k
     print(f"   (largest |dOmega_r| at (M_t, Q_t) = {where}; largest root difference: {root_key})")
-    return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str), root_key, ra, rb
+    return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str), root_key, ra, rb, only_S
+
+
+def dense_maxima(Mt, Qt, K, half=0.25, step=0.002):
+    """K of the interior local maxima of the leading eigenvalue's Omega_r on a dense grid of
+    full solves (the diagram's fine mesh, step 0.002 within `half` of K): independent of
+    both searches, whose samples (the scan's 0.25, the sweep's 0.5) can straddle a shallow
+    maximum."""
+    import numpy as np
+
+    from fem_granular.chiefs import KSearch
+    from fem_granular.parameters import SWEEP_RESOLUTION, Material
+    from fem_granular.sweep import make_search
+
+    cfg = KSearch()
+    spectrum = make_search(SWEEP_RESOLUTION, Material(), cfg).spectrum
+    spectrum.set_point(Mt, Qt, Material())
+    Ks = np.arange(max(cfg.delta, K - half), K + half, step)
+    w = [spectrum.fine.solve(float(k), nev=cfg.nev, target=cfg.target)[0].omega.real for k in Ks]
+    return [float(Ks[i]) for i in range(1, len(w) - 1) if w[i - 1] < w[i] >= w[i + 1]]
+
+
+def adjudicate(only_S) -> bool:
+    """Print, for each point where one method alone has an S chief, what the dense grid
+    shows; True if the method that has it is right at each (a maximum within two grid
+    steps of its K_S)."""
+    right = True
+    for Mt, Qt, K, who in only_S:
+        maxima = dense_maxima(Mt, Qt, K)
+        real = any(abs(k - K) <= 0.004 for k in maxima)
+        right = right and real
+        print(f"   at ({Mt:g}, {Qt:g}) only {METHODS[who]} has an S chief (K_S = {K:.4f}); "
+              f"full solves every 0.002 in K within 0.25 of it show "
+              + (f"maxima at K = {', '.join(f'{k:.3f}' for k in maxima)}" if maxima else
+                 "no maximum")
+              + f": {METHODS[who]} is {'right' if real else 'WRONG'}")
+    return right
 
 
 def kinds(data) -> dict:
@@ -182,21 +222,27 @@ def map_benchmark() -> bool:
         if ("newton", ranks) not in results:
             continue
         nw, sc = results[("newton", ranks)], results[("scan", ranks)]
-        same, d_omega, d_root, only, key, ra, rb = compare(nw["data"], sc["data"])
+        same, d_omega, d_root, only, key, ra, rb, only_S = compare(nw["data"], sc["data"])
         solves = (sc["solves"] / sc["points"]) / (nw["solves"] / nw["points"])
         wall = sc["wall"] / nw["wall"]
         print(f"\n   {ranks} rank(s), scan / newton: {solves:.1f}x eigen solves per point "
               f"(target >= 10: {verdict(solves >= 10)}), {wall:.1f}x wall time (target >= 5: "
               f"{verdict(wall >= 5)}), {sc['sweep'] / nw['sweep']:.1f}x sweep time")
-        print(f"   same chiefs at every point: {'yes' if same else 'NO'}; largest |dOmega_r| "
+        print(f"   same chiefs at every point: "
+              + ("yes" if same and not only_S else
+                 f"S chief at {len(only_S)} point(s) in one method only (below)" if same else "NO")
+              + "; largest |dOmega_r| "
               f"{d_omega:.1e}; largest root difference {d_root:.1e} (target 1e-6: "
               f"{verdict(d_root <= 1e-6)})" + (f"; roots found by one method only: {only[:6]}"
                                                   if only else ""))
+        # where the methods differ on an S chief's presence, the dense grid decides; a shallow
+        # maximum that only newton's exact slope sees is a disagreement newton wins
+        newton_right = adjudicate(only_S) and all(who == 0 for *_, who in only_S)
         ka, kb = kinds(nw["data"]), kinds(sc["data"])
         differ = sorted(k for k in set(ka) & set(kb) if ka[k] != kb[k])
         print(f"   same kind (crossing or merge) of every mode change: "
               + ("yes" if not differ else f"NO at {differ[:6]}"))
-        ok = ok and same and d_root <= 1e-6 and not only and not differ
+        ok = ok and same and newton_right and d_root <= 1e-6 and not only and not differ
         if ranks == 1 and d_root > 1e-6 and key is not None and key[0] != "curve":
             sc_ = scatter(key, {"newton": ra, "scan": rb})
             if None in sc_.values():
