@@ -104,15 +104,28 @@ def ghost_start(nw, grid, values):
     return ("ghost", below) if below is not None else ("none", None)
 
 
-def _followed(nw, p, Ks, delta):
-    """p's branch followed to Ks in turn (above delta), as far as it can be followed."""
+def _followed(nw, p, Ks, delta, bisections=6):
+    """p's branch followed to Ks in turn (above delta), as far as it can be followed. Where a
+    move fails (e.g. at an exceptional point, where the branch ends) the end is bisected,
+    `bisections` times, between the last point reached and the K that failed, and the points
+    reached are kept: they come close to the end of the branch, where a maximum next to the
+    kink lies."""
     out = []
     for K in Ks:
         if K <= delta:
             break
         try:
             p = nw.branch.move(p, K)
+            out.append(p)
+            continue
         except BranchError:
-            break
-        out.append(p)
+            pass
+        failed = K
+        for _ in range(bisections):
+            try:
+                p = nw.branch.move(p, 0.5 * (p.K + failed))
+                out.append(p)
+            except BranchError:
+                failed = 0.5 * (p.K + failed)
+        return out
     return out
