@@ -28,18 +28,10 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import Branch, BranchError, Point
+from .extrema import NewtonFailed, bracketed_ghost, bracketed_max, ghost, newton_max
 
-KTOL = 1e-10          # Newton stops when its next K step is below this (quadratic convergence)
-MAX_CHECK = 1e-6      # a bracketed maximum's own Newton step must be below this (a stationary point)
-MAXIT = 12
-GHOST_KTOL = 1e-4     # the ghost only needs locating roughly: dOmega_r/dK is flat there
-GHOST_H = 1e-2        # first secant step for the ghost
 CHECK_K = 2.0         # where a sweep of the K = 0 branch is checked against a full solve
 SWEEP_STEPS = 2       # a sweep samples the branch every SWEEP_STEPS * K_step (4 missed an S chief)
-
-
-class NewtonFailed(Exception):
-    """Newton (or the ghost's secant) gave up; the message says why (goes into notes)."""
 
 
 def eigenvector_of(problem, omega) -> np.ndarray:
@@ -115,98 +107,6 @@ class NewtonChiefs:
         e = self.search.spectrum.leading(K, nev=cfg.nev, target=cfg.target, variant="fine")
         self.search.solves += 1
         return e, eigenvector_of(self.search.spectrum.fine, e.omega)
-
-    def newton_max(self, p: Point, lo: float, hi: float) -> Point:
-        """Newton on dOmega_r/dK = 0 from p, inside (lo, hi)."""
-        for _ in range(MAXIT):
-            d2 = p.d2.real
-            if not d2 < 0:
-                raise NewtonFailed(f"Omega_r'' = {d2:.3g} >= 0 at K = {p.K:.6g}: not near a maximum")
-            dK = -p.d1.real / d2
-            if abs(dK) < KTOL and lo < p.K < hi:
-                return p        # within this step of the maximum (quadratic convergence)
-            K = p.K + dK
-            if not lo < K < hi:
-                raise NewtonFailed(f"Newton step to K = {K:.6g} leaves the bracket ({lo:.4g}, {hi:.4g})")
-            p = self.branch.move(p, K)
-        raise NewtonFailed(f"Newton did not converge in {MAXIT} steps (last K = {p.K:.6g})")
-
-    def bracketed_max(self, a: Point, b: Point) -> Point:
-        """The maximum between a and b (Omega_r' > 0 at a, <= 0 at b): Newton on
-        Omega_r' = 0, a bisection step wherever Newton would leave the bracket or
-        Omega_r'' >= 0 (safeguarded Newton). The bracket always shrinks, but it holds a
-        maximum only if a and b lie on one branch: where two eigenvalues nearly cross
-        inside it, the moves from one end follow the other branch and the bracket closes on
-        an end that is no stationary point. So the point returned must be a maximum
-        (Omega_r'' < 0, Newton's next step below MAX_CHECK), else NewtonFailed."""
-        lo, hi = a, b
-        p = a if a.K > 0 and a.d2.real < 0 else b
-        for _ in range(4 * MAXIT):
-            d2 = p.d2.real
-            K = p.K - p.d1.real / d2 if d2 < 0 else None
-            if K is None or not lo.K < K < hi.K:
-                K = 0.5 * (lo.K + hi.K)
-            step = abs(K - p.K)
-            p = self.branch.move(p, K)
-            if p.d1.real > 0:
-                lo = p
-            else:
-                hi = p
-            if step < KTOL or hi.K - lo.K < KTOL:
-                d2 = p.d2.real
-                if d2 < 0 and abs(p.d1.real / d2) < MAX_CHECK:
-                    return p
-                raise NewtonFailed(f"the bracket ({a.K:.6g}, {b.K:.6g}) closed at K = {p.K:.6g}, "
-                                   f"no maximum (Omega_r' = {p.d1.real:.3g}, Omega_r'' = {d2:.3g}): "
-                                   "its ends lie on different branches")
-        raise NewtonFailed(f"no maximum located between K = {a.K:.6g} and {b.K:.6g}")
-
-    def ghost(self, p: Point, lo: float, hi: float) -> Point:
-        """The local maximum of dOmega_r/dK near p (Omega_r'' = 0, Omega_r''' < 0) by secant
-        steps on the exact Omega_r''."""
-        K1 = min(max(p.K + GHOST_H, lo + GHOST_H), hi - GHOST_H)
-        p0, p1 = p, self.branch.move(p, K1)
-        for _ in range(MAXIT):
-            f0, f1 = p0.d2.real, p1.d2.real
-            if f1 == f0:
-                raise NewtonFailed("Omega_r'' is flat: no ghost located")
-            slope = (f1 - f0) / (p1.K - p0.K)
-            K = p1.K - f1 / slope
-            if not lo < K < hi:
-                raise NewtonFailed(f"the ghost's secant step to K = {K:.4g} leaves ({lo:.4g}, {hi:.4g})")
-            p0, p1 = p1, self.branch.move(p1, K)
-            if abs(p1.K - p0.K) < GHOST_KTOL:
-                if slope >= 0:
-                    raise NewtonFailed("the zero of Omega_r'' is a minimum of Omega_r'")
-                return p1
-        raise NewtonFailed("the ghost's secant did not converge")
-
-    def bracketed_ghost(self, a: Point, b: Point) -> Point:
-        """The ghost between two samples of a sweep (Omega_r'' > 0 at a, <= 0 at b) by
-        false position (Illinois) on the exact Omega_r'': the zero stays bracketed, where
-        `ghost`'s secant from one end extrapolates out of the interval if Omega_r'' bends
-        (and the sweep then saw no ghost, so missed a maximum being born). Each step moves
-        from the nearer end. A ghost below an end's Omega_r' means the ends lie on
-        different branches: NewtonFailed."""
-        lo, hi, flo, fhi, side, K_old = a, b, a.d2.real, b.d2.real, 0, None
-        for _ in range(4 * MAXIT):
-            K = (lo.K * fhi - hi.K * flo) / (fhi - flo)
-            p = self.branch.move(lo if K - lo.K < hi.K - K else hi, K)
-            if p.d2.real > 0:
-                lo, flo = p, p.d2.real
-                fhi = fhi / 2 if side > 0 else fhi     # Illinois: the stale end's weight halves
-                side = 1
-            else:
-                hi, fhi = p, p.d2.real
-                flo = flo / 2 if side < 0 else flo
-                side = -1
-            if (K_old is not None and abs(K - K_old) < GHOST_KTOL) or hi.K - lo.K < GHOST_KTOL:
-                if p.d1.real < max(a.d1.real, b.d1.real):
-                    raise NewtonFailed(f"the ghost between K = {a.K:.4g} and {b.K:.4g} lies "
-                                       "below an end's Omega_r': the ends are on different branches")
-                return p
-            K_old = K
-        raise NewtonFailed(f"no ghost located between K = {a.K:.4g} and {b.K:.4g}")
 
     # ---- the chiefs at one point (called by ChiefSearch.at) ---------------------------------
     def L_test(self, e0, q0, delta):
@@ -293,7 +193,7 @@ class NewtonChiefs:
         found, below = [], None
         for i in sorted(ghosts, key=lambda j: -max(pts[j].d1.real, pts[j + 1].d1.real)):
             try:
-                g = self.bracketed_ghost(pts[i], pts[i + 1])
+                g = bracketed_ghost(self.branch, pts[i], pts[i + 1])
             except (BranchError, NewtonFailed):
                 continue
             if g.d1.real < 0:
@@ -330,7 +230,7 @@ class NewtonChiefs:
         for attempt in range(2):
             try:
                 p, reused = self.start(key_prev if attempt == 0 else None, K_hint, lo, hi)
-                p = self.newton_max(p, lo, hi)
+                p = newton_max(self.branch, p, lo, hi)
             except BranchError as exc:
                 raise NewtonFailed(str(exc)) from None
             e, _ = self.resolved(p.K)
@@ -352,7 +252,7 @@ class NewtonChiefs:
             K = t[2].K
             try:
                 p = self.branch.correct(K, t[2].q, t[2].omega)
-                g = self.ghost(p, max(cfg.delta, K - 2 * cfg.K_step), min(cfg.K_limit, K + 2 * cfg.K_step))
+                g = ghost(self.branch, p, max(cfg.delta, K - 2 * cfg.K_step), min(cfg.K_limit, K + 2 * cfg.K_step))
                 if g.d1.real < 0:
                     return ("ghost", g), None
             except (BranchError, NewtonFailed):
@@ -372,7 +272,7 @@ class NewtonChiefs:
         best = None
         for a, b in found[1]:
             try:
-                p = self.bracketed_max(a, b)
+                p = bracketed_max(self.branch, a, b)
             except (BranchError, NewtonFailed):
                 return None, None
             if p.K <= cfg.delta:

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import BranchError
-from .chief_newton import NewtonFailed, _same
+from .chief_newton import _same
+from .extrema import NewtonFailed, bracketed_ghost, bracketed_max, newton_max
 
 
 def scan(nw, L_chief, K_hint, notes):
@@ -28,7 +29,7 @@ def scan(nw, L_chief, K_hint, notes):
         K0 = max(inside)[1] if inside else 0.5 * (a + b)
         try:
             e, q = nw.fine(K0)
-            p = nw.newton_max(nw.branch.correct(K0, q, e.omega), a, b)
+            p = newton_max(nw.branch, nw.branch.correct(K0, q, e.omega), a, b)
             K, value = p.K, p.omega.real
             if value < max(re(a), re(b)):
                 continue
@@ -45,13 +46,13 @@ def scan(nw, L_chief, K_hint, notes):
             return None, track
         # a maximum the grid's values straddle (inside one step, with the minimum before it)
         try:
-            p = nw.bracketed_max(*track[1])
+            p = bracketed_max(nw.branch, *track[1])
         except (NewtonFailed, BranchError):
             return None, ("none", None)
         e, _ = nw.resolved(p.K)
         if p.K <= cfg.delta or not _same(e.omega, p.omega):
             return None, ("none", None)
-        notes.append(f"S chief at K = {p.K:.6g} inside one step of the scan's grid (its ghost)")
+        notes.append(f"S chief at K = {p.K:.6g} between the scan's grid points (its branch followed)")
         return Chief.of("S", p.K, e), ("max", p)
     e, q = nw.resolved(best[0])
     try:
@@ -68,7 +69,7 @@ def ghost_start(nw, grid, values):
     a maximum the grid's values straddle, inside one or two steps: where Omega_r' turns
     from + to - between two of these points (e.g. a maximum just right of an exceptional
     point, where the leading eigenvalue's Omega_r has a kink), or where a ghost (a zero of
-    Omega_r'' between two of them, `NewtonChiefs.bracketed_ghost`) lies above zero. Then
+    Omega_r'' between two of them, `extrema.bracketed_ghost`) lies above zero. Then
     ("S", the maximum's bracket); else ("ghost", the highest ghost below zero), or ("none",
     None). Points the branch cannot be followed to are left out."""
     slopes = np.diff(values) / np.diff(grid)
@@ -92,7 +93,7 @@ def ghost_start(nw, grid, values):
             if not a.d2.real > 0 >= b.d2.real:
                 continue
             try:
-                g = nw.bracketed_ghost(a, b)
+                g = bracketed_ghost(nw.branch, a, b)
             except (BranchError, NewtonFailed):
                 continue
             if g.d1.real < 0:

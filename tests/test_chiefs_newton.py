@@ -10,6 +10,7 @@ from fem_granular.branch import Branch
 from fem_granular.chief_newton import eigenvector_of
 from fem_granular.diagram import make_search
 from fem_granular.errors import InputError
+from fem_granular.extrema import NewtonFailed, bracketed_max
 from fem_granular.neutral import KSearch
 from fem_granular.parameters import SWEEP_RESOLUTION
 
@@ -171,7 +172,6 @@ def test_bracket_with_ends_on_two_branches_is_no_maximum():
     the safeguarded Newton closes it at an end, which must be refused (NewtonFailed), not
     returned as the S chief. On one branch (1.5 to 2.5) it finds the maximum: Omega_r'
     there is round-off and Omega_r'' < 0."""
-    from fem_granular.chief_newton import NewtonFailed
     from fem_granular.parameters import Material
 
     search = make_search(SWEEP_RESOLUTION, Material(), KSearch(method="newton"))
@@ -187,8 +187,8 @@ def test_bracket_with_ends_on_two_branches_is_no_maximum():
     b = next(p for p in lower if p.d1.real < 0 and abs(p.omega - a.omega) > 0.5)
     assert a.d1.real > 0
     with pytest.raises(NewtonFailed, match="different branches"):
-        nw.bracketed_max(a, b)
-    top = nw.bracketed_max(a, nw.branch.move(a, 2.5))
+        bracketed_max(nw.branch, a, b)
+    top = bracketed_max(nw.branch, a, nw.branch.move(a, 2.5))
     assert 1.9 < top.K < 2.5 and top.d2.real < 0
     assert abs(top.d1.real) < 1e-8 * abs(top.d2.real)
 
@@ -218,7 +218,7 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
     assert kind == "ghost" and 0.85 < ghost.K < 0.95 and ghost.d1.real < 0
     kind, brackets = found[4.03]
     assert kind == "S"
-    top = nw.bracketed_max(*brackets[0])
+    top = bracketed_max(nw.branch, *brackets[0])
     assert 0.9 < top.K < 1.0 and top.d2.real < 0
     Ks = top.K + np.array([-0.05, 0.0, 0.05])
     P = search.spectrum.fine
@@ -227,19 +227,21 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
 
 
 @pytest.mark.consistency
-def test_maximum_right_of_a_kink_between_scan_points_is_found():
-    """At (5.3125, 10) two real eigenvalues are born from a complex pair near K = 1.2 (an
+@pytest.mark.parametrize("Mt, K_range", [(5.3125, (1.3, 1.4)), (5.42, (1.2, 1.25))])
+def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range):
+    """At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.1-1.2 (an
     exceptional point: the leading Omega_r has a kink there) and the larger rises to a
-    maximum at K ~ 1.345, between the scan's grid points 1.25 and 1.5, whose values fall
-    monotonically: the scan method sees no S chief. The newton search's scan (no neighbour)
-    follows the branch around the grid slope's peak and finds Omega_r' turning from + to -:
-    the maximum, which full solves either side of it confirm."""
+    maximum between the scan's grid points 1.0 and 1.5, whose values fall monotonically:
+    the scan method sees no S chief. The newton search's scan (no neighbour) follows the
+    branch around the grid slope's peak, at M_t = 5.42 up to the branch's end between 1.0
+    and 1.25 (the move to 1.0 fails there), and finds Omega_r' turning from + to -: the
+    maximum, which full solves either side of it confirm."""
     from fem_granular.parameters import Material
 
     newton, scan = _searches(Material())
-    assert scan.at(5.3125, 10.0, Material()).S is None
-    S = newton.at(5.3125, 10.0, Material()).S
-    assert S is not None and 1.3 < S.K < 1.4
+    assert scan.at(Mt, 10.0, Material()).S is None
+    S = newton.at(Mt, 10.0, Material()).S
+    assert S is not None and K_range[0] < S.K < K_range[1]
     P, cfg = newton.spectrum.fine, newton.search
-    w = [P.solve(S.K + dK, nev=cfg.nev, target=cfg.target)[0].omega.real for dK in (-0.02, 0, 0.02)]
+    w = [P.solve(S.K + dK, nev=cfg.nev, target=cfg.target)[0].omega.real for dK in (-0.01, 0, 0.01)]
     assert w[1] > w[0] and w[1] > w[2]
