@@ -125,6 +125,9 @@ def compare(a, b):
     return same, d_omega, d_root, sorted(set(ra) ^ set(rb), key=str), root_key, ra, rb, only_S
 
 
+_DENSE = {}
+
+
 def dense_maxima(Mt, Qt, K, half=0.25, step=0.002):
     """K of the interior local maxima of the leading eigenvalue's Omega_r on a dense grid of
     full solves (the diagram's fine mesh, step 0.002 within `half` of K): independent of
@@ -137,11 +140,35 @@ def dense_maxima(Mt, Qt, K, half=0.25, step=0.002):
     from fem_granular.sweep import make_search
 
     cfg = KSearch()
-    spectrum = make_search(SWEEP_RESOLUTION, Material(), cfg).spectrum
+    if "spectrum" not in _DENSE:
+        _DENSE["spectrum"] = make_search(SWEEP_RESOLUTION, Material(), cfg).spectrum
+    spectrum = _DENSE["spectrum"]
     spectrum.set_point(Mt, Qt, Material())
     Ks = np.arange(max(cfg.delta, K - half), K + half, step)
     w = [spectrum.fine.solve(float(k), nev=cfg.nev, target=cfg.target)[0].omega.real for k in Ks]
     return [float(Ks[i]) for i in range(1, len(w) - 1) if w[i - 1] < w[i] >= w[i + 1]]
+
+
+BIRTH_H = {"Mt": 1e-5, "Qt": 1e-4}   # either side of a "set S begins" point: the curves' tolerances
+
+
+def birth_check(data, method):
+    """The "set S begins" points located by bisection at K_S > 0.05 (a maximum born or
+    vanishing inside the K range), checked by `dense_maxima` (within 0.15 of K_S) at
+    BIRTH_H either side: a point is confirmed if exactly one side shows a maximum."""
+    pts = [p for p in data["curve_points"]["S_boundary"]
+           if p["method"] == "bisection" and p["K_S"] is not None and p["K_S"] > 0.05]
+    off = []
+    for p in pts:
+        h = BIRTH_H[p["along"]]
+        sides = [bool(dense_maxima(p["Mt"] + s, p["Qt"], p["K_S"], 0.15) if p["along"] == "Mt"
+                      else dense_maxima(p["Mt"], p["Qt"] + s, p["K_S"], 0.15)) for s in (-h, h)]
+        if sides[0] == sides[1]:
+            off.append((round(p["Mt"], 5), round(p["Qt"], 4), "both" if sides[0] else "neither"))
+    print(f"   {method}: {len(pts) - len(off)} of {len(pts)} \"set S begins\" points (bisection, "
+          f"K_S > 0.05) confirmed by full solves every 0.002 in K (a maximum on exactly one side "
+          f"at +-{BIRTH_H['Mt']:g} in M_t, +-{BIRTH_H['Qt']:g} in Q_t)"
+          + (f"; not confirmed (maximum on which sides): {off}" if off else ""), flush=True)
 
 
 def adjudicate(only_S) -> bool:
@@ -228,7 +255,7 @@ def map_benchmark() -> bool:
         print(f"\n   {ranks} rank(s), scan / newton: {solves:.1f}x eigen solves per point "
               f"(target >= 10: {verdict(solves >= 10)}), {wall:.1f}x wall time (target >= 5: "
               f"{verdict(wall >= 5)}), {sc['sweep'] / nw['sweep']:.1f}x sweep time")
-        print(f"   same chiefs at every point: "
+        print("   same chiefs at every point: "
               + ("yes" if same and not only_S else
                  f"S chief at {len(only_S)} point(s) in one method only (below)" if same else "NO")
               + "; largest |dOmega_r| "
@@ -240,7 +267,7 @@ def map_benchmark() -> bool:
         newton_right = adjudicate(only_S) and all(who == 0 for *_, who in only_S)
         ka, kb = kinds(nw["data"]), kinds(sc["data"])
         differ = sorted(k for k in set(ka) & set(kb) if ka[k] != kb[k])
-        print(f"   same kind (crossing or merge) of every mode change: "
+        print("   same kind (crossing or merge) of every mode change: "
               + ("yes" if not differ else f"NO at {differ[:6]}"))
         ok = ok and same and newton_right and d_root <= 1e-6 and not only and not differ
         if ranks == 1 and d_root > 1e-6 and key is not None and key[0] != "curve":
@@ -258,6 +285,10 @@ def map_benchmark() -> bool:
         for method in METHODS:
             s, p = results[(method, 1)], results[(method, 2)]
             print(f"   {method}: serial / mpirun -n 2 wall {s['wall'] / p['wall']:.2f}x")
+    if CURVES:
+        print("\n   the births and deaths of the S chief's maximum, checked independently:")
+        for method in METHODS:
+            birth_check(results[(method, 1)]["data"], method)
     return ok
 
 
