@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import Branch, BranchError, Point
-from .extrema import NewtonFailed, bracketed_ghost, bracketed_max, ghost, newton_max
+from .extrema import NewtonFailed, bracketed_max, ghost, maxima_between, newton_max
 
 CHECK_K = 2.0         # where a sweep of the K = 0 branch is checked against a full solve
 SWEEP_STEPS = 2       # a sweep samples the branch every SWEEP_STEPS * K_step (4 missed an S chief)
@@ -183,30 +183,7 @@ class NewtonChiefs:
         if not _same(e.omega, check.omega):
             return None
         # at K = 0, Omega_r' = 0: the sign just right of it is that of -(L test)
-        slope = [(-1.0 if L_chief else 1.0)] + [x.d1.real for x in pts[1:]]
-        brackets = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)
-                    if slope[i] > 0 >= slope[i + 1]]
-        if brackets:
-            return ("S", brackets)
-        ghosts = [i for i in range(1, len(pts) - 1)
-                  if pts[i].d2.real > 0 >= pts[i + 1].d2.real]
-        found, below = [], None
-        for i in sorted(ghosts, key=lambda j: -max(pts[j].d1.real, pts[j + 1].d1.real)):
-            try:
-                g = bracketed_ghost(self.branch, pts[i], pts[i + 1])
-            except (BranchError, NewtonFailed):
-                continue
-            if g.d1.real < 0:
-                if below is None:
-                    below = g
-            else:
-                # Omega_r' rises above 0 between two samples where it is negative: a
-                # minimum and a maximum of Omega_r inside one step, which the samples'
-                # signs miss; the maximum lies between the ghost and the next sample
-                found.append((g, pts[i + 1]))
-        if found:
-            return ("S", found)
-        return ("ghost", below) if below is not None else ("none", None)
+        return maxima_between(self.branch, pts, -1.0 if L_chief else 1.0)
 
     def start(self, key_prev, K_hint: float, lo: float, hi: float):
         """A Point at K_hint on the leading branch: the previous point's eigenpair corrected

@@ -10,7 +10,7 @@ import numpy as np
 
 from .branch import BranchError
 from .chief_newton import _same
-from .extrema import NewtonFailed, bracketed_ghost, bracketed_max, newton_max
+from .extrema import NewtonFailed, bracketed_max, maxima_between, newton_max
 
 
 def scan(nw, L_chief, K_hint, notes):
@@ -44,13 +44,19 @@ def scan(nw, L_chief, K_hint, notes):
         track = ghost_start(nw, grid, values)
         if track[0] != "S":
             return None, track
-        # a maximum the grid's values straddle (inside one step, with the minimum before it)
-        try:
-            p = bracketed_max(nw.branch, *track[1])
-        except (NewtonFailed, BranchError):
+        # maxima the grid's values straddle (inside one step, with the minimum before them)
+        p = None
+        for a, b in track[1]:
+            try:
+                m = bracketed_max(nw.branch, a, b)
+            except (NewtonFailed, BranchError):
+                continue
+            if m.K > cfg.delta and (p is None or m.omega.real > p.omega.real):
+                p = m
+        if p is None:
             return None, ("none", None)
         e, _ = nw.resolved(p.K)
-        if p.K <= cfg.delta or not _same(e.omega, p.omega):
+        if not _same(e.omega, p.omega):
             return None, ("none", None)
         notes.append(f"S chief at K = {p.K:.6g} between the scan's grid points (its branch followed)")
         return Chief.of("S", p.K, e), ("max", p)
@@ -69,8 +75,8 @@ def ghost_start(nw, grid, values):
     a maximum the grid's values straddle, inside one or two steps: where Omega_r' turns
     from + to - between two of these points (e.g. a maximum just right of an exceptional
     point, where the leading eigenvalue's Omega_r has a kink), or where a ghost (a zero of
-    Omega_r'' between two of them, `extrema.bracketed_ghost`) lies above zero. Then
-    ("S", the maximum's bracket); else ("ghost", the highest ghost below zero), or ("none",
+    Omega_r'' between two of them) lies above zero (`extrema.maxima_between`). Then ("S",
+    the maxima's brackets); else ("ghost", the first ghost below zero found), or ("none",
     None). Points the branch cannot be followed to are left out."""
     slopes = np.diff(values) / np.diff(grid)
     peaks = [i for i in range(1, len(slopes) - 1)
@@ -86,22 +92,10 @@ def ghost_start(nw, grid, values):
             continue
         pts = _followed(nw, p, [grid[i], grid[i - 1]], cfg.delta)[::-1] + [p] + \
             _followed(nw, p, grid[i + 1:i + 3], cfg.delta)
-        for a, b in zip(pts, pts[1:]):
-            if a.d1.real > 0 >= b.d1.real:
-                return ("S", (a, b))
-        for j, (a, b) in enumerate(zip(pts, pts[1:])):
-            if not a.d2.real > 0 >= b.d2.real:
-                continue
-            try:
-                g = bracketed_ghost(nw.branch, a, b)
-            except (BranchError, NewtonFailed):
-                continue
-            if g.d1.real < 0:
-                below = below or g
-                continue
-            r = next((x for x in pts[j + 1:] if x.d1.real < 0), None)
-            if r is not None:
-                return ("S", (g, r))
+        track = maxima_between(nw.branch, pts)
+        if track[0] == "S":
+            return track
+        below = below or track[1]
     return ("ghost", below) if below is not None else ("none", None)
 
 

@@ -6,7 +6,7 @@ about to be born. Used by the newton chief search (fem_granular.chief_newton, ch
 
 from __future__ import annotations
 
-from .branch import Branch, Point
+from .branch import Branch, BranchError, Point
 
 KTOL = 1e-10          # Newton stops when its next K step is below this (quadratic convergence)
 MAX_CHECK = 1e-6      # a bracketed maximum's own Newton step must be below this (a stationary point)
@@ -113,3 +113,36 @@ def bracketed_ghost(branch: Branch, a: Point, b: Point) -> Point:
             return p
         K_old = K
     raise NewtonFailed(f"no ghost located between K = {a.K:.4g} and {b.K:.4g}")
+
+
+def maxima_between(branch: Branch, pts: list[Point], slope0: float | None = None):
+    """What samples of one branch (ascending K) show of Omega_r's maxima: ("S", brackets
+    [(Point, Point)]) where Omega_r' turns from + to - between two samples, or else where a
+    ghost between two samples (located where Omega_r'' turns from + to -) lies above zero: a
+    minimum and a maximum inside one step, which the samples' signs miss, bracketed from the
+    ghost to the next sample with Omega_r' < 0. Otherwise ("ghost", the highest ghost below
+    zero) or ("none", None). `slope0`: the sign taken for Omega_r' at the first sample when
+    that is K = 0 (where it vanishes; no ghost is sought in the first step then)."""
+    slope = [x.d1.real for x in pts]
+    if slope0 is not None:
+        slope[0] = slope0
+    brackets = [(a, b) for a, b, sa, sb in zip(pts, pts[1:], slope, slope[1:]) if sa > 0 >= sb]
+    if brackets:
+        return ("S", brackets)
+    first = 0 if slope0 is None else 1
+    ghosts = [i for i in range(first, len(pts) - 1) if pts[i].d2.real > 0 >= pts[i + 1].d2.real]
+    found, below = [], None
+    for i in sorted(ghosts, key=lambda j: -max(pts[j].d1.real, pts[j + 1].d1.real)):
+        try:
+            g = bracketed_ghost(branch, pts[i], pts[i + 1])
+        except (BranchError, NewtonFailed):
+            continue
+        if g.d1.real < 0:
+            below = below or g
+            continue
+        right = next((x for x in pts[i + 1:] if x.d1.real < 0), None)
+        if right is not None:
+            found.append((g, right))
+    if found:
+        return ("S", found)
+    return ("ghost", below) if below is not None else ("none", None)
