@@ -222,3 +222,35 @@ def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
         found[method] = (x, search.solves - before)
     (x1, n1), (x2, n2) = found["brentq"], found["bisection"]
     assert abs(x1 - x2) <= dc.XTOL_MT and n1 < n2
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 85.0), ((5.25, 5.5), 10.0)])
+def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):
+    """Where the S chief's maximum is born (M_t = 4.03 at Q_t = 85, inside one sweep step)
+    or ends at an exceptional point's kink (M_t ~ 5.4857 at Q_t = 10, between scan points),
+    figure 8's bisection on its existence (P4 on 16 cells) gives a point that full solves on
+    a dense K grid (step 0.002, independent of both searches) confirm: a maximum on one
+    side and none on the other, 1e-4 either way (the kink's end is located up to 3.3e-4
+    early: near the exceptional point the followed pair's corrections no longer hold)."""
+    from fem_granular.curve_bounds import _side, joint_bisect
+    from fem_granular.parameters import SWEEP_RESOLUTION, Material
+
+    lo, hi = Mt_line
+    search = make_search(SWEEP_RESOLUTION, Material())
+    ends = {lo: search.at(lo, Qt, Material()), hi: search.at(hi, Qt, Material())}
+    assert (ends[lo].S is None) != (ends[hi].S is None)
+    line = dc.Line(search, "Mt", Qt, Material(), ends)
+    x, (a, b) = joint_bisect(line, lo, hi, ["S_boundary"], dc.XTOL_MT, "full")["S_boundary"]
+    K_S = _side(line, a, b).S.K
+    cfg, P = search.search, search.spectrum.fine
+
+    def has_maximum(Mt):
+        search.spectrum.set_point(Mt, Qt, Material())
+        Ks = np.arange(K_S - 0.15, K_S + 0.15, 0.002)
+        w = [P.solve(float(K), nev=cfg.nev, target=cfg.target)[0].omega.real for K in Ks]
+        return any(w[i - 1] < w[i] >= w[i + 1] for i in range(1, len(w) - 1))
+
+    with_S = lo if ends[lo].S is not None else hi
+    inside, outside = (x - 1e-4, x + 1e-4) if with_S == lo else (x + 1e-4, x - 1e-4)
+    assert has_maximum(inside) and not has_maximum(outside)
