@@ -90,8 +90,8 @@ def ghost(branch: Branch, p: Point, lo: float, hi: float) -> Point:
 def bracketed_ghost(branch: Branch, a: Point, b: Point) -> Point:
     """The ghost between two samples of a sweep (Omega_r'' > 0 at a, <= 0 at b) by
     false position (Illinois) on the exact Omega_r'': the zero stays bracketed, where
-    `ghost`'s secant from one end extrapolates out of the interval if Omega_r'' bends
-    (and the sweep then saw no ghost, so missed a maximum being born). Each step moves
+    `ghost`'s secant from one end extrapolates out of the interval where Omega_r'' bends
+    (a ghost missed is a maximum's birth missed). Each step moves
     from the nearer end. A ghost below an end's Omega_r' means the ends lie on
     different branches: NewtonFailed."""
     lo, hi, flo, fhi, side, K_old = a, b, a.d2.real, b.d2.real, 0, None
@@ -120,8 +120,9 @@ def maxima_between(branch: Branch, pts: list[Point], slope0: float | None = None
     [(Point, Point)]) where Omega_r' turns from + to - between two samples, or else where a
     ghost between two samples (located where Omega_r'' turns from + to -) lies above zero: a
     minimum and a maximum inside one step, which the samples' signs miss, bracketed from the
-    ghost to the next sample with Omega_r' < 0. Otherwise ("ghost", the highest ghost below
-    zero) or ("none", None). `slope0`: the sign taken for Omega_r' at the first sample when
+    ghost to the next sample with Omega_r' < 0. Otherwise ("ghost", a ghost below zero: of
+    the steps whose samples' Omega_r' is largest, the first where one is located) or
+    ("none", None). `slope0`: the sign taken for Omega_r' at the first sample when
     that is K = 0 (where it vanishes; no ghost is sought in the first step then)."""
     slope = [x.d1.real for x in pts]
     if slope0 is not None:
