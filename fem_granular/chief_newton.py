@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import Branch, BranchError, Point
-from .extrema import NewtonFailed, bracketed_max, ghost, maxima_between, newton_max
+from .extrema import NewtonFailed, ghost, largest_maximum, maxima_between, newton_max
 
 CHECK_K = 2.0         # where a sweep of the K = 0 branch is checked against a full solve
 SWEEP_STEPS = 2       # a sweep samples the branch every SWEEP_STEPS * K_step (4 missed an S chief)
@@ -246,16 +246,10 @@ class NewtonChiefs:
         found = self.sweep(p0, L_chief)
         if found is None or found[0] != "S":
             return found, None
-        best = None
-        for a, b in found[1]:
-            try:
-                p = bracketed_max(self.branch, a, b)
-            except (BranchError, NewtonFailed):
-                return None, None
-            if p.K <= cfg.delta:
-                return None, None       # a maximum merging into K = 0: the scan decides
-            if best is None or p.omega.real > best.omega.real:
-                best = p
+        # a failed bracket or a maximum merging into K = 0: the scan decides
+        best = largest_maximum(self.branch, found[1], cfg.delta, strict=True)
+        if best is None:
+            return None, None
         e, _ = self.resolved(best.K)
         if not _same(e.omega, best.omega):
             return None, None

@@ -10,7 +10,7 @@ import numpy as np
 
 from .branch import BranchError
 from .chief_newton import _same
-from .extrema import NewtonFailed, bracketed_max, maxima_between, newton_max
+from .extrema import NewtonFailed, largest_maximum, maxima_between, newton_max
 
 
 def scan(nw, L_chief, K_hint, notes):
@@ -45,14 +45,7 @@ def scan(nw, L_chief, K_hint, notes):
         if track[0] != "S":
             return None, track
         # maxima the grid's values straddle (inside one step, with the minimum before them)
-        p = None
-        for a, b in track[1]:
-            try:
-                m = bracketed_max(nw.branch, a, b)
-            except (NewtonFailed, BranchError):
-                continue
-            if m.K > cfg.delta and (p is None or m.omega.real > p.omega.real):
-                p = m
+        p = largest_maximum(nw.branch, track[1], cfg.delta, strict=False)
         if p is None:
             return None, ("none", None)
         e, _ = nw.resolved(p.K)

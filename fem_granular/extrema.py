@@ -147,3 +147,24 @@ def maxima_between(branch: Branch, pts: list[Point], slope0: float | None = None
     if found:
         return ("S", found)
     return ("ghost", below) if below is not None else ("none", None)
+
+
+def largest_maximum(branch: Branch, brackets, delta: float, strict: bool) -> Point | None:
+    """The largest of the maxima located in `brackets` (`bracketed_max`) at K > delta, or
+    None. `strict` (the caller has a fallback): a bracket that fails, or a maximum at
+    K <= delta (merging into K = 0), gives None; else those are passed over."""
+    best = None
+    for a, b in brackets:
+        try:
+            p = bracketed_max(branch, a, b)
+        except (BranchError, NewtonFailed):
+            if strict:
+                return None
+            continue
+        if p.K <= delta:
+            if strict:
+                return None
+            continue
+        if best is None or p.omega.real > best.omega.real:
+            best = p
+    return best
