@@ -39,6 +39,15 @@ BRANCH_PREFIX = "fem_granular_branch_"
 
 
 CHORD_RATE = 0.1
+# The K-derivatives are solves with the bordered matrix at the converged pair. The chord's
+# factorisation, made at the predicted pair, gives them with an error of that distance
+# times the bordered matrix's condition: where the predicted eigenvalue lies more than
+# REFRESH (relative) from the converged one, the first derivatives get one step of
+# iterative refinement with the matrix at the converged pair, and where that step exceeds
+# REFACTORISE times their size (near an exceptional point, where the matrix turns
+# singular and the error can flip the sign of Omega_r'), a new factorisation is made.
+REFRESH = 1e-10
+REFACTORISE = 1e-3
 # Real and imaginary parts of a vector normalised to max 1 (and of the eigenvalue and its
 # derivatives, relative to their modulus) that lie below this are set to 0. They are far
 # below round-off and cannot change any result, but carried from point to point (a part
@@ -178,9 +187,8 @@ class Branch:
 
     def correct(self, K: float, q, omega: complex, maxit: int = 16, tol: float = 1e-11) -> Point:
         """The eigenpair at K nearest (q, omega), by Newton (chord) iteration on the
-        bordered system, with its K-derivatives from the last factorisation (made at the
-        start or at an earlier iterate: the derivatives err by about the distance of that
-        iterate, which is round-off once Newton in K has converged)."""
+        bordered system, with its K-derivatives (from the chord's factorisation, refined or
+        made again: see REFRESH)."""
         self._matrices()
         A2, B = self._sparse[2], self._sparse[3]
         q = np.array(q, dtype=complex)
@@ -195,11 +203,11 @@ class Branch:
         AK = self._combined(0, AK_values)
         # Chord iteration: one factorisation at the start, refactorised only when the
         # updates shrink slowly (linear rate above CHORD_RATE).
-        lu, last = None, None
+        lu, last, omega_lu = None, None, omega
         for _ in range(maxit):
             Bq = B @ q
             if lu is None:
-                lu = self._lu(AK_values, omega, Bq, k)
+                lu, omega_lu = self._lu(AK_values, omega, Bq, k), omega
             r = AK @ q
             r -= omega * Bq
             d = lu.solve(r, 0.0, scale=-1.0)
@@ -217,12 +225,28 @@ class Branch:
             last = size
         else:
             raise BranchError(f"eigenpair correction at K = {K:g} did not converge in {maxit} steps")
-        # Derivatives from the last factorisation (the left vector too, on demand).
         Ap = self._combined(1, self._values[1] + (2 * K) * self._values[2])
-        s1 = lu.solve(Ap @ q, 0.0, scale=-1.0)
+        Apq = Ap @ q
+        s1 = lu.solve(Apq, 0.0, scale=-1.0)
+        Bq = B @ q
+        refine = abs(omega - omega_lu) > REFRESH * max(1.0, abs(omega))
+
+        def bordered(x):        # the bordered matrix at the converged pair, times x (top rows)
+            return AK @ x[:n] - omega * (B @ x[:n]) - x[n] * Bq
+
+        if refine:
+            ds = lu.solve(Apq + bordered(s1), 0.0, scale=-1.0)
+            if np.linalg.norm(ds) > REFACTORISE * np.linalg.norm(s1):
+                lu, refine = self._lu(AK_values, omega, Bq, k), False
+                s1 = lu.solve(Apq, 0.0, scale=-1.0)
+            else:
+                s1 += ds
+        # The derivatives (the left vector too, on demand).
         dq, d1 = _flush(s1[:n]), s1[n]
         rhs2 = -(2 * (A2 @ q)) - 2 * (Ap @ dq - d1 * (B @ dq))
         s2 = lu.solve(rhs2, 0.0)
+        if refine:
+            s2 += lu.solve(rhs2 - bordered(s2), 0.0)
         left = lu.solve(np.zeros(n, dtype=complex), 1.0, hermitian=True)[:-1]
         point = Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
                       dq=dq, left=left, d2q=_flush(s2[:n]))

@@ -120,3 +120,30 @@ def test_value_at_a_short_step_is_the_corrected_eigenvalue(problem, point, mater
             far = None
     if far is not None:        # converged after all: then to the same pair as a correction
         assert abs(far - branch.move(moved, 3.0).omega) < 1e-10 * max(1.0, abs(far))
+
+
+def _fresh(branch, p):
+    """p corrected again from itself: the chord's factorisation is then made at the
+    converged pair, so its derivatives are the bordered solves at that pair."""
+    return branch.correct(p.K, p.q, p.omega)
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, material, K_from, K_to",
+                         [(p, m, K, K + 0.5) for p, m in CASES[:4]]
+                         + [((5.4856, 10.0), CASES[0][1], 1.25, 1.0156)],
+                         ids=IDS[:4] + ["next-to-an-exceptional-point"])
+def test_a_long_move_has_the_derivatives_of_the_converged_pair(problem, point, material,
+                                                               K_from, K_to):
+    """A move whose predicted eigenvalue lies far from the converged one (the chord's
+    factorisation made there) gives the same K-derivatives as a correction at the
+    converged pair. Next to an exceptional point (M_t = 5.4856, Q_t = 10, where a complex
+    pair splits near K = 1.01 and the bordered matrix is nearly singular) the move from
+    1.25 to 1.0156 had its Omega_r' wrong by 3e-2 before the refinement."""
+    q0, omega0 = _start(problem, point, material, at=K_from)
+    branch = Branch(problem)
+    p = branch.move(branch.correct(K_from, q0, omega0), K_to)
+    f = _fresh(branch, p)
+    assert abs(f.omega - p.omega) < 1e-10 * max(1.0, abs(p.omega))
+    assert abs(f.d1 - p.d1) <= 1e-6 * max(1.0, abs(f.d1))
+    assert abs(f.d2 - p.d2) <= 1e-4 * max(1.0, abs(f.d2))
