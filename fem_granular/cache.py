@@ -38,7 +38,7 @@ from . import __version__, io
 from .sweep import ACCURACY
 
 # Bump when a change alters any cached number (search algorithm, record layout).
-ALGORITHM_VERSION = "chiefs-3"
+ALGORITHM_VERSION = "chiefs-4"
 # No eigenvalue of the diagram's range comes near this (|Omega| < 2 over the paper's map).
 OMEGA_BOUND = 100.0
 

@@ -28,7 +28,8 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import Branch, BranchError, Point
-from .extrema import NewtonFailed, ghost, largest_maximum, maxima_between, newton_max
+from .extrema import (NewtonFailed, ghost, largest_maximum, maxima_between, newton_max,
+                      same_eigenvalue, unresolved)
 
 CHECK_K = 2.0         # where a sweep of the K = 0 branch is checked against a full solve
 SWEEP_STEPS = 2       # a sweep samples the branch every SWEEP_STEPS * K_step (4 missed an S chief)
@@ -174,13 +175,14 @@ class NewtonChiefs:
                 pts.append(p)
         except BranchError:
             return None
-        if pts[-1].d1.real > 0:
+        # Omega_r rising at K_max, or a move across a kink (onto another eigenvalue): the scan
+        if pts[-1].d1.real > 0 or any(unresolved(a, b) for a, b in zip(pts[1:], pts[2:])):
             return None
         # The branch of K = 0 need not stay the leading one (another may overtake it): one
         # full solve at CHECK_K, inside the range where S chiefs lie in the paper's map.
         check = min(pts[1:], key=lambda x: abs(x.K - CHECK_K))
         e, _ = self.fine(check.K)
-        if not _same(e.omega, check.omega):
+        if not same_eigenvalue(e.omega, check.omega):
             return None
         # at K = 0, Omega_r' = 0: the sign just right of it is that of -(L test)
         return maxima_between(self.branch, pts, -1.0 if L_chief else 1.0)
@@ -211,7 +213,7 @@ class NewtonChiefs:
             except BranchError as exc:
                 raise NewtonFailed(str(exc)) from None
             e, _ = self.resolved(p.K)
-            if _same(e.omega, p.omega):
+            if same_eigenvalue(e.omega, p.omega):
                 return e, p
             if not reused:
                 break
@@ -251,7 +253,7 @@ class NewtonChiefs:
         if best is None:
             return None, None
         e, _ = self.resolved(best.K)
-        if not _same(e.omega, best.omega):
+        if not same_eigenvalue(e.omega, best.omega):
             return None, None
         return ("max", best), e
 
@@ -296,11 +298,3 @@ class NewtonChiefs:
         from .chief_scan import scan
 
         return scan(self, L_chief, K_hint, notes)
-
-
-def _same(a: complex, b: complex) -> bool:
-    """The leading eigenvalue of a full solve is the followed one: the same real part, and
-    the same |imaginary part| (a travelling pair's members share the real part; an
-    imaginary part below the error estimate is reported as 0, see fem_granular.spectrum)."""
-    tol = 1e-8 * max(1.0, abs(a))
-    return abs(a.real - b.real) < tol and abs(abs(a.imag) - abs(b.imag)) < max(tol, 1e-3 * abs(b))

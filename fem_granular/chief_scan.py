@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import BranchError
-from .chief_newton import _same
-from .extrema import NewtonFailed, largest_maximum, maxima_between, newton_max
+from .extrema import (NewtonFailed, largest_maximum, maxima_between, newton_max,
+                      same_eigenvalue, unresolved)
 
 
 def scan(nw, L_chief, K_hint, notes):
@@ -49,7 +49,7 @@ def scan(nw, L_chief, K_hint, notes):
         if p is None:
             return None, ("none", None)
         e, _ = nw.resolved(p.K)
-        if not _same(e.omega, p.omega):
+        if not same_eigenvalue(e.omega, p.omega):
             return None, ("none", None)
         notes.append(f"S chief at K = {p.K:.6g} between the scan's grid points (its branch followed)")
         return Chief.of("S", p.K, e), ("max", p)
@@ -70,12 +70,15 @@ def ghost_start(nw, grid, values):
     point, where the leading eigenvalue's Omega_r has a kink), or where a ghost (a zero of
     Omega_r'' between two of them) lies above zero (`extrema.maxima_between`). Then ("S",
     the maxima's brackets); else ("ghost", the first ghost below zero found), or ("none",
-    None). Points the branch cannot be followed to are left out."""
+    None). Points the branch cannot be followed to are left out. Where a branch ends (or
+    bends too sharply for its moves, `unresolved`) the track is ("none", None): a maximum
+    next to a kink can appear without any ghost rising through zero, so the next point
+    must not trust a ghost."""
     slopes = np.diff(values) / np.diff(grid)
     peaks = [i for i in range(1, len(slopes) - 1)
              if slopes[i] > slopes[i - 1] and slopes[i] >= slopes[i + 1]]
     cfg = nw.search.search
-    below = None
+    below, kink = None, False
     for i in sorted(peaks, key=lambda j: -slopes[j]):
         K = 0.5 * (grid[i] + grid[i + 1])
         try:
@@ -83,37 +86,52 @@ def ghost_start(nw, grid, values):
             p = nw.branch.correct(K, q, e.omega)
         except BranchError:
             continue
-        pts = _followed(nw, p, [grid[i], grid[i - 1]], cfg.delta)[::-1] + [p] + \
-            _followed(nw, p, grid[i + 1:i + 3], cfg.delta)
-        track = maxima_between(nw.branch, pts)
+        left, ended_left = _followed(nw, p, [grid[i], grid[i - 1]], cfg.delta)
+        right, ended_right = _followed(nw, p, grid[i + 1:i + 3], cfg.delta)
+        track = maxima_between(nw.branch, left[::-1] + [p] + right)
         if track[0] == "S":
             return track
-        below = below or track[1]
-    return ("ghost", below) if below is not None else ("none", None)
+        below, kink = below or track[1], kink or ended_left or ended_right
+    return ("ghost", below) if below is not None and not kink else ("none", None)
+
+
+REFINEMENTS = 8         # halvings of a move that is not resolved, before it is taken as it is
 
 
 def _followed(nw, p, Ks, delta, bisections=6):
-    """p's branch followed to Ks in turn (above delta), as far as it can be followed. Where a
-    move fails (e.g. at an exceptional point, where the branch ends) the end is bisected,
-    `bisections` times, between the last point reached and the K that failed, and the points
-    reached are kept: they come close to the end of the branch, where a maximum next to the
-    kink lies."""
-    out = []
+    """(points, whether the branch ended or bent): p's branch followed to Ks in turn (above
+    delta), as far as it can be followed. A move that is not resolved (`unresolved`) is
+    halved, from the last point reached, and the points reached are kept: a branch that
+    ends at an exceptional point's kink is so followed up to the kink instead of onto the
+    other eigenvalue beyond it. Where a move fails (the branch ends) the end is bisected,
+    `bisections` times, between the last point reached and the K that failed, and the
+    points reached are kept: they come close to the end of the branch, where a maximum
+    next to the kink lies."""
+    out, bent = [], False
     for K in Ks:
         if K <= delta:
             break
+        target, refinements = K, REFINEMENTS
         try:
-            p = nw.branch.move(p, K)
-            out.append(p)
+            while True:
+                q = nw.branch.move(p, target)
+                if refinements and unresolved(p, q):
+                    target, refinements, bent = 0.5 * (p.K + target), refinements - 1, True
+                    continue
+                p = q
+                out.append(p)
+                if target == K:
+                    break
+                target = K
             continue
         except BranchError:
             pass
-        failed = K
+        failed = target
         for _ in range(bisections):
             try:
                 p = nw.branch.move(p, 0.5 * (p.K + failed))
                 out.append(p)
             except BranchError:
                 failed = 0.5 * (p.K + failed)
-        return out
-    return out
+        return out, True
+    return out, bent

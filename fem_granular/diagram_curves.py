@@ -44,7 +44,7 @@ from .sweep import CURVE_NAMES
 CURVES = CURVE_NAMES
 XTOL = 1e-4             # in Q_t along Q_t lines
 XTOL_MT = 1e-5          # in M_t along M_t lines
-CURVE_VERSION = 4       # bump when a change alters a located point (enters the cache key)
+CURVE_VERSION = 5       # bump when a change alters a located point (enters the cache key)
 PAPER_K_MAX = 4.0       # the largest K_x the paper names (figs 16-17, K_x = 4.0)
 # Relative cost of one edge (full chief searches per evaluation x evaluations), for balance.
 COST = {"L_zero": 1.0, "S_zero": 4.0, "divide": 6.0, "S_boundary": 12.0, "only_S": 3.0}

@@ -13,6 +13,11 @@ MAX_CHECK = 1e-6      # a bracketed maximum's own Newton step must be below this
 MAXIT = 12
 GHOST_KTOL = 1e-4     # the ghost only needs locating roughly: dOmega_r/dK is flat there
 GHOST_H = 1e-2        # first secant step for the ghost
+# A move between two points of one branch is resolved when the Hermite cubic through their
+# Omega_r and Omega_r' reproduces their Omega_r'' to within this times their |Omega_r'|
+# (in slope units, over the step): a move across an exceptional point's kink lands on the
+# other real eigenvalue beyond it, whose curvature the cubic misses by far more.
+RESOLVED = 1.0
 
 
 class NewtonFailed(Exception):
@@ -42,28 +47,38 @@ def bracketed_max(branch: Branch, a: Point, b: Point) -> Point:
     maximum only if a and b lie on one branch: where two eigenvalues nearly cross
     inside it, the moves from one end follow the other branch and the bracket closes on
     an end that is no stationary point. So the point returned must be a maximum
-    (Omega_r'' < 0, Newton's next step below MAX_CHECK), else NewtonFailed."""
-    lo, hi = a, b
+    (Omega_r'' < 0, Newton's next step below MAX_CHECK), else NewtonFailed. Where a move
+    fails, the branch ends between the last point and that K (at an exceptional point,
+    where a complex pair splits into two real eigenvalues and Omega_r has a kink): the
+    failed K bounds the bracket on that side, and the bisection closes in on a maximum
+    just beside the kink."""
+    lo, hi = a.K, b.K
     p = a if a.K > 0 and a.d2.real < 0 else b
     for _ in range(4 * MAXIT):
         d2 = p.d2.real
         K = p.K - p.d1.real / d2 if d2 < 0 else None
-        if K is None or not lo.K < K < hi.K:
-            K = 0.5 * (lo.K + hi.K)
+        if K is None or not lo < K < hi:
+            K = 0.5 * (lo + hi)
         step = abs(K - p.K)
-        p = branch.move(p, K)
+        try:
+            p = branch.move(p, K)
+        except BranchError:
+            lo, hi = (K, hi) if K < p.K else (lo, K)
+            if hi - lo < KTOL:
+                break
+            continue
         if p.d1.real > 0:
-            lo = p
+            lo = K
         else:
-            hi = p
-        if step < KTOL or hi.K - lo.K < KTOL:
+            hi = K
+        if step < KTOL or hi - lo < KTOL:
             d2 = p.d2.real
             if d2 < 0 and abs(p.d1.real / d2) < MAX_CHECK:
                 return p
-            raise NewtonFailed(f"the bracket ({a.K:.6g}, {b.K:.6g}) closed at K = {p.K:.6g}, "
-                               f"no maximum (Omega_r' = {p.d1.real:.3g}, Omega_r'' = {d2:.3g}): "
-                               "its ends lie on different branches")
-    raise NewtonFailed(f"no maximum located between K = {a.K:.6g} and {b.K:.6g}")
+            break
+    raise NewtonFailed(f"the bracket ({a.K:.6g}, {b.K:.6g}) closed at K = {p.K:.6g}, no maximum "
+                       f"(Omega_r' = {p.d1.real:.3g}, Omega_r'' = {p.d2.real:.3g}): its ends lie "
+                       "on different branches")
 
 
 def ghost(branch: Branch, p: Point, lo: float, hi: float) -> Point:
@@ -168,3 +183,23 @@ def largest_maximum(branch: Branch, brackets, delta: float, strict: bool) -> Poi
         if best is None or p.omega.real > best.omega.real:
             best = p
     return best
+
+
+def same_eigenvalue(a: complex, b: complex) -> bool:
+    """The leading eigenvalue of a full solve is the followed one: the same real part, and
+    the same |imaginary part| (a travelling pair's members share the real part; an
+    imaginary part below the error estimate is reported as 0, see fem_granular.spectrum)."""
+    tol = 1e-8 * max(1.0, abs(a))
+    return abs(a.real - b.real) < tol and abs(abs(a.imag) - abs(b.imag)) < max(tol, 1e-3 * abs(b))
+
+
+def unresolved(p: Point, q: Point) -> bool:
+    """Whether the move between p and q (Points of one followed branch) is not resolved."""
+    a, b = (p, q) if p.K < q.K else (q, p)
+    h = b.K - a.K
+    sa, sb = a.d1.real, b.d1.real
+    mean = (b.omega.real - a.omega.real) / h
+    ca = (6 * mean - 4 * sa - 2 * sb) / h       # the cubic's Omega_r'' at a and at b
+    cb = (-6 * mean + 2 * sa + 4 * sb) / h
+    miss = max(abs(a.d2.real - ca), abs(b.d2.real - cb)) * h
+    return miss > RESOLVED * (abs(sa) + abs(sb) + 1e-3)

@@ -227,15 +227,22 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
 
 
 @pytest.mark.consistency
-@pytest.mark.parametrize("Mt, K_range", [(5.3125, (1.3, 1.4)), (5.42, (1.2, 1.25))])
-def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range):
-    """At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.1-1.2 (an
+@pytest.mark.parametrize("Mt, K_range, dK", [(5.3125, (1.3, 1.4), 0.01), (5.42, (1.2, 1.25), 0.01),
+                                             (5.48565, (1.011, 1.02), 0.001),
+                                             (5.48567, (1.0098, 1.015), 0.0005)])
+def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
+    """At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.0-1.2 (an
     exceptional point: the leading Omega_r has a kink there) and the larger rises to a
     maximum between the scan's grid points 1.0 and 1.5, whose values fall monotonically:
     the scan method sees no S chief. The newton search's scan (no neighbour) follows the
     branch around the grid slope's peak, at M_t = 5.42 up to the branch's end between 1.0
     and 1.25 (the move to 1.0 fails there), and finds Omega_r' turning from + to -: the
-    maximum, which full solves either side of it confirm."""
+    maximum, which full solves either side of it confirm. At M_t = 5.48565 the pair is
+    complex only on K ~ 1.0055-1.0105 and the move from 1.25 to 1.0 converges, across that
+    window, onto the other real eigenvalue: the move is halved until it is resolved, up to
+    the window, and the maximum 0.003 beside it is found. At 5.48567 (window 1.0063-1.0098,
+    maximum at 1.0116) the bracket's own moves fail at the window: the failed K bounds it,
+    and the maximum is found by bisection from the branch's other side."""
     from fem_granular.parameters import Material
 
     newton, scan = _searches(Material())
@@ -243,5 +250,5 @@ def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range):
     S = newton.at(Mt, 10.0, Material()).S
     assert S is not None and K_range[0] < S.K < K_range[1]
     P, cfg = newton.spectrum.fine, newton.search
-    w = [P.solve(S.K + dK, nev=cfg.nev, target=cfg.target)[0].omega.real for dK in (-0.01, 0, 0.01)]
+    w = [P.solve(S.K + h, nev=cfg.nev, target=cfg.target)[0].omega.real for h in (-dK, 0, dK)]
     assert w[1] > w[0] and w[1] > w[2]

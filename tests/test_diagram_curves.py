@@ -225,16 +225,15 @@ def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
 
 
 @pytest.mark.consistency
-@pytest.mark.parametrize("Mt_line, Qt, beyond", [((4.0, 4.25), 85.0, 1e-4),
-                                                 ((5.25, 5.5), 10.0, 5e-4)])
-def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt, beyond):
+@pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 85.0), ((5.25, 5.5), 10.0)])
+def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):
     """Where the S chief's maximum is born (M_t = 4.03 at Q_t = 85, inside one sweep step)
     or ends at an exceptional point's kink (M_t ~ 5.4857 at Q_t = 10, between scan points),
     figure 8's bisection on its existence (P4 on 16 cells) gives a point that full solves on
     a dense K grid (step 0.002, independent of both searches) confirm: a maximum 1e-4 inside
-    the set-S side, none `beyond` it on the other. A kink's end is located early (by 8e-5 to
-    3.3e-4, with the release and the evaluation path: near the exceptional point the
-    followed pair's corrections no longer hold), so there `beyond` is 5e-4."""
+    the set-S side, none 1e-4 beyond it on the other. (Near the kink the maximum lies ever
+    closer to it: the search's branch, halved towards the kink, finds it up to about 1e-5
+    before its end.)"""
     from fem_granular.curve_bounds import _side, joint_bisect
     from fem_granular.parameters import SWEEP_RESOLUTION, Material
 
@@ -254,5 +253,5 @@ def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt, beyond)
         return any(w[i - 1] < w[i] >= w[i + 1] for i in range(1, len(w) - 1))
 
     with_S = lo if ends[lo].S is not None else hi
-    inside, outside = (x - 1e-4, x + beyond) if with_S == lo else (x + 1e-4, x - beyond)
+    inside, outside = (x - 1e-4, x + 1e-4) if with_S == lo else (x + 1e-4, x - 1e-4)
     assert has_maximum(inside) and not has_maximum(outside)
