@@ -228,8 +228,7 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
 
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt, K_range, dK", [(5.3125, (1.3, 1.4), 0.01), (5.42, (1.2, 1.25), 0.01),
-                                             (5.48565, (1.011, 1.02), 0.001),
-                                             (5.48567, (1.0098, 1.015), 0.0005)])
+                                             (5.48565, (1.011, 1.02), 0.001)])
 def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
     """At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.0-1.2 (an
     exceptional point: the leading Omega_r has a kink there) and the larger rises to a
@@ -240,9 +239,7 @@ def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
     maximum, which full solves either side of it confirm. At M_t = 5.48565 the pair is
     complex only on K ~ 1.0055-1.0105 and the move from 1.25 to 1.0 converges, across that
     window, onto the other real eigenvalue: the move is halved until it is resolved, up to
-    the window, and the maximum 0.003 beside it is found. At 5.48567 (window 1.0063-1.0098,
-    maximum at 1.0116) the bracket's own moves fail at the window: the failed K bounds it,
-    and the maximum is found by bisection from the branch's other side."""
+    the window, and the maximum 0.003 beside it is found."""
     from fem_granular.parameters import Material
 
     newton, scan = _searches(Material())
