@@ -28,11 +28,12 @@ from __future__ import annotations
 import numpy as np
 
 from .branch import Branch, BranchError, Point
-from .extrema import (NewtonFailed, ghost, largest_maximum, maxima_between, newton_max,
-                      same_eigenvalue, unresolved)
+from .extrema import (NewtonFailed, ghost, hidden_turn, largest_maximum, maxima_between,
+                      newton_max, same_eigenvalue, unresolved)
 
 CHECK_K = 2.0         # where a sweep of the K = 0 branch is checked against a full solve
 SWEEP_STEPS = 2       # a sweep samples the branch every SWEEP_STEPS * K_step (4 missed an S chief)
+HIDDEN_DEPTH = 5      # halvings of a sweep step not resolved or hiding a turn of the slope
 
 
 def eigenvector_of(problem, omega) -> np.ndarray:
@@ -171,12 +172,14 @@ class NewtonChiefs:
         pts, p = [p0], p0
         try:
             for K in Ks:
-                p = self.branch.move(p, float(K))
-                pts.append(p)
+                q = self.branch.move(p, float(K))
+                pts += self._between(p, q, HIDDEN_DEPTH)
+                p = q
         except BranchError:
             return None
-        # Omega_r rising at K_max, or a move across a kink (onto another eigenvalue): the scan
-        if pts[-1].d1.real > 0 or any(unresolved(a, b) for a, b in zip(pts[1:], pts[2:])):
+        # Omega_r rising at K_max, or a step still not resolved (a move across a kink, onto
+        # another eigenvalue): the scan
+        if pts[-1].d1.real > 0 or any(unresolved(a, b) for a, b in zip(pts, pts[1:])):
             return None
         # The branch of K = 0 need not stay the leading one (another may overtake it): one
         # full solve at CHECK_K, inside the range where S chiefs lie in the paper's map.
@@ -186,6 +189,15 @@ class NewtonChiefs:
             return None
         # at K = 0, Omega_r' = 0: the sign just right of it is that of -(L test)
         return maxima_between(self.branch, pts, -1.0 if L_chief else 1.0)
+
+    def _between(self, a: Point, b: Point, depth: int) -> list[Point]:
+        """The points of the step a -> b after a, b included: where the step is not resolved
+        (`extrema.unresolved`: Omega_r'' bends within it, or it crosses a kink) or hides a
+        turn of the slope (`extrema.hidden_turn`), its midpoint too, and so on `depth` times."""
+        if depth == 0 or not (hidden_turn(a, b) or unresolved(a, b)):
+            return [b]
+        m = self.branch.move(a, 0.5 * (a.K + b.K))
+        return self._between(a, m, depth - 1) + self._between(m, b, depth - 1)
 
     def start(self, key_prev, K_hint: float, lo: float, hi: float):
         """A Point at K_hint on the leading branch: the previous point's eigenpair corrected

@@ -17,7 +17,7 @@ GHOST_H = 1e-2        # first secant step for the ghost
 # Omega_r and Omega_r' reproduces their Omega_r'' to within this times their |Omega_r'|
 # (in slope units, over the step): a move across an exceptional point's kink lands on the
 # other real eigenvalue beyond it, whose curvature the cubic misses by far more.
-RESOLVED = 1.0
+RESOLVED = 0.5
 
 
 class NewtonFailed(Exception):
@@ -203,3 +203,18 @@ def unresolved(p: Point, q: Point) -> bool:
     cb = (-6 * mean + 2 * sa + 4 * sb) / h
     miss = max(abs(a.d2.real - ca), abs(b.d2.real - cb)) * h
     return miss > RESOLVED * (abs(sa) + abs(sb) + 1e-3)
+
+
+def hidden_turn(a: Point, b: Point) -> bool:
+    """Whether Omega_r' turns twice inside the step a -> b (a.K < b.K) unseen by the samples:
+    with Omega_r'' of one sign at both ends and none between, Omega_r' is monotone there and
+    the mean slope lies between the ends' slopes; a mean slope outside them (beyond the
+    eigenvalues' round-off) needs Omega_r'' to change sign twice inside: a dip and a ghost,
+    between which a shallow minimum and maximum can hide."""
+    if a.d2.real * b.d2.real <= 0:
+        return False            # one sign change: a ghost the samples bracket
+    h = b.K - a.K
+    mean = (b.omega.real - a.omega.real) / h
+    slack = 1e-10 * max(1.0, abs(a.omega)) / h
+    lo, hi = sorted((a.d1.real, b.d1.real))
+    return not lo - slack <= mean <= hi + slack
