@@ -96,8 +96,6 @@ class Point:
     d1: complex            # dOmega/dK
     d2: complex            # d2Omega/dK2
     dq: np.ndarray         # dq/dK (dq_k = 0 for the normalisation q_k = 1)
-    # a with a^H (A - Omega B) = 0, a^H B q = -1 (from the bordered factorisation)
-    left: np.ndarray = dataclasses.field(default=None, repr=False, compare=False)
     d2q: np.ndarray = dataclasses.field(default=None, repr=False, compare=False)  # d2q/dK2
 
 
@@ -228,30 +226,38 @@ class Branch:
         Ap = self._combined(1, self._values[1] + (2 * K) * self._values[2])
         Apq = Ap @ q
         s1 = lu.solve(Apq, 0.0, scale=-1.0)
-        Bq = B @ q
         refine = abs(omega - omega_lu) > REFRESH * max(1.0, abs(omega))
-
-        def bordered(x):        # the bordered matrix at the converged pair, times x (top rows)
-            return AK @ x[:n] - omega * (B @ x[:n]) - x[n] * Bq
-
         if refine:
+            Bq = B @ q
+            T = self._combined(0, AK_values - omega * self._values[3])     # A(K) - Omega B
+
+            def bordered(x):    # the bordered matrix at the converged pair, times x (top rows)
+                return T @ x[:n] - x[n] * Bq
+
             ds = lu.solve(Apq + bordered(s1), 0.0, scale=-1.0)
             if np.linalg.norm(ds) > REFACTORISE * np.linalg.norm(s1):
                 lu, refine = self._lu(AK_values, omega, Bq, k), False
                 s1 = lu.solve(Apq, 0.0, scale=-1.0)
             else:
                 s1 += ds
-        # The derivatives (the left vector too, on demand).
         dq, d1 = _flush(s1[:n]), s1[n]
         rhs2 = -(2 * (A2 @ q)) - 2 * (Ap @ dq - d1 * (B @ dq))
         s2 = lu.solve(rhs2, 0.0)
         if refine:
             s2 += lu.solve(rhs2 - bordered(s2), 0.0)
-        left = lu.solve(np.zeros(n, dtype=complex), 1.0, hermitian=True)[:-1]
         point = Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
-                      dq=dq, left=left, d2q=_flush(s2[:n]))
-        self._last = (point, lu)
+                      dq=dq, d2q=_flush(s2[:n]))
+        # the factorisation, and whether it was made at the converged pair (`left`)
+        self._last = (point, lu, not refine)
         return point
+
+    def left(self, p: Point) -> np.ndarray:
+        """a with a^H (A - Omega B) = 0, a^H B q = -1 at p (the left eigenvector): from the
+        factorisation at p's pair, that of the last correction if it was made there, else
+        one made by correcting p again."""
+        if self._last is None or self._last[0] is not p or not self._last[2]:
+            p = self.correct(p.K, p.q, p.omega)
+        return self._last[1].solve(np.zeros(self.n, dtype=complex), 1.0, hermitian=True)[:-1]
 
     def value_at(self, p: Point, K: float, maxit: int = 12, tol: float = 1e-13) -> complex:
         """The eigenvalue of p's branch at K near p.K, by chord iteration on the bordered
@@ -302,7 +308,7 @@ class Branch:
         P = self.problem
         vec, left = fem.Function(P.space), fem.Function(P.space)
         vec.x.array[:] = p.q
-        left.x.array[:] = p.left
+        left.x.array[:] = self.left(p)
         return Mode(omega=p.omega, residual=0.0, vector=vec, state=P.state, problem=P, left=left)
 
 

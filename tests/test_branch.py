@@ -49,7 +49,7 @@ def test_corrected_pair_and_left_vector_satisfy_the_operator(problem, point, mat
     T = A - p.omega * B
     scale = abs(p.omega) * np.linalg.norm(B @ p.q) + np.linalg.norm(A @ p.q)
     assert np.linalg.norm(T @ p.q) <= 1e-10 * scale
-    a = p.left
+    a = branch.left(p)
     assert np.linalg.norm(T.conj().T @ a) <= 1e-9 * np.linalg.norm(a) * scale / np.linalg.norm(p.q)
     assert abs(np.vdot(a, B @ p.q) + 1.0) < 1e-9
     assert abs(p.omega - omega0) < 1e-8 * max(1.0, abs(omega0))
@@ -69,7 +69,7 @@ def test_repeated_corrections_keep_no_subnormal_parts(problem, point, material, 
     B = branch._sparse[3]
     for _ in range(30):
         p = branch.correct(K_at, p.q, p.omega)
-        assert _subnormal_parts(p.q, p.dq, p.omega, p.d1, p.d2, p.left, p.omega * (B @ p.q)) == 0
+        assert _subnormal_parts(p.q, p.dq, p.omega, p.d1, p.d2, branch.left(p), p.omega * (B @ p.q)) == 0
     assert abs(p.omega - first.omega) < 1e-11 * max(1.0, abs(first.omega))
     assert abs(p.d1 - first.d1) < 1e-9 * max(1.0, abs(first.d1))
 
