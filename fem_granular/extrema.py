@@ -76,6 +76,8 @@ def bracketed_max(branch: Branch, a: Point, b: Point) -> Point:
             if d2 < 0 and abs(p.d1.real / d2) < MAX_CHECK:
                 return p
             break
+    else:
+        raise NewtonFailed(f"no maximum located between K = {a.K:.6g} and {b.K:.6g}")
     raise NewtonFailed(f"the bracket ({a.K:.6g}, {b.K:.6g}) closed at K = {p.K:.6g}, no maximum "
                        f"(Omega_r' = {p.d1.real:.3g}, Omega_r'' = {p.d2.real:.3g}): its ends lie "
                        "on different branches")
