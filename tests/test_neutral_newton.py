@@ -39,7 +39,9 @@ def test_newton_crossing_equals_brentq_crossing(Mt, bracket, which):
     (a,), (b,) = n.crossings, s.crossings
     assert a.set == b.set == which
     assert abs(a.Qt - b.Qt) < 1e-8
-    assert a.residual < 1e-12 and n.solves < s.solves / 5
+    # |Omega_r| at the root: round-off (the eigen solver's tolerance is 1e-12, relative to
+    # a condition number above 1); a root at a jump of Omega_r would leave the jump
+    assert a.residual < 1e-11 and n.solves < s.solves / 5
 
 
 @pytest.mark.consistency
