@@ -1,6 +1,6 @@
 """Benchmark: a warm eigen solve (nev 6) on the fast path (A(K) combined from its K terms
 A0 + K A1 + K^2 A2, assembled once per base state; the shifted pencil with B's zeros
-dropped; see fem_granular.eigensolver) against the full reassembly of A and B per solve
+dropped; see fem_granular.eigen.solver) against the full reassembly of A and B per solve
 (`full=True`, the reference path), measured in the same run on the same
 StabilityProblem, at the paper's points A (K = 0.5) and B (K = 2.2), default resolution
 (P3 on 48 cells), in-plane and 3D (K, Kz) = (1.3, 0.9). The solve is repeated at one K
@@ -15,8 +15,8 @@ from __future__ import annotations
 import statistics
 import time
 
-from fem_granular.parameters import Resolution
-from fem_granular.stability import StabilityProblem
+from fem_granular.core import Resolution
+from fem_granular.eigen import StabilityProblem
 
 CASES = [("A", (3.0, 19.83), 0.5, 0.0, False), ("B", (4.75, 51.31), 2.2, 0.0, False),
          ("A 3D", (3.0, 19.83), 1.3, 0.9, True)]

@@ -34,9 +34,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bvp_reference as bvp  # noqa: E402
 
-from fem_granular.basestate import BaseStateSolver  # noqa: E402
-from fem_granular.parameters import Resolution  # noqa: E402
-from fem_granular.parameters import Material  # noqa: E402
+from fem_granular.base import BaseStateSolver
+from fem_granular.core import Resolution
+from fem_granular.core import Material
 
 POINT_A = (3.0, 19.83)
 NEIGHBOUR = (3.0, 19.83 * 0.995)
@@ -113,8 +113,8 @@ def bvp_loosest(ref, seed, material):
 FIRST_SOLVE = """
 import json, time
 t0 = time.perf_counter()
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Resolution
+from fem_granular.base.solver import BaseStateSolver
+from fem_granular.core.parameters import Resolution
 t1 = time.perf_counter()
 solver = BaseStateSolver(Resolution({cells}, {degree}))
 t2 = time.perf_counter()

@@ -44,7 +44,7 @@ MT, QT = "2:5.5:0.25", "10:140:5"
 XTOL = 1e-7
 NEUTRAL_XTOL = 1e-9
 METHODS = ("newton", "scan")
-# The curves of fig 8 by root finding between grid neighbours (fem_granular.diagram_curves):
+# The curves of fig 8 by root finding between grid neighbours (fem_granular.diagram.curves):
 # --curves adds them (and their eigen solves) to the map; without, the map's roots are the
 # rows' crossings and mode changes (the neutral curve and the L/S divide per M_t).
 CURVES = "--curves" in sys.argv[1:]
@@ -61,7 +61,7 @@ def run(argv):
 
 
 def diagram(method, ranks, out):
-    cli = [sys.executable, "-m", "fem_granular.cli", "diagram", "--Mt", MT, "--Qt", QT,
+    cli = [sys.executable, "-m", "fem_granular.cli.main", "diagram", "--Mt", MT, "--Qt", QT,
            "--out", str(out), "--no-cache", "--no-progress", "--files", "json",
            "--xtol", repr(XTOL), "--method", method, "--json"]
     if not CURVES:
@@ -136,8 +136,8 @@ def dense_maxima(Mt, Qt, K, half=0.25, step=0.002):
     import numpy as np
 
     from fem_granular.chiefs import KSearch
-    from fem_granular.parameters import SWEEP_RESOLUTION, Material
-    from fem_granular.sweep import make_search
+    from fem_granular.core import SWEEP_RESOLUTION, Material
+    from fem_granular.diagram import make_search
 
     cfg = KSearch()
     if "spectrum" not in _DENSE:
@@ -214,7 +214,7 @@ def scatter(key, map_roots) -> dict:
     lo, hi, step = (float(x) for x in QT.split(":"))
     out = {}
     for method in METHODS:
-        _, rec = run([sys.executable, "-m", "fem_granular.cli", "neutral", "--Mt", repr(key[1]),
+        _, rec = run([sys.executable, "-m", "fem_granular.cli.main", "neutral", "--Mt", repr(key[1]),
                       "--Qt-range", f"{lo + step / 2}:{hi - step / 2}", "--Qt-step", repr(step),
                       "--xtol", repr(XTOL), "--method", method, "--json"])
         again = row_root(rec, key)
@@ -295,7 +295,7 @@ def map_benchmark() -> bool:
 def neutral_benchmark() -> bool:
     out = {}
     for method in METHODS:
-        wall, rec = run([sys.executable, "-m", "fem_granular.cli", "neutral", "--Mt", "4.75",
+        wall, rec = run([sys.executable, "-m", "fem_granular.cli.main", "neutral", "--Mt", "4.75",
                          "--xtol", repr(NEUTRAL_XTOL), "--method", method, "--json"])
         out[method] = (wall, rec)
         print(f"   {method:6s}: wall {wall:5.1f} s (command's own {rec['runtime_s']:.1f} s), "
@@ -317,7 +317,7 @@ def neutral_benchmark() -> bool:
 
 def resolution_check() -> bool:
     from fem_granular.diagram import ACCURACY, grid, make_search
-    from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
+    from fem_granular.core import SWEEP_RESOLUTION, Material, Resolution
 
     Mt, Qt = grid(MT, "M_t"), grid(QT, "Q_t")
     rows = sorted({0, 4, 8, 11, len(Mt) - 1})

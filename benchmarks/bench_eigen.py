@@ -15,9 +15,9 @@ or of a chief's Newton iteration. Timed per step, the two paths alternating so t
 on the shared machine affects both alike, each on its own problem objects (as in any real
 sweep, where one path runs alone):
   (a) StabilityProblem.solve(K, nev=6): the fast path (A from its K terms, the shifted
-      pencil with B's zeros dropped, solver objects and symbolic LU kept, FAST_NCV) against
+      pencil with B's zeros dropped, solver objects and symbolic LU kept, fast_ncv) against
       `full=True`, the reference path (GeneralisedEigenSolver(..., reassemble=True): full
-      assembly of A and B, SLEPc shifting the full-pattern pencil, BASELINE_NCV): the
+      assembly of A and B, SLEPc shifting the full-pattern pencil, baseline_ncv): the
       code as it was before the fast path;
   (b) Spectrum.eigenvalues(K, nev=6): (a) plus the solve on cells // 2 (nev + 1) for the
       error estimates, against the same two solves on the reference path.
@@ -39,9 +39,10 @@ import time
 
 from petsc4py import PETSc
 
-from fem_granular.parameters import SWEEP_RESOLUTION, Resolution
-from fem_granular.spectrum import COARSE_EXTRA, Spectrum
-from fem_granular.stability import StabilityProblem
+from fem_granular.core import SWEEP_RESOLUTION, Resolution
+from fem_granular.eigen.spectrum import COARSE_EXTRA
+from fem_granular.eigen import Spectrum
+from fem_granular.eigen import StabilityProblem
 
 CASES = {"A": ((3.0, 19.83), 0.5), "B": ((4.75, 51.31), 2.2)}
 TARGET = 1e-6

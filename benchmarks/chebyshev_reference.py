@@ -1,6 +1,6 @@
 r"""The linear stability eigenproblem (appendix A, (A1)-(A10)) by Chebyshev collocation.
 
-An independent discretisation of the eigenproblem that fem_granular.stability solves with
+An independent discretisation of the eigenproblem that fem_granular.eigen.problem solves with
 finite elements and SLEPc: strong form instead of weak form, global polynomials in the
 physical height Y in [0, 1] instead of Lagrange elements in the mass coordinate s, a dense
 generalised eigenproblem (scipy.linalg.eig) instead of shift-and-invert. Shared with the FEM
@@ -56,7 +56,6 @@ import importlib.util
 import sys
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import scipy.linalg
@@ -131,11 +130,11 @@ def base_state(Mt, Qt, material=None, guess=None, tol=1e-10):
     """solve_bvp base state. `guess`: a BVPState (warm start), an (s, y) pair, or None: a
     seed from a coarse FEM solution (10 P1 cells), as tests/test_bvp_crosscheck.py does."""
     if material is None:
-        from fem_granular.parameters import Material
+        from fem_granular.core import Material
         material = Material()
     if guess is None:
-        from fem_granular.basestate import BaseStateSolver
-        from fem_granular.parameters import Resolution
+        from fem_granular.base import BaseStateSolver
+        from fem_granular.core import Resolution
         guess = bvp.seed_from(BaseStateSolver(Resolution(10, 1), material).solve(Mt, Qt))
     return bvp.solve(Mt, Qt, material, guess, tol=tol)
 
@@ -287,7 +286,7 @@ class Solver:
     """Base state once (solve_bvp), eigenproblems at any N and K."""
 
     def __init__(self, Mt, Qt, material=None, guess=None, tol=1e-10):
-        from fem_granular.parameters import Material
+        from fem_granular.core import Material
         self.material = material or Material()
         self.p = bvp.params(self.material)
         self.state = base_state(Mt, Qt, self.material, guess, tol)
@@ -323,8 +322,8 @@ class Solver:
 
 def main():
     """Self-convergence table at A and B, with the FEM leading eigenvalue (default
-    resolution, fem_granular.spectrum) for comparison."""
-    from fem_granular.spectrum import Spectrum
+    resolution, fem_granular.eigen.spectrum) for comparison."""
+    from fem_granular.eigen import Spectrum
     cases = [((3.0, 19.83), (0.0, 0.5)), ((4.75, 51.31), (1.0, 2.2))]
     for (Mt, Qt), Ks in cases:
         fem = Spectrum()

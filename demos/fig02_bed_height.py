@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.parameters import Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.core import Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 MT_VALUES = (2.75, 3.5, 4.25, 4.75, 5.5)
 QT_VALUES = tuple(np.round(np.linspace(5.0, 150.0, 30), 4))
@@ -120,7 +120,7 @@ def plot(data, path, d_p=5e-4):
     ax.legend()
     right = ax.secondary_yaxis("right", functions=(lambda h: h * d_p * 100, lambda c: c / (d_p * 100)))
     right.set_ylabel("$H$ (cm) for $d_p$ = 0.5 mm")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -132,7 +132,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     plot(data, out / "fig02_bed_height.png")
     rows = [[Mt, Qt, H] for Mt, Hs in zip(data["Mt"], data["H_over_dp"])
             for Qt, H in zip(data["Qt"], Hs)]
-    io.write_csv(out / "fig02_bed_height.csv", ["Mt", "Qt", "H_over_dp"], rows)
+    files.write_csv(out / "fig02_bed_height.csv", ["Mt", "Qt", "H_over_dp"], rows)
     return "\n".join([
         "## Figure 2: bed height against energy input",
         "",

@@ -30,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.parameters import Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.core import Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 MT_FIXED = 3.5
 QT_VALUES = (23.32, 34.99, 46.65, 58.31, 69.97)
@@ -109,7 +109,7 @@ def plot(data, path_v, path_T):
     for ax in axes[0]:
         ax.set_ylabel("solids fraction $v$")
     fig.suptitle("Figure 3: solids fraction up the bed (dashed: line of the maxima)")
-    io.save_figure(fig, path_v)
+    files.save_figure(fig, path_v)
     close(fig)
     fig, axes = figure(ncols=2, layout="constrained")
     _panel(axes[0, 0], Y, data["a"], "T", "Qt", f"(a) {a_title}", maxima=False)
@@ -118,7 +118,7 @@ def plot(data, path_v, path_T):
         ax.set_yscale("log")
         ax.set_ylabel("granular temperature $T^*$ (log scale)")
     fig.suptitle("Figure 4: granular temperature up the bed")
-    io.save_figure(fig, path_T)
+    files.save_figure(fig, path_T)
     close(fig)
 
 
@@ -129,10 +129,10 @@ def plot(data, path_v, path_T):
 def write_csv(data, out):
     rows = [[panel, c["Mt"], c["Qt"], Y, v, T] for panel in ("a", "b") for c in data[panel]
             for Y, v, T in zip(data["Y"], c["v"], c["T"])]
-    io.write_csv(out / "fig03_04_profiles.csv", ["panel", "Mt", "Qt", "Y", "v", "T"], rows)
+    files.write_csv(out / "fig03_04_profiles.csv", ["panel", "Mt", "Qt", "Y", "v", "T"], rows)
     rows = [[panel, c["Mt"], c["Qt"], c["Yc"], c["v_max"], c["H_over_dp"]]
             for panel in ("a", "b") for c in data[panel]]
-    io.write_csv(out / "fig03_maxima.csv", ["panel", "Mt", "Qt", "Y_c", "v_max", "H_over_dp"],
+    files.write_csv(out / "fig03_maxima.csv", ["panel", "Mt", "Qt", "Y_c", "v_max", "H_over_dp"],
                  rows)
 
 

@@ -33,12 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.parameters import Resolution
-from fem_granular.parameters import Material
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.core import Resolution
+from fem_granular.core import Material
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 POINT_A = (4.25, 58.31)
 EW_VALUES = (0.5, 0.97)
@@ -147,7 +147,7 @@ def plot(data, path):
         ax.legend()
     fig.suptitle("Figure 5: pseudo-thermal energy flux up the bed (dotted drop at Y = 0: "
                  "wall loss)")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -229,7 +229,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     plot(data, out / "fig05_energy_flux.png")
     rows = [[panel, c["Mt"], c["Qt"], c["e_w"], Yk, q, q / c["Qt"]]
             for panel, c in curves(data) for Yk, q in zip(data["Y"], c["flux"])]
-    io.write_csv(out / "fig05_energy_flux.csv",
+    files.write_csv(out / "fig05_energy_flux.csv",
                  ["panel", "Mt", "Qt", "e_w", "Y", "upward_flux", "flux_over_Qt"], rows)
     top = max(abs(c["flux"][-1]) / c["Qt"] for _, c in curves(data))
     worst = max(abs(c["imbalance"]) for _, c in curves(data))

@@ -32,12 +32,12 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from fem_granular import io
-from fem_granular.parameters import Resolution
-from fem_granular.parameters import Material
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.core import Resolution
+from fem_granular.core import Material
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 MT = 3.5
 ELASTIC = (0.97, 23.32)       # (e_w, Q_t)
@@ -125,7 +125,7 @@ def plot(data, path):
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="upper center", ncol=3,
                bbox_to_anchor=(0.5, 0.0))
     fig.suptitle(f"Figure 6: nearly elastic against dissipative plate, $M_t$ = {data['Mt']:g}")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -135,7 +135,7 @@ def write_csv(data, out):
     keys = ("sink", "source", "matched")
     rows = [[key, data[key]["e_w"], data[key]["Qt"], Y, data[key]["v"][i], data[key]["T"][i]]
             for key in keys for i, Y in enumerate(data["Y"])]
-    io.write_csv(out / "fig06_source_sink.csv", ["case", "e_w", "Qt", "Y", "v", "T"], rows)
+    files.write_csv(out / "fig06_source_sink.csv", ["case", "e_w", "Qt", "Y", "v", "T"], rows)
 
 
 def cases_table(data) -> list[str]:

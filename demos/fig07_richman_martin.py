@@ -30,8 +30,8 @@
 # Zero normal stress empties the surface (P = f1(v) T* = 0 forces v = 0): the layer is an
 # atmosphere without a top whose solids fraction decays like exp(-y / T*(1)), so its true
 # height is infinite. Its H/d_p is the height below which all but 1e-4 of the mass lies
-# (fem_granular.state.MASS_ABOVE_H). The thin top layer is resolved with grading 5 (the
-# default 3 leaves the top cells too wide for it: fem_granular.state, error estimates).
+# (fem_granular.base.state.MASS_ABOVE_H). The thin top layer is resolved with grading 5 (the
+# default 3 leaves the top cells too wide for it: fem_granular.base.state, error estimates).
 #
 # Run: `.venv/bin/python demos/fig07_richman_martin.py [--out results/]` (about 10 s on 2
 # cores: loading dolfinx, compiling both forms, both resolutions). Part of
@@ -46,11 +46,11 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from fem_granular import io
-from fem_granular.parameters import Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.core import Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 POINTS = ((5.0, 27.7), (3.0, 19.8))
 # The paper: Richman's profile has a step at the first point, decays smoothly at the second.
@@ -249,7 +249,7 @@ def plot(data, path):
     fig.suptitle("Figure 7: force balance (solid) and zero normal stress (dashed) at the "
                  "surface, same $M_t$ and $v(0)$", fontsize=10)
     fig.tight_layout()
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -264,7 +264,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
                                ("zero-stress", c["y_zs"], c["v_zs_full"], c["T_zs_full"])):
             rows += [[c["Mt"], c["Qt"], c["Qt_zs"], model, yi, vi, Ti]
                      for yi, vi, Ti in zip(y[::10], v[::10], T[::10])]
-    io.write_csv(out / "fig07_richman_martin.csv",
+    files.write_csv(out / "fig07_richman_martin.csv",
                  ["Mt", "Qt", "Qt_zero_stress", "model", "y_over_dp", "v", "T"], rows)
     lines = [
         "## Figure 7: comparison with Richman & Martin's top condition (zero normal stress)",

@@ -14,7 +14,7 @@
 # $K_x = 0$ where that is a local maximum of $\Omega_r(K_x)$; thick grey) and set S (the
 # largest local maximum at $K_x > 0$; thin blue), each drawn only where it exists. The
 # paper's curves are located by root finding between grid neighbours
-# (fem_granular.diagram_curves), not read off the grid: the zero contours of L-C (thick)
+# (fem_granular.diagram.curves), not read off the grid: the zero contours of L-C (thick)
 # and S-C (thin), the L/S divide (thin dashed), the curve where set S begins (heavy dashed)
 # and the edge of the zone where only set S exists (heavy dash-dotted). Points A and B and
 # the critical points the paper quotes in section 4 are marked and compared in a table.
@@ -27,7 +27,7 @@
 # (keyed by all its inputs). `--quick`: an 8 x 14 grid, curves to a 10x coarser tolerance.
 # Part of `fem-granular reproduce`.
 #
-# Resolution: P4/P3 elements on 16 cells, grading 3 (fem_granular.parameters.SWEEP_RESOLUTION);
+# Resolution: P4/P3 elements on 16 cells, grading 3 (fem_granular.core.parameters.SWEEP_RESOLUTION);
 # each chief carries the error estimate of its value against half the cells, and the chiefs
 # at five points and three curve points are computed again on 48 cells in this run
 # (self-convergence, printed below).
@@ -38,24 +38,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.diagram import (
-    ACCURACY,
-    POINT_A,
-    POINT_B,
-    Diagram,
-    grid,
-    make_search,
-    plot_fig08,
-    sweep,
-    sweep_mpirun,
-    write_outputs,
-)
-from fem_granular.diagram_curves import PAPER_K_MAX, XTOL, Line, locate, locate_on
-from fem_granular.neutral import KSearch, neutral
-from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.core.paper import POINT_A, POINT_B
+from fem_granular.diagram import (ACCURACY, Diagram, grid, make_search, plot_fig08, sweep, sweep_mpirun, write_outputs)
+from fem_granular.diagram import PAPER_K_MAX, XTOL, Line, locate, locate_on
+from fem_granular.chiefs import KSearch, neutral
+from fem_granular.core import SWEEP_RESOLUTION, Material, Resolution
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 MT_GRID, QT_GRID = "2:5.5:0.25", "10:140:5"
 MT_QUICK, QT_QUICK = "2:5.5:0.5", "10:140:10"
@@ -245,7 +235,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     workdir.mkdir(parents=True, exist_ok=True)
     write_outputs(d, workdir, ("diagram.json",))
     plot(data, out / "fig08_stability_diagram.png")
-    io.write_csv(out / "fig08_stability_diagram.csv", Diagram.CSV_HEADER, d.csv_rows())
+    files.write_csv(out / "fig08_stability_diagram.csv", Diagram.CSV_HEADER, d.csv_rows())
     return report(data, Mt, Qt, quick, time.perf_counter() - t_scene)
 
 

@@ -38,12 +38,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.dispersion import k_grid
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular.chiefs import k_grid
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
 K_GRID = "0:4:0.05"
@@ -192,7 +192,7 @@ def plot(data, path):
     fig.suptitle("Figure 9: dispersion relations (shaded: travelling waves; I, II, III: "
                  "regimes; circle: set L, square: set S)")
     fig.tight_layout()
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -204,14 +204,14 @@ def write_csv(data, out):
         for K, e in zip(pt["dispersion"].K, pt["dispersion"].leading):
             rows.append([name, pt["Mt"], pt["Qt"], float(K), e.re, abs(e.im), e.error_estimate,
                          "travelling" if _travelling(e) else "standing"])
-    io.write_csv(out / "fig09_dispersion.csv",
+    files.write_csv(out / "fig09_dispersion.csv",
                  ["point", "Mt", "Qt", "K", "Omega_r", "abs_Omega_i", "error_estimate", "kind"],
                  rows)
     rows = [[name, c.set, c.kind, c.K, c.re, abs(c.im),
              "" if c.phase_velocity is None else c.phase_velocity, c.error_estimate,
              c is pt["dispersion"].dominant]
             for name, pt in data["points"].items() for c in pt["dispersion"].chiefs]
-    io.write_csv(out / "fig09_chiefs.csv",
+    files.write_csv(out / "fig09_chiefs.csv",
                  ["point", "set", "kind", "K", "Omega_r", "abs_Omega_i", "phase_velocity",
                   "error_estimate", "dominant"], rows)
 

@@ -13,7 +13,7 @@
 # (b) $M_t = 3.35$, (c) $M_t = 4.75$, for the energy inputs of the paper's figure 10 caption
 # (curves a', b', ...). Circles mark the L chief ($K_x = 0$ where that is a local maximum),
 # squares the S chief (largest local maximum at $K_x > 0$, located by Brent iteration), both
-# from fem_granular.neutral.ChiefSearch as in the stability diagram. The paper's text
+# from fem_granular.chiefs.crossings.ChiefSearch as in the stability diagram. The paper's text
 # describes each curve (which chief exists, which dominates, where one reaches zero); the
 # report sets our chiefs beside those statements.
 #
@@ -31,13 +31,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
+from fem_granular.core import files
 from fem_granular.diagram import make_search
-from fem_granular.neutral import QtLine
-from fem_granular.parameters import SWEEP_RESOLUTION, Material
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.chiefs import QtLine
+from fem_granular.core import SWEEP_RESOLUTION, Material
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 CASES = {
     2.75: (11.66, 15.74, 29.15, 34.99, 46.65),
@@ -162,7 +162,7 @@ def plot(data, path):
         ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
                   frameon=False)
     fig.suptitle("Figure 10: growth rate against $K_x$ (circles: L chief, squares: S chief)")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -250,7 +250,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         for c in curves:
             rows += [[Mt, c["Qt"], K, r, i, e] for K, r, i, e in
                      zip(c["K"], c["re"], c["im"], c["error_estimate"])]
-    io.write_csv(out / "fig10_growth_vs_K.csv",
+    files.write_csv(out / "fig10_growth_vs_K.csv",
                  ["Mt", "Qt", "K", "re", "im", "error_estimate"], rows)
     err_curves = max(float(np.max(c["error_estimate"])) for cs in data["panels"].values() for c in cs)
     err_chiefs = max(x.error_estimate for cs in data["panels"].values() for c in cs

@@ -31,12 +31,12 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from fem_granular import io
+from fem_granular.core import files
 from fem_granular.diagram import make_search
-from fem_granular.parameters import SWEEP_RESOLUTION, Material
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import SWEEP_RESOLUTION, Material
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 QT = 46.67
 MT_VALUES = (2.5, 3.1, 3.32, 4.0, 4.56, 5.0)
@@ -136,7 +136,7 @@ def plot(data, path):
     ax.set_ylim(max(lo, -1.0) - 0.05, None)
     ax.set_title(f"Figure 11: modes at $Q_t$ = {data['Qt']:g} as $M_t$ rises")
     ax.legend(fontsize=8, loc="best")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -146,7 +146,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     plot(data, out / "fig11_mass_holdup.png")
     rows = [[c["Mt"], data["Qt"], K, r, i, e] for c in data["curves"]
             for K, r, i, e in zip(c["K"], c["re"], c["im"], c["error_estimate"])]
-    io.write_csv(out / "fig11_mass_holdup.csv", ["Mt", "Qt", "K", "re", "im", "error_estimate"],
+    files.write_csv(out / "fig11_mass_holdup.csv", ["Mt", "Qt", "K", "re", "im", "error_estimate"],
                  rows)
     err = max(float(np.max(c["error_estimate"])) for c in data["curves"])
     res = data["resolution"]

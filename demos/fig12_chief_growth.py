@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
+from fem_granular.core import files
 from fem_granular.diagram import Diagram, sweep, sweep_mpirun
-from fem_granular.parameters import SWEEP_RESOLUTION, Material
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import SWEEP_RESOLUTION, Material
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 MT_VALUES = (2.75, 3.35, 4.25, 4.75)
 QT_VALUES = np.round(np.arange(5.0, 150.0 + 1e-9, 2.5), 10)
@@ -137,7 +137,7 @@ def plot(data, path):
     ax.set_title("Figure 12: chief eigenvalues against $Q_t$ "
                  "(circles: neutral, squares: L/S exchange)")
     ax.legend(fontsize=8, ncol=2, loc="upper left")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -194,7 +194,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
                        ranks=2, workdir=Path(work))
     d = data["diagram"]
     plot(data, out / "fig12_chief_growth.png")
-    io.write_csv(out / "fig12_chief_growth.csv", Diagram.CSV_HEADER, d.csv_rows())
+    files.write_csv(out / "fig12_chief_growth.csv", Diagram.CSV_HEADER, d.csv_rows())
     rows = summary(d)
     st = d.stats
     lines = [

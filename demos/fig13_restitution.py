@@ -18,7 +18,7 @@
 # energy to reach the least-stable state and enlarges the range of the stationary mode;
 # $e_p$ acts the same way.
 #
-# Method (fem_granular.neutral.neutral_curve): on each $M_t$ the zeros of the L chief and of
+# Method (fem_granular.chiefs.crossings.neutral_curve): on each $M_t$ the zeros of the L chief and of
 # the S chief along $Q_t$ are located by brentq, each followed from the previous $M_t$'s
 # (bracketed by doubling steps; $K_x$ of the S chief maximised by Brent at every evaluation,
 # starting from the previous $K_x$); the neutral $Q_t$ is the lower of the two. The dividing
@@ -35,13 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
+from fem_granular.core import files
 from fem_granular.diagram import Cache, cache_inputs, make_search
-from fem_granular.neutral import KSearch, neutral_curve
-from fem_granular.parameters import SWEEP_RESOLUTION, Material
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.chiefs import KSearch, neutral_curve
+from fem_granular.core import SWEEP_RESOLUTION, Material
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 E_W = (0.5, 0.7, 0.9)
 E_P = (0.85, 0.9, 0.95)
@@ -127,7 +127,7 @@ def plot(data, path):
         ax.set_title(f"({panel}) effect of ${name}$")
         ax.legend(fontsize=8, loc="upper left")
     fig.suptitle("Figure 13: neutral contours (stable below, unstable above)")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -153,7 +153,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
             rows.append([panel, e, r["Mt"], r["Qt"] if r["Qt"] is not None else "",
                          r["set"] or "", r["L"]["Qt"] if r["L"] else "",
                          r["S"]["Qt"] if r["S"] else ""])
-    io.write_csv(out / "fig13_restitution.csv",
+    files.write_csv(out / "fig13_restitution.csv",
                  ["panel", "value", "Mt", "Qt_neutral", "set", "Qt_L_zero", "Qt_S_zero"], rows)
     res = data["resolution"]
     err = max(c.get("max_error_estimate", 0.0) for c in data["curves"].values())

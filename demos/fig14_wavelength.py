@@ -14,7 +14,7 @@
 # appear) and $Q_{tc2}$ (the layer mode takes over: they disappear) (paper, section 4,
 # figure 14). The paper: $\lambda_x$ rises slowly above $Q_{tc1} = 51.31$ and sharply near
 # $Q_{tc2} = 126.45$. Both critical values are ours, located by root finding
-# (fem_granular.neutral.neutral); the S chief's wavelength is continued past $Q_{tc2}$
+# (fem_granular.chiefs.crossings.neutral); the S chief's wavelength is continued past $Q_{tc2}$
 # (dashed) to where that chief vanishes. Left: $\lambda_x$ in units of the bed height $H$
 # (the paper's scaling); right: in millimetres for $d_p = 0.5$ mm, using each base
 # state's $H$.
@@ -30,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
+from fem_granular.core import files
 from fem_granular.diagram import make_search
-from fem_granular.neutral import QtLine, neutral
-from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.chiefs import QtLine, neutral
+from fem_granular.core import SWEEP_RESOLUTION, Material, Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 MT = 4.75
 PAPER = {"Qtc1": 51.31, "Qtc2": 126.45}
@@ -117,7 +117,7 @@ def plot(data, path):
     axes[0, 0].plot([], [], color="m", lw=0.8, ls=":", label="paper's $Q_{tc1}$, $Q_{tc2}$")
     axes[0, 0].legend(fontsize=7, loc="upper left")
     fig.suptitle(f"Figure 14: wavelength of the stationary mode, $M_t$ = {data['Mt']:g}", y=1.03)
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -162,7 +162,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         return "\n".join(head + ["**No S crossing or S -> L change found at M_t = 4.75.**"])
     plot(data, out / "fig14_wavelength.png")
     Q, lam, mm = _arrays(data["dominant"], data["d_p"])
-    io.write_csv(out / "fig14_wavelength.csv", ["Qt", "K_S", "lambda_over_H", "lambda_mm",
+    files.write_csv(out / "fig14_wavelength.csv", ["Qt", "K_S", "lambda_over_H", "lambda_mm",
                                                 "Omega_r", "error_estimate"],
                  [[c.Qt, c.S.K, lh, lm, c.S.re, c.S.error_estimate]
                   for c, lh, lm in zip(data["dominant"], lam, mm)])

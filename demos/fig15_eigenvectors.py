@@ -20,7 +20,7 @@
 # $|v_e|$ increases with height; $V_e$ is zero at the plate and largest at the free
 # surface; the real part of $U_e$ is zero.
 #
-# Magnitudes depend on the normalisation. Ours (fem_granular.stability.normalise): unit L2
+# Magnitudes depend on the normalisation. Ours (fem_granular.eigen.problem.normalise): unit L2
 # norm over the layer of all fields together, $\int_0^1 (|U_e|^2 + |V_e|^2 + |v_e|^2 +
 # |T_e|^2)\,dY = 1$, phase chosen so that $v_e$ is real and positive where its modulus is
 # largest. The paper does not state its normalisation, so only ratios and shapes compare.
@@ -35,11 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 POINT_A = (3.0, 19.83)
 Y_PLOT = np.linspace(0.0, 1.0, 201)
@@ -150,7 +150,7 @@ def plot(data, path):
                  f"$\\Omega$ = {e.re:.5f}\n(unit L2 norm over all fields, $v_e$ real "
                  "positive at its maximum)", fontsize=10)
     fig.tight_layout()
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -171,7 +171,7 @@ def write_csv(data, out):
     f = data["fields"]
     rows = [[Y] + [x for k in ("U", "V", "nu", "T") for x in (f[k][i].real, f[k][i].imag)]
             for i, Y in enumerate(data["Y"])]
-    io.write_csv(out / "fig15_eigenvectors.csv",
+    files.write_csv(out / "fig15_eigenvectors.csv",
                  ["Y", "Re_U", "Im_U", "Re_V", "Im_V", "Re_nu", "Im_nu", "Re_T", "Im_T"], rows)
 
 

@@ -13,7 +13,7 @@
 # mode at point A, $(M_t, Q_t) = (3.0, 19.83)$, for $K_x$ = 0.1, 0.4, 0.55, 0.8, 2.0 and 4.0
 # (paper figure 16, section 5), over two wavelengths $x / 2\lambda_x \in [0, 1]$ and the
 # height of the bed. Darker is denser, as in the paper. Each panel is a dolfinx Function on
-# a 2D (X, Y) mesh interpolated from the 1D eigenvector (fem_granular.patterns), rendered
+# a 2D (X, Y) mesh interpolated from the 1D eigenvector (fem_granular.patterns.fields), rendered
 # off-screen by pyvista.
 #
 # The paper: (a) is a standing wave of regime I with its strongest density fluctuations at
@@ -32,10 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io, patterns
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular import patterns
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 POINT_A = (3.0, 19.83)
 K_VALUES = (0.1, 0.4, 0.55, 0.8, 2.0, 4.0)
@@ -128,7 +129,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     t0 = time.perf_counter()
     plot(data, out / "fig16_patterns_A.png")
     t_render = time.perf_counter() - t0
-    io.write_csv(out / "fig16_profiles.csv", ["K", "Y", "re_v_e", "im_v_e"],
+    files.write_csv(out / "fig16_profiles.csv", ["K", "Y", "re_v_e", "im_v_e"],
                  patterns.profiles_rows(data["panels"]))
     worst = max(p["eigenvalue"].error_estimate for p in data["panels"])
     return "\n".join([

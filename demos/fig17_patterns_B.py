@@ -25,7 +25,7 @@
 #
 # The scene also validates the Fourier reduction behind every pattern: the eigenproblem
 # solved directly on a 2D (X, s) mesh periodic over one wavelength at B, $K_x$ = 2.2
-# (dolfinx_mpc, in a real-PETSc subprocess; fem_granular.periodic_check), against the 1D
+# (dolfinx_mpc, in a real-PETSc subprocess; fem_granular.studies.periodic_check), against the 1D
 # eigenvalue.
 #
 # Run: `.venv/bin/python demos/fig17_patterns_B.py [--out results/]` (about 10 s, of which the
@@ -37,11 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io, patterns, periodic_check
-from fem_granular.errors import SolverError
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular import patterns
+from fem_granular.studies import periodic_check
+from fem_granular.core import SolverError
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 POINT_B = (4.75, 51.31)
 K_VALUES = (0.1, 0.5, 0.7, 0.8, 2.2, 4.0)
@@ -147,7 +149,7 @@ def check_text(chk) -> list[str]:
                      f"(est. {v['error_estimate']:.0e})" for n, v in chk.one_d.items())
     order = chk.x_order
     return [
-        f"Fourier reduction checked at B, K_x = {chk.K:g} (fem_granular.periodic_check): the "
+        f"Fourier reduction checked at B, K_x = {chk.K:g} (fem_granular.studies.periodic_check): the "
         f"eigenproblem on a 2D (X, s) mesh periodic over one wavelength (dolfinx_mpc, real "
         f"PETSc subprocess; same {chk.cells} s-cells, P{chk.degree}/P{chk.degree - 1}, Q-elements "
         f"in X) against the 1D leading eigenvalue {chk.omega_1d.real:.9f}"
@@ -176,7 +178,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     t0 = time.perf_counter()
     plot(data, out / "fig17_patterns_B.png")
     t_render = time.perf_counter() - t0
-    io.write_csv(out / "fig17_profiles.csv", ["K", "Y", "re_v_e", "im_v_e"],
+    files.write_csv(out / "fig17_profiles.csv", ["K", "Y", "re_v_e", "im_v_e"],
                  patterns.profiles_rows(data["panels"]))
     check_kw = dict(cells=24, nx=6) if quick else dict(cells=Resolution().cells, nx=8)
     try:

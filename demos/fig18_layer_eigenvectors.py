@@ -17,7 +17,7 @@
 # estimate, the height of the maximum of $|v_e|$ and how far $|v_e|$ falls from its maximum
 # to the free surface (0 % = levels off, large = a mid-bed peak).
 #
-# Normalisation (fem_granular.stability.normalise): unit L2 norm of all fields together,
+# Normalisation (fem_granular.eigen.problem.normalise): unit L2 norm of all fields together,
 # $v_e$ real and positive at its largest modulus. As $Q_t$ grows, $T_e$ takes a larger share
 # of the norm, so the panel (b) shows $v_e / \max|v_e|$ for the shapes alone.
 #
@@ -30,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 MT = 3.0
 QT_VALUES = (23.32, 29.15, 34.99, 46.65)
@@ -107,7 +107,7 @@ def plot(data, path):
     fig.suptitle(f"Figure 18: solids-fraction eigenvector of the layer mode ($K_x$ = 0), "
                  f"$M_t$ = {data['Mt']:g}")
     fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -116,7 +116,7 @@ def plot(data, path):
 def write_csv(data, out):
     rows = [[c["name"], c["Mt"], c["Qt"], Y, v.real, v.imag]
             for c in data["curves"] for Y, v in zip(data["Y"], c["v"])]
-    io.write_csv(out / "fig18_layer_eigenvectors.csv", ["curve", "Mt", "Qt", "Y", "Re_nu", "Im_nu"],
+    files.write_csv(out / "fig18_layer_eigenvectors.csv", ["curve", "Mt", "Qt", "Y", "Re_nu", "Im_nu"],
                  rows)
 
 

@@ -37,13 +37,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io, patterns
-from fem_granular.dispersion import k_grid
-from fem_granular.errors import SolverError
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular import patterns
+from fem_granular.chiefs import k_grid
+from fem_granular.core import SolverError
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 MT = 4.75
 QT_VALUES = (58.31, 68.80, 87.46, 99.13, 110.79, 122.45)
@@ -126,7 +127,7 @@ def plot(data, path, path_profiles):
     ax.set_ylabel(r"$v_e / \max|v_e|$")
     ax.set_title("Figure 19: profiles of the drawn modes (rings: cores)", fontsize=10)
     ax.legend(loc="lower center", fontsize=8)
-    io.save_figure(fig, path_profiles)
+    files.save_figure(fig, path_profiles)
     close(fig)
 
 
@@ -204,7 +205,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     plot(data, out / "fig19_dominant_patterns.png", out / "fig19_profiles.png")
     t_render = time.perf_counter() - t0
     rows = [[p["Qt"]] + r for p in data["panels"] for r in patterns.profiles_rows([p])]
-    io.write_csv(out / "fig19_profiles.csv", ["Qt", "K", "Y", "re_v_e", "im_v_e"], rows)
+    files.write_csv(out / "fig19_profiles.csv", ["Qt", "K", "Y", "re_v_e", "im_v_e"], rows)
     worst = max(p["eigenvalue"].error_estimate for p in data["panels"])
     notes = sorted({n for p in data["panels"] for n in p["notes"]})
     Ks = data["Ks"]

@@ -33,13 +33,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.dispersion import k_grid
-from fem_granular.errors import SolverError
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular.core import files
+from fem_granular.chiefs import k_grid
+from fem_granular.core import SolverError
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 POINT_A = (3.0, 19.83)
 KX_GRID = "0:4:0.05"
@@ -194,7 +194,7 @@ def plot(data, path20, path21):
     ax.set_ylabel(r"leading $\Omega_r$")
     ax.set_title(f"Figure 20: effect of $K_z$, $(M_t, Q_t)$ = ({data['Mt']:g}, {data['Qt']:g})")
     ax.legend()
-    io.save_figure(fig, path20)
+    files.save_figure(fig, path20)
     close(fig)
 
     P = data["plane"]
@@ -219,7 +219,7 @@ def plot(data, path20, path21):
     fig.colorbar(cf, ax=ax, label=r"leading $\Omega_r$", shrink=0.85)
     ax.set_title("Figure 21: $\\Omega_r$ in the $(K_x, K_z)$ plane at A\n(black: contours of "
                  "$\\Omega_r$; dotted white: circles $|K|$ = 1, 2, 3)", fontsize=10)
-    io.save_figure(fig, path21)
+    files.save_figure(fig, path21)
     close(fig)
 
 
@@ -272,10 +272,10 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     plot(data, out / "fig20_kz_curves.png", out / "fig21_kx_kz_contours.png")
     rows = [[kz, kx, e.re, e.im, e.error_estimate] for kz, vals in data["curves"].items()
             for kx, e in zip(data["Kx"], vals) if e is not None]
-    io.write_csv(out / "fig20_kz_curves.csv", ["Kz", "Kx", "re", "im", "error_estimate"], rows)
+    files.write_csv(out / "fig20_kz_curves.csv", ["Kz", "Kx", "re", "im", "error_estimate"], rows)
     rows = [[kx, kz, e.re, e.im, e.error_estimate] for kz, row in zip(data["plane"], data["grid"])
             for kx, e in zip(data["plane"], row) if e is not None]
-    io.write_csv(out / "fig21_plane.csv", ["Kx", "Kz", "re", "im", "error_estimate"], rows)
+    files.write_csv(out / "fig21_plane.csv", ["Kx", "Kz", "re", "im", "error_estimate"], rows)
     iso = isotropy(data)
     n_plane = len(data["plane"]) ** 2
     unconverged = sum(e is None for row in data["grid"] for e in row) + sum(

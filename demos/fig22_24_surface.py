@@ -37,10 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import patterns, rendering
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
+from fem_granular import patterns
+from fem_granular.patterns import rendering
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
 
 POINT_B = (4.75, 51.31)
 K_B = 2.2

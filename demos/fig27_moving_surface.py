@@ -51,15 +51,16 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.diagram import POINT_A, POINT_B, grid
-from fem_granular.diagram_figure import label_contours
-from fem_granular.dispersion import k_grid
-from fem_granular.parameters import SWEEP_RESOLUTION
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.surface_compare import CHECK_POINTS, REFERENCE, SURFACES, compute
+from fem_granular.core import files
+from fem_granular.core.paper import POINT_A, POINT_B
+from fem_granular.diagram import grid
+from fem_granular.diagram import label_contours
+from fem_granular.chiefs import k_grid
+from fem_granular.core import SWEEP_RESOLUTION
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.studies.surface_compare import CHECK_POINTS, REFERENCE, SURFACES, compute
 
 MT_GRID, QT_GRID = "2:5.5:0.25", "10:140:5"     # figure 8's grid
 MT_QUICK, QT_QUICK = "2:5.5:1.0", "10:130:20"
@@ -74,10 +75,10 @@ PAPER_B = {"Qt": 51.31, "K": 2.2}     # the paper's S-C zero at M_t = 4.75 (text
 # A pure function of the grids and resolutions: `compute`, in fem_granular/surface_compare.py
 # with the surfaces' K searches (SEARCH), the neutral lines' M_t, the check points and the
 # reference resolution. The diagrams are the package's sweep
-# (fem_granular.diagram.sweep, `surface=`), the neutral points fem_granular.neutral.neutral
+# (fem_granular.diagram.sweep, `surface=`), the neutral points fem_granular.chiefs.crossings.neutral
 # (brentq on the dominant chief's Omega_r, K_x maximised at every evaluation), the
 # dispersion relations Session.dispersion, the mass balances
-# fem_granular.moving_surface.mass_balance of the leading eigenvectors.
+# fem_granular.eigen.moving_surface.mass_balance of the leading eigenvectors.
 
 
 # ## What the comparison says
@@ -221,7 +222,7 @@ def plot_diagrams(data, path):
         ax.set_xlabel("$M_t$")
         ax.set_ylabel("$Q_t$")
         ax.set_title(f"{s} surface: L (grey), S (blue), neutral (black)", fontsize=9)
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -244,7 +245,7 @@ def plot_dispersion(data, path):
         axes[1, col].set_ylabel(r"$|\Omega_i|$")
         axes[1, col].set_xlabel("$K_x$")
         axes[0, col].legend(title="chiefs: o L, [] S", fontsize=7, title_fontsize=7)
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -270,7 +271,7 @@ def plot_patterns(data, path, lift=0.08):
         kind = "standing" if p["omega"].imag == 0 else "travelling"
         ax.set_title(f"{s}: {p['set']}, $K_x$ = {p['K']:.3f} ({kind})", fontsize=9)
         fig.colorbar(m, ax=ax, label=r"Re $v'$ (scaled; dark = dense)")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -294,7 +295,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
                 S = c.S if c else None
                 rows.append([s, Mt_i, Qt_j, L.re if L else "", S.re if S else "",
                              S.K if S else "", c.dominant.set if c and c.dominant else ""])
-    io.write_csv(out / "fig27_moving_surface.csv",
+    files.write_csv(out / "fig27_moving_surface.csv",
                  ["surface", "Mt", "Qt", "L_re", "S_re", "S_K", "dominant"], rows)
     t = data["times"]
     errs = {s: d[s].max_error_estimate() for s in SURFACES}

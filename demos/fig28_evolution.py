@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
+from fem_granular.core import files
 from fem_granular.evolve import EvolveConfig, integrate, prepare
-from fem_granular.evolve_report import evolve
-from fem_granular.parameters import Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
+from fem_granular.evolve import evolve
+from fem_granular.core import Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
 
 POINTS = {"B80": (5.0, 80.0), "A": (3.0, 19.83)}
 RUNS = "fig28_evolution"
@@ -49,7 +49,7 @@ TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6)
 
 # ## Computation
 #
-# `compute` runs `fem_granular.evolve_report.evolve` (what the CLI runs) for each case and
+# `compute` runs `fem_granular.evolve.run.evolve` (what the CLI runs) for each case and
 # returns its JSON records; `work_precision` integrates t in [0, T] at point A on a coarse
 # mesh (the time error does not depend on it) for each tolerance and compares the final
 # state with the extrapolated reference.
@@ -103,7 +103,7 @@ def plot_work_precision(wp, path):
     ax.set_ylabel("max error of the final state / amplitude")
     ax.set_title(f"work-precision at A, t in [0, {wp['t_end']:g}]")
     ax.legend(loc="lower left")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 

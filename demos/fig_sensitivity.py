@@ -19,8 +19,8 @@
 # maximum over $K_x$ (or $K_x = 0$ by symmetry for set L), $\partial\Omega_r/\partial K = 0$;
 # the implicit function theorem gives
 # $dQ_{tc}/dp = -(\partial\Omega_r/\partial p)/(\partial\Omega_r/\partial Q_t)$, with the
-# exact eigenvalue derivatives of fem_granular.sensitivity (left and right eigenvectors,
-# the base state's tangent), as every zero fem_granular.neutral.follow_zero finds carries
+# exact eigenvalue derivatives of fem_granular.eigen.sensitivities (left and right eigenvectors,
+# the base state's tangent), as every zero fem_granular.chiefs.crossings.follow_zero finds carries
 # them. Checked in this run: $\partial\Omega_r/\partial K$ at the
 # chiefs (should vanish), $dQ_{tc}/dM_t$ against the slope of the computed curve, and
 # $dQ_{tc}/dp$ against the neutral point re-found at $p \pm h$ on two rows.
@@ -34,7 +34,7 @@
 # 15 s of it CPU time, up to 70 s when other work shares the two cores; `--quick` about
 # 20 s). Part of `fem-granular reproduce`. Resolution: (a) the diagram's
 # (P4 on 16 cells, grading 3; the zeros of each chief followed along $M_t$ with
-# fem_granular.neutral.follow_zero, to 1e-6 in $Q_t$); (b) the default of `eig` (P3 on 48
+# fem_granular.chiefs.crossings.follow_zero, to 1e-6 in $Q_t$); (b) the default of `eig` (P3 on 48
 # cells).
 
 # +
@@ -43,16 +43,16 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.errors import SolverError
-from fem_granular.neutral import follow_zero
-from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.sensitivity import MATERIAL_FIELDS, PARAMS, sensitivity
-from fem_granular.session import Session
-from fem_granular.stability import StabilityProblem
-from fem_granular.sweep import make_search
+from fem_granular.core import files
+from fem_granular.core import SolverError
+from fem_granular.chiefs import follow_zero
+from fem_granular.core import SWEEP_RESOLUTION, Material, Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.eigen import MATERIAL_FIELDS, PARAMS, sensitivity
+from fem_granular.studies import Session
+from fem_granular.eigen import StabilityProblem
+from fem_granular.diagram import make_search
 
 MT_VALUES = np.round(np.arange(2.5, 5.5 + 1e-9, 0.25), 10)
 MT_QUICK = np.round(np.arange(2.5, 5.5 + 1e-9, 0.5), 10)
@@ -101,7 +101,7 @@ def neutral_sensitivities(Mt_values=MT_VALUES, resolution=SWEEP_RESOLUTION, mate
 
 def zeros_along(search, Mt_values, material):
     """The zeros of the L and S chiefs along Q_t at each M_t, each followed from the
-    previous M_t's (as fem_granular.neutral.neutral_curve), the neutral point the lower
+    previous M_t's (as fem_granular.chiefs.crossings.neutral_curve), the neutral point the lower
     one; the L/S dividing points linearly interpolated where the lower set changes."""
     guess, K_hint, rows = {"L": QT_GUESS, "S": QT_GUESS}, None, []
     for Mt in Mt_values:
@@ -349,7 +349,7 @@ def plot(data, path):
     ax.set_ylabel("$dQ_{tc}/dp$")
     ax.set_title("(b) sensitivity of the onset")
     ax.legend(loc="lower left")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -358,7 +358,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
     data = compute(MT_QUICK if quick else MT_VALUES, fd_rows=1 if quick else 2)
     plot(data, out / "fig_sensitivity.png")
     m, t = data["map"], data["table"]
-    io.write_csv(out / "fig_sensitivity.csv",
+    files.write_csv(out / "fig_sensitivity.csv",
                  ["Mt", "Qt_c", "set", "K", "dOmega_r_dQt", "dQtc_dMt", "dQtc_dew", "dQtc_dep"],
                  [[r["Mt"], r["Qt"], r["set"], r["K"], r["dOmega_r_dQt"], r["dQt"]["Mt"],
                    r["dQt"]["ew"], r["dQt"]["ep"]] for r in m["rows"] if r["Qt"] is not None])
@@ -373,7 +373,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"({m['rows'][0]['Mt']:g}-{m['rows'][-1]['Mt']:g}; {n} with a neutral point), zeros "
         f"by brentq to {XTOL:g} in Q_t, P{res.degree} on {res.cells} cells: "
         f"{m['runtime_curve_s']:.1f} s for the curve with the exact derivatives at every "
-        f"zero (fem_granular.neutral.follow_zero). dQ_tc/dp = -(dOmega_r/dp) / "
+        f"zero (fem_granular.chiefs.crossings.follow_zero). dQ_tc/dp = -(dOmega_r/dp) / "
         f"(dOmega_r/dQ_t) at the chief (implicit function theorem). Checks in this run:",
         "",
         *summary(data),

@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.stability import StabilityProblem
+from fem_granular.core import files
+from fem_granular.base import BaseStateSolver
+from fem_granular.core import Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.eigen import StabilityProblem
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
 EIGEN_K = {"A": 0.5, "B": 2.2}
@@ -253,7 +253,7 @@ def plot(data, path):
                bbox_to_anchor=(0.5, 0.0), ncol=4, fontsize=9, frameon=False)
     fig.suptitle("Error against run time (base state: (a), (b), (d), (e); leading eigenvalue: "
                  "(c), (f))")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -309,7 +309,7 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
                 rows.append([kind, point, r["degree"], r["cells"], r["time_s"], r["slowest_s"],
                              r.get("H_error", r.get("error")),
                              r.get("H_signed", r.get("signed")), r.get("profile_error", "")])
-    io.write_csv(out / "fig_work_precision.csv",
+    files.write_csv(out / "fig_work_precision.csv",
                  ["problem", "point", "degree", "cells", "time_s", "slowest_s", "error",
                   "signed_error", "profile_error"], rows)
 

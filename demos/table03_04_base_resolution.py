@@ -40,12 +40,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib import ticker
 
-from fem_granular import io
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Material, Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
+from fem_granular.core import files
+from fem_granular.base import BaseStateSolver
+from fem_granular.core import Material, Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}
 DEGREES = (1, 2, 3)
@@ -203,7 +203,7 @@ def write_csvs(data, out):
     header = ["method", "degree", "cells_or_n", "runtime_ms", "quantity", "Y", "value",
               "paper_n100", "rel_diff_paper", "rel_diff_finest"]
     for name, pt in data["points"].items():
-        io.write_csv(out / names.get(name, f"table_base_{name}.csv"), header,
+        files.write_csv(out / names.get(name, f"table_base_{name}.csv"), header,
                      csv_rows(name, pt, PAPER.get(name)))
 
 
@@ -236,7 +236,7 @@ def plot(data, path):
             ax.set_title(title, fontsize=9)
             ax.legend(title="solid: H, dashed: max over profiles", title_fontsize=7, loc=where)
     fig.suptitle("Tables 3-4: convergence of the base state (error against the finest solution)")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -356,7 +356,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "with the paper's value where published and relative differences from the paper and "
         f"from our finest solution, P{data['reference'][0]} on {data['reference'][1]} cells). "
         f"All meshes use the solver's default node grading ({_grading(data)}; "
-        "`fem_granular.meshes.graded_nodes`). "
+        "`fem_granular.core.meshes.graded_nodes`). "
         f"Run time per resolution: a cold solve from the default initial guess on a fresh "
         f"solver, fastest of {data['repeats']}; whole study {data['runtime_s']:.1f} s. "
         "Errors of the profiles are maxima over 101 heights.",

@@ -14,7 +14,7 @@
 # $0.5$ (table 5), and at point B $(4.75, 51.31)$ (table 6, withheld from our copy). We
 # compute the leading eigenvalue at A ($K_x = 0, 0.5$) and B ($K_x = 1.0, 2.2$) with
 # elements of degree 2, 3, 4 (solids fraction one degree lower) on 12 to 192 cells with the
-# package's default node grading (`fem_granular.basestate.DEFAULT_GRADING`, nodes clustered
+# package's default node grading (`fem_granular.base.solver.DEFAULT_GRADING`, nodes clustered
 # at plate and free surface by `meshes.graded_nodes`; the report prints its value), plus
 # degree 3 on uniform meshes (grading 0) to show what the grading buys, and compare with
 # our finest (degree 4, 192 cells, default grading) and with the paper.
@@ -22,7 +22,7 @@
 # Run: `.venv/bin/python demos/table05_06_eigen_resolution.py [--out results/]` (about
 # 4 s). Part of `fem-granular reproduce`.
 #
-# Each resolution is one `fem_granular.stability.StabilityProblem` (base state solved on the
+# Each resolution is one `fem_granular.eigen.problem.StabilityProblem` (base state solved on the
 # same mesh). Run time of a resolution: a warm solve at the same $K_x$ (assembly, LU
 # factorisation and Krylov-Schur iterations) after one discarded warm-up solve, the
 # fastest CPU time of three (wall times of millisecond solves on a shared machine measure
@@ -42,12 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular import io
-from fem_granular.parameters import Material, Resolution
-from fem_granular.plotting import close, figure
-from fem_granular.reproduce import run_scene
-from fem_granular.session import Session
-from fem_granular.stability import StabilityProblem
+from fem_granular.core import files
+from fem_granular.core import Material, Resolution
+from fem_granular.core.plotting import close, figure
+from fem_granular.studies import run_scene
+from fem_granular.studies import Session
+from fem_granular.eigen import StabilityProblem
 
 POINTS = {"A": ((3.0, 19.83), (0.0, 0.5)), "B": ((4.75, 51.31), (1.0, 2.2))}
 DEGREES = (2, 3, 4)
@@ -217,7 +217,7 @@ def plot(data, path):
     fig.suptitle(f"Tables 5 and 6: work-precision of the leading eigenvalue (finest = P{deg} on "
                  f"{cells} cells)\neach series, left to right: {cl} cells (P{deg} without its "
                  f"{cells}: the finest)")
-    io.save_figure(fig, path)
+    files.save_figure(fig, path)
     close(fig)
 
 
@@ -248,11 +248,11 @@ def csv_rows(name, pt):
 
 
 def write_csvs(data, out):
-    files = {"A": "table05_eigen_A.csv", "B": "table06_eigen_B.csv"}
+    names = {"A": "table05_eigen_A.csv", "B": "table06_eigen_B.csv"}
     written = []
     for name, pt in data["points"].items():
-        fname = files.get(name, f"table_eigen_{name}.csv")
-        io.write_csv(out / fname, HEADER, csv_rows(name, pt))
+        fname = names.get(name, f"table_eigen_{name}.csv")
+        files.write_csv(out / fname, HEADER, csv_rows(name, pt))
         written.append(fname)
     return written
 

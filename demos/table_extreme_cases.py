@@ -24,12 +24,12 @@ import dataclasses
 import time
 from pathlib import Path
 
-from fem_granular import io
-from fem_granular.basestate import BaseStateSolver, error_estimate
-from fem_granular.errors import InputError, SolverError
-from fem_granular.parameters import Material, Resolution
-from fem_granular.reproduce import run_scene
-from fem_granular.spectrum import Spectrum
+from fem_granular.core import files
+from fem_granular.base import BaseStateSolver, error_estimate
+from fem_granular.core import InputError, SolverError
+from fem_granular.core import Material, Resolution
+from fem_granular.studies import run_scene
+from fem_granular.eigen import Spectrum
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,7 +151,7 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
         csv_rows.append([r["group"], r["Mt"], r["Qt"], r["changes"], r["mesh"], r["status"],
                          r.get("H_over_dp", ""), r.get("base_error", ""), _eigen_text(r),
                          r.get("reason", ""), r["runtime_s"]])
-    io.write_csv(out / "table_extreme_cases.csv",
+    files.write_csv(out / "table_extreme_cases.csv",
                  ["group", "Mt", "Qt", "changes", "mesh", "status", "H_over_dp", "base_error_estimate",
                   "eigenvalues", "reason", "runtime_s"], csv_rows)
     lines += ["", f"Data: `table_extreme_cases.csv`; {len(rows)} cases in {total:.1f} s."]

@@ -7,7 +7,7 @@ coordinate* s, the fraction of the holdup lying below a point,
 
 so that the unknown bed height H (C = d_p/H) disappears from the problem: the mass
 constraint (eq 18) is satisfied by construction, the domain is the fixed interval [0, 1],
-and H/d_p = M_t \int_0^1 ds / v is a quadrature afterwards (fem_granular.profile). This is
+and H/d_p = M_t \int_0^1 ds / v is a quadrature afterwards (fem_granular.base.profile). This is
 why we need neither an outer iteration on C nor a global (Real) unknown, which dolfinx 0.5
 does not have. In these variables
 
@@ -36,7 +36,7 @@ condition of constitutive.EMPTYING_TOPS). Then P(1) = 0, and since P = f1(v) T* 
 finite the solids fraction vanishes at the surface, v ~ (1 - s). In height the layer is an
 isothermal atmosphere with an exponential tail, v ~ exp(-y / T*(1)), and H/d_p = M_t \int
 ds/v diverges logarithmically. In the mass coordinate nothing diverges: the solver
-represents v with v(1) = 0 built in (fem_granular.basestate), and the momentum balance is
+represents v with v(1) = 0 built in (fem_granular.base.solver), and the momentum balance is
 the hydrostatic balance integrated down from the stress-free surface,
 
     \int [P / (M_t (1 - s)) - 1] z ds = 0,

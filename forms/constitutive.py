@@ -7,7 +7,7 @@ the same relations serve the 1D Fourier-reduced forms and the 2D mesh. Scalars w
 
 These functions are where a researcher changes the physics: every weak form of the package
 (base state, linearised operator, nonlinear residual), the post-processed balances of
-fem_granular.basestate and the solve_bvp cross-check (benchmarks/bvp_reference.py) are
+fem_granular.base.solver and the solve_bvp cross-check (benchmarks/bvp_reference.py) are
 assembled from them. Each boundary condition is one function here (plate energy input, wall
 loss, slip friction, slip heating, their combination `plate_energy_flux`, and the free
 surface's `top_pressure`), so changing a boundary condition is a one-place edit.
@@ -16,7 +16,7 @@ The top condition is a model choice (`TOP_CONDITIONS`, CLI `--top`): the paper's
 balance (eq 9) or Richman & Martin's (1992) zero normal stress. A new one is a function
 (v_top, p) -> required normal stress added to the registry; one whose required stress
 vanishes *empties* the surface (P = f1(v) T* = 0 there forces v = 0), which the base-state
-solver must represent (fem_granular.basestate): list it in `EMPTYING_TOPS`.
+solver must represent (fem_granular.base.solver): list it in `EMPTYING_TOPS`.
 """
 
 import ufl
@@ -93,7 +93,7 @@ def force_balance(v_top, p):
 def zero_normal_stress(v_top, p):
     """Richman & Martin (1992): no normal stress at the surface. Since P = f1(v) T* with T*
     finite, the solids fraction vanishes there and the layer ends in an atmosphere whose
-    height integral diverges (forms.basestate, fem_granular.basestate)."""
+    height integral diverges (forms.basestate, fem_granular.base.solver)."""
     return 0 * v_top
 
 

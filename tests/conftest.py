@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Material
+from fem_granular.base import BaseStateSolver
+from fem_granular.core import Material
 
 POINT_A = (3.0, 19.83)
 POINT_B = (4.75, 51.31)
@@ -55,7 +55,7 @@ def load_benchmark(name: str):
 
 def cli_json(*argv):
     """Run the CLI in-process, expect exit 0, return its one JSON object."""
-    from fem_granular.cli import main
+    from fem_granular.cli.main import main
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):

@@ -4,9 +4,9 @@ stiff cases."""
 import numpy as np
 import pytest
 
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.errors import NoBaseStateError, SolverError
-from fem_granular.parameters import Material, Resolution
+from fem_granular.base import BaseStateSolver
+from fem_granular.core import NoBaseStateError, SolverError
+from fem_granular.core import Material, Resolution
 
 from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINTS
 
@@ -32,7 +32,7 @@ def test_cli_height_at_point_A_matches_paper(capsys):
     """The same through `fem-granular base` (its JSON contract: tests/test_cli_base.py)."""
     import json
 
-    from fem_granular.cli import main
+    from fem_granular.cli.main import main
 
     assert main(["base", "--Mt", "3.0", "--Qt", "19.83", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["H"] == pytest.approx(PAPER_H, rel=3e-3)

@@ -1,4 +1,4 @@
-"""fem_granular.branch: the eigenpair correction on the bordered system (PETSc LU under the
+"""fem_granular.eigen.branch: the eigenpair correction on the bordered system (PETSc LU under the
 prefix fem_granular_branch_) against the operator itself, at the shared operating points
 and both materials; repeated corrections keep no subnormal parts and the same pair;
 the LU is the user's to choose through the prefix. Resolution: the diagram's default."""
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from petsc4py import PETSc
 
-from fem_granular.branch import BRANCH_PREFIX, Branch, BranchError
-from fem_granular.chief_newton import eigenvector_of
-from fem_granular.parameters import SWEEP_RESOLUTION
-from fem_granular.stability import StabilityProblem
+from fem_granular.eigen import BRANCH_PREFIX, Branch, BranchError
+from fem_granular.chiefs.newton import eigenvector_of
+from fem_granular.core import SWEEP_RESOLUTION
+from fem_granular.eigen import StabilityProblem
 
 from conftest import MATERIAL_IDS, MATERIALS, POINTS
 

@@ -6,8 +6,8 @@ finite elements, no weak form) agrees with the FEM base state."""
 import numpy as np
 import pytest
 
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.parameters import Material, Resolution
+from fem_granular.base import BaseStateSolver
+from fem_granular.core import Material, Resolution
 
 from conftest import OTHER_MATERIAL, POINTS
 

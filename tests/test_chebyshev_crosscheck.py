@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from fem_granular.spectrum import Spectrum
+from fem_granular.eigen import Spectrum
 
 from conftest import POINT_A, POINT_B
 

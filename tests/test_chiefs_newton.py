@@ -1,18 +1,18 @@
 """The chiefs by Newton with exact K-derivatives (KSearch(method="newton"),
-fem_granular.chief_newton and fem_granular.branch) against the scan-and-Brent reference
+fem_granular.chiefs.newton and fem_granular.eigen.branch) against the scan-and-Brent reference
 (method="scan"), at the shared operating points and both materials; the exact derivatives
 of a followed eigenvalue against finite differences; the contract of the method setting.
 Resolution: the diagram's default (P4, 16 cells)."""
 
 import pytest
 
-from fem_granular.branch import Branch
-from fem_granular.chief_newton import eigenvector_of
+from fem_granular.eigen import Branch
+from fem_granular.chiefs.newton import eigenvector_of
 from fem_granular.diagram import make_search
-from fem_granular.errors import InputError
-from fem_granular.extrema import NewtonFailed, bracketed_max
-from fem_granular.neutral import KSearch
-from fem_granular.parameters import SWEEP_RESOLUTION
+from fem_granular.core import InputError
+from fem_granular.chiefs.extrema import NewtonFailed, bracketed_max
+from fem_granular.chiefs import KSearch
+from fem_granular.core import SWEEP_RESOLUTION
 
 from conftest import MATERIAL_IDS, MATERIALS, POINTS
 
@@ -139,7 +139,7 @@ def test_followed_coarse_estimate_is_the_spectrums(point, material):
     Mt, Qt = point
     before = newton.at(Mt, Qt - 2.0, material)
     c = newton.at(Mt, Qt, material, neighbour=before)
-    assert newton._newton.coarse_track, "no coarse eigenpair was followed"
+    assert newton.newton.coarse_track, "no coarse eigenpair was followed"
     spectrum, cfg = newton.spectrum, newton.search
     for chief in (c.K0, c.S):
         if chief is None:
@@ -172,11 +172,11 @@ def test_bracket_with_ends_on_two_branches_is_no_maximum():
     the safeguarded Newton closes it at an end, which must be refused (NewtonFailed), not
     returned as the S chief. On one branch (1.5 to 2.5) it finds the maximum: Omega_r'
     there is round-off and Omega_r'' < 0."""
-    from fem_granular.parameters import Material
+    from fem_granular.core import Material
 
     search = make_search(SWEEP_RESOLUTION, Material(), KSearch(method="newton"))
     search.at(4.75, 51.31, Material())
-    nw, P = search._newton, search.spectrum.fine
+    nw, P = search.newton, search.spectrum.fine
 
     def on_branch(K, i):
         m = P.solve(K, nev=6)[i]
@@ -203,14 +203,14 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
     dense grid of full solves (independent of the branch following) also shows."""
     import numpy as np
 
-    from fem_granular.parameters import Material
+    from fem_granular.core import Material
 
     search = make_search(SWEEP_RESOLUTION, Material(), KSearch(method="newton"))
     nw, cfg = None, search.search
     found = {}
     for Mt in (4.025, 4.03):
         search.at(Mt, 85.0, Material())
-        nw = search._newton
+        nw = search.newton
         e0, q0 = nw.resolved(0.0, "L")
         L_chief, p0 = nw.L_test(e0, q0, cfg.delta)
         found[Mt] = nw.sweep(p0, L_chief)
@@ -240,7 +240,7 @@ def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
     complex only on K ~ 1.0055-1.0105 and the move from 1.25 to 1.0 converges, across that
     window, onto the other real eigenvalue: the move is halved until it is resolved, up to
     the window, and the maximum 0.003 beside it is found."""
-    from fem_granular.parameters import Material
+    from fem_granular.core import Material
 
     newton, scan = _searches(Material())
     assert scan.at(Mt, 10.0, Material()).S is None

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fem_granular.cli import main
+from fem_granular.cli.main import main
 
 pytestmark = pytest.mark.contract
 EXE = Path(sys.executable).with_name("fem-granular")

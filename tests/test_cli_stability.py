@@ -5,7 +5,7 @@ import json
 import pytest
 from conftest import cli_json
 
-from fem_granular.cli import main
+from fem_granular.cli.main import main
 
 
 def run(capsys, *argv):

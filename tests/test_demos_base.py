@@ -6,8 +6,8 @@ import csv
 import numpy as np
 import pytest
 
-from fem_granular.reproduce import load_demo
-from fem_granular.session import Session
+from fem_granular.studies.report import load_demo
+from fem_granular.studies import Session
 
 Y_COARSE = np.linspace(0.0, 1.0, 21)
 SMALL = {"cells": 16, "degree": 2}

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import POINT_A, POINT_B
 
-from fem_granular.parameters import Resolution
-from fem_granular.reproduce import load_demo
-from fem_granular.session import Session
+from fem_granular.core import Resolution
+from fem_granular.studies.report import load_demo
+from fem_granular.studies import Session
 
 CELLS = 24
 K_COARSE = np.round(np.arange(0.0, 4.01, 0.2), 10)

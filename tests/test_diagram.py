@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from fem_granular.cli import main
+from fem_granular.cli.main import main
 from fem_granular.diagram import Cache, cache_inputs, sweep
-from fem_granular.neutral import KSearch
-from fem_granular.parameters import SWEEP_RESOLUTION, Material, Resolution
+from fem_granular.chiefs import KSearch
+from fem_granular.core import Material, Resolution
 
 COARSE = Resolution(cells=8, degree=4, grading=3.0)
 MT, QT = [3.0, 4.75], [20.0, 35.0, 50.0]
@@ -219,7 +219,7 @@ def test_cli_diagram_out_is_a_file(capsys, tmp_path):
 XI_MODULE = '''
 import dataclasses
 
-from fem_granular.parameters import Material
+from fem_granular.core.parameters import Material
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,8 +244,8 @@ def xi_material(tmp_path, monkeypatch):
 
 @pytest.mark.contract
 def test_new_material_field_serial_equals_mpirun(xi_material, tmp_path):
-    from fem_granular.basestate import path_keys
-    from fem_granular.cache import Cache as C
+    from fem_granular.base import path_keys
+    from fem_granular.diagram import Cache as C
     from fem_granular.diagram import sweep_mpirun
 
     if shutil.which("mpirun") is None:
@@ -276,9 +276,10 @@ def test_new_material_field_serial_equals_mpirun(xi_material, tmp_path):
 def test_material_fields_drive_flags_help_and_ranges():
     import dataclasses
 
-    from fem_granular.cli import build_parser, material_from
-    from fem_granular.errors import InputError
-    from fem_granular.parameters import parameter
+    from fem_granular.cli.args import material_from
+    from fem_granular.cli.main import build_parser
+    from fem_granular.core import InputError
+    from fem_granular.core import parameter
 
     flags = {f: field for f, field, _ in Material.cli_fields()}
     assert flags == {"--ep": "e_p", "--ew": "e_w", "--phi": "phi", "--alpha": "alpha",
@@ -298,7 +299,7 @@ def test_material_fields_drive_flags_help_and_ranges():
 # ---- the physics in the cache key (issue 10) ----------------------------------------------------
 @pytest.mark.contract
 def test_forms_hash_follows_the_sources(tmp_path):
-    from fem_granular.cache import forms_directory, forms_hash
+    from fem_granular.core.provenance import forms_directory, forms_hash
 
     copy = tmp_path / "forms"
     shutil.copytree(forms_directory(), copy, ignore=shutil.ignore_patterns("__pycache__"))
@@ -312,7 +313,7 @@ def test_forms_hash_follows_the_sources(tmp_path):
 
 @pytest.mark.contract
 def test_forms_edit_recomputes(small_cache, tmp_path, monkeypatch):
-    import fem_granular.cache as cache_module
+    import fem_granular.diagram.cache as cache_module
 
     again = sweep([3.0], [20.0, 35.0], resolution=COARSE, cache_dir=small_cache / "cache",
                   progress=False)
@@ -468,7 +469,7 @@ def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
     def broken(*args, **kw):
         raise RuntimeError("plot failed")
 
-    import fem_granular.diagram_figure as figure_module
+    import fem_granular.diagram.figure as figure_module
 
     monkeypatch.setattr(diagram_module, "plot_fig08", broken)
     monkeypatch.setattr(figure_module, "plot_fig08", broken)   # where write_outputs looks it up
@@ -502,7 +503,8 @@ def test_unwritable_out_fails_before_computing(out, tmp_path, capsys, monkeypatc
 
 @pytest.mark.contract
 def test_row_entries_validated(serial, tmp_path):
-    from fem_granular.cache import Damaged, check_row
+    from fem_granular.diagram import Damaged
+    from fem_granular.diagram.cache import check_row
 
     Qt = list(QT)
     inputs = cache_inputs("row", Material(), COARSE, KSearch(), Mt=4.75, Qt=Qt, xtol=1e-3)

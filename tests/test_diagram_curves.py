@@ -1,4 +1,4 @@
-"""The curves of fig 8 (fem_granular.diagram_curves): every located point lies on its grid
+"""The curves of fig 8 (fem_granular.diagram.curves): every located point lies on its grid
 edge, where the grid shows its event, and solves its equation (zeros: |Omega_r| within what
 the Q_t tolerance allows; existence boundaries: the property differs either side); the
 "curves" keys of diagram.json and the CLI's --no-curves and --files. A small grid at a coarse
@@ -9,10 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from fem_granular import diagram_curves as dc
-from fem_granular.cli import main
+from fem_granular.diagram import curves as dc
+from fem_granular.diagram import paths as curve_paths
+from fem_granular.cli.main import main
 from fem_granular.diagram import make_search, sweep, write_outputs
-from fem_granular.parameters import Resolution
+from fem_granular.core import Resolution
 
 COARSE = Resolution(cells=8, degree=4, grading=3.0)
 # Around B: S-C crosses zero on both rows, L-C on the upper one, L-C vanishes at (4.5, 75).
@@ -111,9 +112,9 @@ def test_cells_join_points_into_ordered_paths():
                              short_wave=False)
 
     pts = {("Q", i, 0): point(i) for i in (2, 0, 3, 1)}
-    segs = dc.cell_segments(pts, 4, 2)
+    segs = curve_paths.cell_segments(pts, 4, 2)
     assert len(segs) == 3
-    paths = dc.chain(pts, segs)
+    paths = curve_paths.chain(pts, segs)
     assert len(paths) == 1 and [k[1] for k in paths[0]] in ([0, 1, 2, 3], [3, 2, 1, 0])
 
 
@@ -171,7 +172,7 @@ def test_fig08_report_reads_curves_and_growth_from_the_data():
     """The fig08 scene's comparisons: a curve's crossing of a grid line is the located point
     there ("root found") or the interpolation between the two points around it; a row whose
     dominant Omega_r falls somewhere is reported as not rising."""
-    from fem_granular.reproduce import load_demo
+    from fem_granular.studies.report import load_demo
 
     demo = load_demo("fig08_stability_diagram")
     pt = {"along": "Qt", "bracket": [10.0, 20.0]}
@@ -203,8 +204,8 @@ def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
     """Where the L chief vanishes along an M_t line (the only-S zone's edge of figure 8,
     P4 on 16 cells): brentq on the L test's margin (the newton search) finds the point the
     bisection on L_exists finds, within the tolerance, in fewer L-test evaluations."""
-    from fem_granular.curve_bounds import L_boundary, joint_bisect
-    from fem_granular.parameters import SWEEP_RESOLUTION, Material
+    from fem_granular.diagram.bounds import L_boundary, joint_bisect
+    from fem_granular.core import SWEEP_RESOLUTION, Material
 
     lo, hi = Mt_line
     found = {}
@@ -234,8 +235,8 @@ def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):
     the set-S side, none 1e-4 beyond it on the other. (Near the kink the maximum lies ever
     closer to it: the search's branch, halved towards the kink, finds it up to about 1e-5
     before its end.)"""
-    from fem_granular.curve_bounds import _side, joint_bisect
-    from fem_granular.parameters import SWEEP_RESOLUTION, Material
+    from fem_granular.diagram.bounds import joint_bisect, side
+    from fem_granular.core import SWEEP_RESOLUTION, Material
 
     lo, hi = Mt_line
     search = make_search(SWEEP_RESOLUTION, Material())
@@ -243,7 +244,7 @@ def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):
     assert (ends[lo].S is None) != (ends[hi].S is None)
     line = dc.Line(search, "Mt", Qt, Material(), ends)
     x, (a, b) = joint_bisect(line, lo, hi, ["S_boundary"], dc.XTOL_MT, "full")["S_boundary"]
-    K_S = _side(line, a, b).S.K
+    K_S = side(line, a, b).S.K
     cfg, P = search.search, search.spectrum.fine
 
     def has_maximum(Mt):

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from conftest import MATERIAL_IDS, MATERIALS, POINTS
 
-from fem_granular.eigensolver import to_dense
-from fem_granular.parameters import SWEEP_RESOLUTION, Resolution
-from fem_granular.stability import StabilityProblem
+from fem_granular.eigen.solver import to_dense
+from fem_granular.core import SWEEP_RESOLUTION, Resolution
+from fem_granular.eigen import StabilityProblem
 
 KS = (0.0, 0.5, 2.2)
 TOL = 1e-10
@@ -144,7 +144,7 @@ def test_solver_objects_live_across_solves(problems):
 def test_sensitivity_table_of_the_report_scene():
     """demos/fig_sensitivity.py's table: exact dOmega/dp against its central differences
     (at point B, two of its parameters, the sweep resolution to keep it short)."""
-    from fem_granular.reproduce import load_demo
+    from fem_granular.studies.report import load_demo
 
     demo = load_demo("fig_sensitivity")
     t = demo.table(points={"B": demo.TABLE_POINTS["B"]}, resolution=SWEEP_RESOLUTION,

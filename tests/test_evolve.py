@@ -1,4 +1,4 @@
-"""The nonlinear 1D evolution (fem_granular.evolve, forms.lagrangian): the base state is a
+"""The nonlinear 1D evolution (fem_granular.evolve.integrate, forms.lagrangian): the base state is a
 fixed point, mass and energy are conserved, early growth follows the moving-surface
 eigenvalue, the integrator has its order, and the `evolve` command keeps its contract."""
 
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from fem_granular.evolve import HISTORY, EvolveConfig, Interrupted, integrate, prepare
-from fem_granular.evolve_analysis import fit_growth
-from fem_granular.evolve_report import mass_drift
-from fem_granular.lagrangian import LagrangianProblem
-from fem_granular.parameters import Resolution
+from fem_granular.evolve import fit_growth
+from fem_granular.evolve import mass_drift
+from fem_granular.evolve import LagrangianProblem
+from fem_granular.core import Resolution
 
 from conftest import POINT_A, cli_json
 
@@ -114,12 +114,12 @@ def test_integrator_order_in_fixed_steps(setup_A):
 @pytest.mark.consistency
 def test_agrees_with_fourier_moving_surface():
     """The ufl.derivative K_x = 0 eigenvalues of the Lagrangian problem equal the vertical
-    modes of the Fourier eigenproblem with the moving surface (fem_granular.moving_surface):
+    modes of the Fourier eigenproblem with the moving surface (fem_granular.eigen.moving_surface):
     two discretisations of one continuum problem, Lagrangian and Eulerian perturbations, so
     they agree to their discretisation errors, hence the finer mesh."""
     # Measured at (5.0, 80.0): differences 5.3e-8, 2.8e-9, 2.6e-10 on 48, 96, 192 cells (P3),
     # the same limit; on 48 cells the Fourier value is the one further from it.
-    from fem_granular.stability import StabilityProblem
+    from fem_granular.eigen import StabilityProblem
 
     resolution = Resolution(cells=96)
     try:
@@ -176,7 +176,7 @@ def test_resume_repeats_the_history(tmp_path, setup_A):
     ["--amplitude", "-1"], ["--t-end", "0"], ["--surface", "flat"], ["--tol", "1"],
     ["--perturb", "sine"], ["--max-steps", "0"], ["--degree", "1"], ["--top", "zero-stress"]])
 def test_bad_input_is_one_error_line(tmp_path, capsys, argv):
-    from fem_granular.cli import main
+    from fem_granular.cli.main import main
 
     code = main(["evolve", "--Mt", "3", "--Qt", "19.83", "--out", str(tmp_path / "o"), *argv])
     err = capsys.readouterr().err
@@ -186,7 +186,7 @@ def test_bad_input_is_one_error_line(tmp_path, capsys, argv):
 
 @pytest.mark.contract
 def test_resume_without_checkpoint_is_refused(tmp_path, capsys):
-    from fem_granular.cli import main
+    from fem_granular.cli.main import main
 
     code = main(["evolve", "--Mt", "3", "--Qt", "19.83", "--out", str(tmp_path), "--resume"])
     assert code == 2 and "checkpoint" in capsys.readouterr().err
@@ -197,7 +197,7 @@ def test_failed_run_is_an_error_with_its_files(tmp_path, capsys):
     """A run the integrator cannot continue (here: no Newton iteration allowed in a stage,
     one failure per run) ends with outcome "failed" in result.json, one `error:` line
     naming the cause, and exit status 1: a numerical failure is not an answer."""
-    from fem_granular.cli import main
+    from fem_granular.cli.main import main
 
     code = main(["evolve", "--Mt", "3.0", "--Qt", "19.83", "--cells", "16", "--t-end", "1.5",
                  "--amplitude", "1e-3", "--no-images", "--out", str(tmp_path / "f"),

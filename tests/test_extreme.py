@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from fem_granular.reproduce import load_demo
-from fem_granular.spectrum import Spectrum
+from fem_granular.studies.report import load_demo
+from fem_granular.eigen import Spectrum
 
 from conftest import POINT_A
 

@@ -20,7 +20,7 @@ from ufl.algorithms.apply_derivatives import apply_derivatives
 from ufl.constantvalue import ScalarValue, Zero
 from ufl.corealg.traversal import unique_pre_traversal
 
-from fem_granular import compat
+from fem_granular.core import compat
 
 from forms import basestate as base_forms
 from forms import coefficients as cf
@@ -100,7 +100,7 @@ def _residual_at_base(problem):
     from dolfinx import fem
     from dolfinx.fem.petsc import assemble_vector
 
-    from fem_granular.basestate import quadrature_degree, solids_fraction, temperature
+    from fem_granular.base import quadrature_degree, solids_fraction, temperature
     from forms import constitutive as law
     from forms.frames import FourierFrame
 
@@ -111,10 +111,10 @@ def _residual_at_base(problem):
     dx, ds_plate, ds_top = pr.base_solver.imesh.measures(quadrature_degree(pr.degree))
     frame = FourierFrame(pr.K, pr.Kz, J=pr.h * v0 / pr.Mt, dx=dx, ds_plate=ds_plate, ds_top=ds_top)
     test = ufl.TestFunction(pr.space)
-    tests = pr._split(test)
+    tests = pr.split(test)
     q, q_t = fem.Function(pr.space), fem.Function(pr.space)   # zero perturbation and rates
-    u, v1, T1 = pr._split(q)
-    R = pert_forms.nonlinear_residual(frame, p, C, pr.Qt, (u, v0, v1, T0, T1), pr._split(q_t), tests)
+    u, v1, T1 = pr.split(q)
+    R = pert_forms.nonlinear_residual(frame, p, C, pr.Qt, (u, v0, v1, T0, T1), pr.split(q_t), tests)
     xi, _, w = tests
     weight = frame.volume(ufl.inner(v0 / C, xi[1]))
     dissipation = frame.volume(ufl.inner(law.dissipation(v0, T0, p) / C**2, w))
@@ -129,8 +129,8 @@ def _residual_at_base(problem):
 
 @pytest.fixture(scope="module")
 def residual_problems():
-    from fem_granular.parameters import Resolution
-    from fem_granular.stability import StabilityProblem
+    from fem_granular.core import Resolution
+    from fem_granular.eigen import StabilityProblem
 
     return {cells: StabilityProblem(Resolution(cells, 3)) for cells in (12, 24)}
 
@@ -146,7 +146,7 @@ def _rows(problem, name, exclude_plate=False):
 def _top_row(problem, name):
     from dolfinx import fem
 
-    from fem_granular.meshes import TOP
+    from fem_granular.core.meshes import TOP
 
     facets = problem.base_solver.imesh.facet_tags.find(TOP)
     return fem.locate_dofs_topological(problem.space.sub(problem.fields.index(name)), 0, facets)
@@ -155,7 +155,7 @@ def _top_row(problem, name):
 @pytest.mark.parametrize("changes", MATERIALS, ids=["table1", "other"])
 @pytest.mark.parametrize("Mt, Qt", POINTS)
 def test_nonlinear_residual_vanishes_at_base_state(residual_problems, Mt, Qt, changes):
-    from fem_granular.parameters import Material
+    from fem_granular.core import Material
 
     material = Material(**changes)
     sizes = {}
@@ -223,9 +223,9 @@ def test_constant_exponents_leave_the_compiled_forms(monkeypatch):
 
 
 def test_lun_savage_closure_base_state_and_eigenvalues(monkeypatch):
-    from fem_granular.basestate import BaseStateSolver
-    from fem_granular.parameters import Material, Resolution
-    from fem_granular.stability import StabilityProblem
+    from fem_granular.base import BaseStateSolver
+    from fem_granular.core import Material, Resolution
+    from fem_granular.eigen import StabilityProblem
 
     monkeypatch.setattr(cf, "g0", lun_savage_g0)
     bvp = _load_bvp()

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.cli import main
-from fem_granular.errors import InputError, SolverError
-from fem_granular.parameters import Material, Resolution
+from fem_granular.base import BaseStateSolver
+from fem_granular.cli.main import main
+from fem_granular.core import InputError, SolverError
+from fem_granular.core import Material, Resolution
 
 pytestmark = pytest.mark.contract
 
@@ -201,4 +201,21 @@ def test_damaged_cache_entry_never_changes_the_result(capsys, tmp_path_factory, 
     _, err = capsys.readouterr()
     assert code == 0, err
     assert "Traceback" not in err and "internal error" not in err
-    assert (out / "diagram.csv").read_text() == _CACHE["csv"]
+    _same_csv((out / "diagram.csv").read_text(), _CACHE["csv"])
+
+
+def _same_csv(text: str, ref: str, rtol: float = 1e-8, atol: float = 1e-12):
+    """The same table: identical text fields, numbers equal to `rtol` (a recomputed point
+    starts its continuation elsewhere and may differ at round-off: never compare to the
+    last digit)."""
+    rows, ref_rows = [r.split(",") for r in text.splitlines()], [r.split(",") for r in ref.splitlines()]
+    assert len(rows) == len(ref_rows) and rows[0] == ref_rows[0]
+    for row, ref_row in zip(rows[1:], ref_rows[1:]):
+        assert len(row) == len(ref_row)
+        for a, b in zip(row, ref_row):
+            try:
+                x, y = float(a), float(b)
+            except ValueError:
+                assert a == b
+                continue
+            assert abs(x - y) <= atol + rtol * abs(y), (a, b)

@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from fem_granular.moving_surface import MovingSurface, mass_balance
-from fem_granular.parameters import Material, Resolution
-from fem_granular.stability import StabilityProblem
+from fem_granular.eigen import MovingSurface, mass_balance
+from fem_granular.core import Material, Resolution
+from fem_granular.eigen import StabilityProblem
 
 from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS, cli_json, load_benchmark
 
@@ -134,7 +134,7 @@ def test_bordering_vectors_equal_finite_differences_of_the_base_state(moving, po
 
 @pytest.mark.consistency
 def test_bordered_matrices_hold_A_and_B_unchanged(moving):
-    from fem_granular.eigensolver import to_dense
+    from fem_granular.eigen.solver import to_dense
 
     _at(moving, POINT_B)
     moving.K.value = 1.1
@@ -188,7 +188,7 @@ def test_agrees_with_the_chebyshev_free_surface(point, Ks):
     """An independent discretisation (Chebyshev collocation in Y, strong form, dense QZ) of
     the same moving-surface problem: the three leading eigenvalues (the Chebyshev solver
     keeps the kinematic row at K = 0, so its neutral 0 is left out there)."""
-    from fem_granular.spectrum import Spectrum
+    from fem_granular.eigen import Spectrum
 
     ch = load_benchmark("chebyshev_reference")
     spectrum = Spectrum(Resolution(48, 3), surface="moving")
@@ -208,8 +208,8 @@ def test_sensitivity_against_finite_differences():
     """dOmega/dp on the bordered matrices (dc/dp by ufl) at B, K = 2.2, the leading
     (travelling) moving-surface mode: real part and |imaginary part| against central
     differences with one Richardson step."""
-    from fem_granular.sensitivity import sensitivity
-    from fem_granular.spectrum import Spectrum
+    from fem_granular.eigen import sensitivity
+    from fem_granular.eigen import Spectrum
 
     spectrum = Spectrum(RESOLUTION, surface="moving")
     spectrum.set_point(*POINT_B)
@@ -235,7 +235,7 @@ def test_sensitivity_against_finite_differences():
 
 @pytest.mark.consistency
 def test_isotropic_in_K_x_and_K_z():
-    from fem_granular.spectrum import Spectrum
+    from fem_granular.eigen import Spectrum
 
     three = Spectrum(RESOLUTION, three_d=True, surface="moving")
     three.set_point(*POINT_B)
@@ -265,7 +265,7 @@ def test_eig_json_keys_flat_and_moving():
 
 @pytest.mark.contract
 def test_surface_flag_on_every_command_and_bad_value(capsys):
-    from fem_granular.cli import build_parser, main
+    from fem_granular.cli.main import build_parser, main
 
     parser = build_parser()
     commands = {"eig": ["--Mt", "3", "--Qt", "20", "--K", "0"],
@@ -283,9 +283,10 @@ def test_surface_flag_on_every_command_and_bad_value(capsys):
 
 @pytest.mark.contract
 def test_cache_keys_and_mpirun_forwarding(monkeypatch, tmp_path):
-    from fem_granular import distribute
-    from fem_granular.cache import cache_inputs, surface_key
-    from fem_granular.neutral import KSearch
+    from fem_granular.diagram import distribute
+    from fem_granular.diagram import cache_inputs
+    from fem_granular.diagram.cache import surface_key
+    from fem_granular.chiefs import KSearch
 
     res, mat, search = Resolution(16, 4), Material(), KSearch()
     flat = cache_inputs("point", mat, res, search, Mt=3.0, Qt=20.0, **surface_key("flat"))
@@ -312,7 +313,7 @@ def test_cache_keys_and_mpirun_forwarding(monkeypatch, tmp_path):
 
 @pytest.mark.contract
 def test_unknown_surface_is_an_input_error():
-    from fem_granular.errors import InputError
+    from fem_granular.core import InputError
 
     with pytest.raises(InputError):
         StabilityProblem(RESOLUTION, surface="free")
@@ -349,8 +350,8 @@ def test_diagram_json_records_the_surface(tmp_path):
     """diagram.json says which top it was computed with ("surface"), and reads back."""
     import json
 
-    from fem_granular.cli import main
-    from fem_granular.sweep import Diagram
+    from fem_granular.cli.main import main
+    from fem_granular.diagram import Diagram
 
     for surface in ("flat", "moving"):
         out = tmp_path / surface

@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from fem_granular.cli import main
+from fem_granular.cli.main import main
 from fem_granular.diagram import make_search
-from fem_granular.neutral import KSearch, QtLine, neutral
-from fem_granular.parameters import SWEEP_RESOLUTION, Material
+from fem_granular.chiefs import KSearch, QtLine, neutral
+from fem_granular.core import SWEEP_RESOLUTION, Material
 
 from conftest import OTHER_MATERIAL, POINT_A, POINT_B
 
@@ -102,7 +102,7 @@ def test_L_chief_vanishes_where_only_S_exists(search):
 
 @pytest.mark.contract
 def test_search_settings_validated():
-    from fem_granular.errors import InputError
+    from fem_granular.core import InputError
 
     with pytest.raises(InputError):
         KSearch(K_step=0.0)
@@ -191,7 +191,7 @@ def test_cli_neutral_bad_input(capsys, argv):
 def test_follow_zero_agrees_with_bracketed_root(search):
     """The zero followed from a distant guess (fig 13's method) is the one brentq finds on
     a scan (fig 8's method)."""
-    from fem_granular.neutral import follow_zero
+    from fem_granular.chiefs import follow_zero
 
     z = follow_zero(search, "L", 2.75, 30.0)
     assert z is not None and z.set == "L"
@@ -206,7 +206,7 @@ def test_neutral_curve_dividing_point_and_restitution_trend():
     """Between M_t = 3 (L reaches zero first) and 4 (S first) the neutral contour passes
     from layer to stationary mode where both zeros coincide; a more elastic plate (e_w 0.7)
     needs less energy to destabilise (paper, fig 13a)."""
-    from fem_granular.neutral import neutral_curve
+    from fem_granular.chiefs import neutral_curve
 
     out = {}
     for e_w in (0.5, 0.7):
@@ -232,7 +232,7 @@ def test_dispersion_and_chief_search_find_the_same_chiefs(point, material):
     which dominates, at any operating point and material."""
     import numpy as np
 
-    from fem_granular.dispersion import dispersion
+    from fem_granular.chiefs import dispersion
 
     search = make_search(SWEEP_RESOLUTION, material)
     cfg = search.search

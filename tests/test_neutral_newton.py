@@ -1,5 +1,5 @@
 """Neutral points and mode changes by Newton in Q_t with the exact dOmega_r/dQ_t
-(fem_granular.sensitivity at the chief, where dOmega_r/dK = 0) against the brentq reference
+(fem_granular.eigen.sensitivities at the chief, where dOmega_r/dK = 0) against the brentq reference
 (--method scan); dQ_tc/dp of every crossing (implicit function theorem) against central
 finite differences of the neutral Q_t itself; the CLI contract (--method, "dQt", "stats")."""
 
@@ -11,11 +11,11 @@ import pytest
 
 from conftest import cli_json
 
-from fem_granular.cli import main
+from fem_granular.cli.main import main
 from fem_granular.diagram import make_search
-from fem_granular.neutral import CRITICAL_PARAMS, KSearch, QtLine, neutral
-from fem_granular.parameters import SWEEP_RESOLUTION, Material
-from fem_granular.sensitivity import MATERIAL_FIELDS
+from fem_granular.chiefs import CRITICAL_PARAMS, KSearch, QtLine, neutral
+from fem_granular.core import SWEEP_RESOLUTION, Material
+from fem_granular.eigen import MATERIAL_FIELDS
 
 XTOL = 1e-10      # both methods' root tolerance in Q_t for the comparison
 # (M_t, Q_t bracket, set): the S crossing near B, the L crossing of fig 10a
@@ -102,7 +102,7 @@ def test_newton_merge_is_the_zero_of_the_L_test_margin():
     (b,) = QtLine(_search("scan"), 2.0).mode_changes([75.0, 85.0], 1e-9)
     assert (a.from_set, a.to_set, a.kind) == (b.from_set, b.to_set, b.kind) == ("L", "S", "merge")
     assert abs(a.Qt - b.Qt) < 1e-4
-    nw = search._newton
+    nw = search.newton
     h = 1e-5
     assert nw.L_margin_at(2.0, a.Qt - h, Material()) < 0 < nw.L_margin_at(2.0, a.Qt + h, Material())
 
@@ -180,6 +180,6 @@ def test_sensitivity_after_a_margin_evaluation_elsewhere(newton_search):
     solved again), not of the moved base state."""
     c = newton_search.at(4.75, 51.3)
     before = newton_search.sensitivity(c, "S", ("Qt",))["Qt"]
-    newton_search._newton.L_margin_at(4.75, 60.0, Material())
+    newton_search.newton.L_margin_at(4.75, 60.0, Material())
     after = newton_search.sensitivity(c, "S", ("Qt",))["Qt"]
     assert abs(after - before) < 1e-9 * abs(before)

@@ -4,9 +4,10 @@ import pytest
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fem_granular.cli import joined_petsc_options, main
-from fem_granular.eigensolver import EPS_PREFIX, make_eps, subspace_size
-from fem_granular.options import apply_user_options, parse_user_options, remove_options
+from fem_granular.cli.main import joined_petsc_options, main
+from fem_granular.eigen import EPS_PREFIX
+from fem_granular.eigen.solver import make_eps, subspace_size
+from fem_granular.core.options import apply_user_options, parse_user_options, remove_options
 
 pytestmark = pytest.mark.contract
 

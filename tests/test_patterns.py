@@ -7,12 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from fem_granular import compat, patterns, periodic_check
-from fem_granular.cli import main
-from fem_granular.errors import InputError
-from fem_granular.session import Session
-from fem_granular.parameters import Resolution
-from fem_granular.spectrum import Spectrum
+from fem_granular.core import compat
+from fem_granular import patterns
+from fem_granular.studies import periodic_check
+from fem_granular.cli.main import main
+from fem_granular.core import InputError
+from fem_granular.studies import Session
+from fem_granular.core import Resolution
+from fem_granular.eigen import Spectrum
 
 from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS
 
@@ -394,7 +396,7 @@ def test_cli_bad_input_contract(capsys, argv, tmp_path, monkeypatch):
 def test_scene_patterns_B_panels_match_the_papers_core_description():
     """Figure 17's compute() at small resolution: (a) two cores of one sign, (d) standing
     with cores of opposite sign, (e) one core; travelling panels asymmetric."""
-    from fem_granular.reproduce import load_demo
+    from fem_granular.studies.report import load_demo
 
     demo = load_demo("fig17_patterns_B")
     data = demo.compute(nx=20, ny=40, cells=SMALL, session=Session())
@@ -412,7 +414,7 @@ def test_scene_patterns_B_panels_match_the_papers_core_description():
 @pytest.mark.contract
 @needs_renderer
 def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
-    from fem_granular.reproduce import load_demo
+    from fem_granular.studies.report import load_demo
 
     s = Session()
     text = load_demo("fig25_26_velocity_temperature").scene(tmp_path, s, quick=True)
@@ -434,7 +436,7 @@ def test_surface_colour_range_is_the_range_of_the_superposition(session):
     """The colour bars of figures 22-24 span p / |v_e(1)|: the sum of N unit cosines reaches
     N where all crests meet; its minimum is -1 for stripes, -2 for squares, -3/2 for
     hexagons (three cosines of directions 120 deg apart cannot all be -1)."""
-    from fem_granular.rendering import surface_range
+    from fem_granular.patterns import surface_range
 
     e = mode_at(session, POINT_B, 2.2)
     expected = {"stripes": (-1.0, 1.0), "squares": (-2.0, 2.0), "hexagons": (-1.5, 3.0)}

@@ -44,8 +44,8 @@ def test_leading_eigenvalue_matches_the_stored_value(case):
 
 def record(path=Path(__file__).parent / "data" / "release_reference.json"):
     """Recompute every stored value with the CLI defaults and write the file."""
-    from fem_granular import compat
-    from fem_granular.io import write_json
+    from fem_granular.core import compat
+    from fem_granular.core.files import write_json
 
     out = {"provenance": f"recorded with {compat.version_string()} (CLI defaults)",
            "base": {f"{Mt},{Qt}": cli_json("base", "--Mt", Mt, "--Qt", Qt, "--json")["H_over_dp"]

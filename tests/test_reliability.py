@@ -9,11 +9,11 @@ import time
 import numpy as np
 import pytest
 
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.cli import main
-from fem_granular.errors import InputError, SolverError
-from fem_granular.grids import parse_grid
-from fem_granular.parameters import Resolution, check_operating_point
+from fem_granular.base import BaseStateSolver
+from fem_granular.cli.main import main
+from fem_granular.core import InputError, SolverError
+from fem_granular.core import parse_grid
+from fem_granular.core import Resolution, check_operating_point
 
 pytestmark = pytest.mark.contract
 

@@ -8,7 +8,7 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from fem_granular.reproduce import load_demo
+from fem_granular.studies.report import load_demo
 
 pytestmark = pytest.mark.contract
 

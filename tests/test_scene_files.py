@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fem_granular import reproduce
-from fem_granular.errors import SolverError
+from fem_granular.studies import report as reproduce
+from fem_granular.core import SolverError
 from fem_granular.patterns import have_renderer
 
 pytestmark = pytest.mark.contract
@@ -20,7 +20,7 @@ SECTION = """## Figure 99: something
 ![fig99](fig99_a.png) ![b](fig99_b.png "a title")
 
 Data: `fig99_a.csv`; ParaView: `fig99_mesh.xdmf` (+ .h5). See [the paper](https://example.org/p.pdf),
-[below](#figure-100) and `fem_granular/spectrum.py`, `fem_granular.meshes.graded_nodes`.
+[below](#figure-100) and `fem_granular/spectrum.py`, `fem_granular.core.meshes.graded_nodes`.
 Also [the diagram](fig99_dir/diagram.json).
 """
 
@@ -94,7 +94,7 @@ def test_reproduce_fails_a_scene_whose_files_do_not_match_its_links(tmp_path, mo
     demos = tmp_path / "demos"
     demos.mkdir()
     _write_fake_demos(demos)
-    monkeypatch.setattr(reproduce, "DEMOS", demos)
+    monkeypatch.setenv("FEM_GRANULAR_SCENES", str(demos))
     out = tmp_path / "out"
     with pytest.raises(SolverError) as exc:
         reproduce.reproduce(out)

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from conftest import cli_json
 
-from fem_granular.eigensolver import to_dense
-from fem_granular.parameters import Material, Resolution
-from fem_granular.sensitivity import MATERIAL_FIELDS, PARAMS, sensitivity
-from fem_granular.spectrum import Spectrum
-from fem_granular.stability import StabilityProblem
+from fem_granular.eigen.solver import to_dense
+from fem_granular.core import Material, Resolution
+from fem_granular.eigen import MATERIAL_FIELDS, PARAMS, sensitivity
+from fem_granular.eigen import Spectrum
+from fem_granular.eigen import StabilityProblem
 
 
 POINTS = {"A": (3.0, 19.83), "B": (4.75, 51.31)}

@@ -8,14 +8,15 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from fem_granular import compat
+from fem_granular.core import compat
 
-from fem_granular.eigensolver import GeneralisedEigenSolver, to_dense
-from fem_granular.errors import SolverError
-from fem_granular.meshes import PLATE, interval_mesh
-from fem_granular.parameters import Resolution
-from fem_granular.spectrum import Spectrum
-from fem_granular.stability import StabilityProblem
+from fem_granular.eigen import GeneralisedEigenSolver
+from fem_granular.eigen.solver import to_dense
+from fem_granular.core import SolverError
+from fem_granular.core.meshes import PLATE, interval_mesh
+from fem_granular.core import Resolution
+from fem_granular.eigen import Spectrum
+from fem_granular.eigen import StabilityProblem
 from forms.frames import FourierFrame
 
 from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS
@@ -84,7 +85,7 @@ def test_point_A_layer_mode_is_weakly_unstable(spectrum_A):
 @pytest.mark.regression
 @pytest.mark.paper
 def test_point_B_stationary_mode_near_K22():
-    from fem_granular.dispersion import dispersion
+    from fem_granular.chiefs import dispersion
 
     s = Spectrum()
     s.set_point(*POINT_B)
@@ -229,7 +230,7 @@ def test_unsafe_target_is_moved_or_raises_naming_the_cause(point, monkeypatch):
     """Spectrum.leading never reports an eigenvalue unless every one computed lies
     SAFE_MARGIN left of the target: from a target inside the spectrum it reaches the
     leading eigenvalue of the default target, and without moves left it raises."""
-    import fem_granular.spectrum as sp
+    import fem_granular.eigen.spectrum as sp
 
     s = Spectrum(Resolution(24))
     s.set_point(*point)

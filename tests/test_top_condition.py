@@ -12,11 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fem_granular.basestate import BaseStateSolver
-from fem_granular.cli import main
-from fem_granular.errors import InputError
-from fem_granular.parameters import EMPTYING_TOP_GRADING, Material, Resolution
-from fem_granular.state import MASS_ABOVE_H, error_estimate, estimate_warnings
+from fem_granular.base import BaseStateSolver
+from fem_granular.cli.main import main
+from fem_granular.core import InputError
+from fem_granular.core import EMPTYING_TOP_GRADING, Material, Resolution
+from fem_granular.base.state import MASS_ABOVE_H
+from fem_granular.base import error_estimate, estimate_warnings
 
 from conftest import MATERIAL_IDS, MATERIALS, cli_json
 
@@ -41,7 +42,7 @@ def test_zero_stress_residual_vanishes_and_surface_is_empty(Mt, Qt, material):
     from dolfinx.fem.petsc import assemble_vector
 
     from forms import constitutive as law
-    from fem_granular.basestate import residual_form
+    from fem_granular.base import residual_form
 
     solver = BaseStateSolver(Resolution(48, 3, 5.0), material, top=ZS)
     state = solver.solve(Mt, Qt)
@@ -69,7 +70,7 @@ def test_zero_stress_residual_vanishes_and_surface_is_empty(Mt, Qt, material):
 @pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
 def test_height_map_against_adaptive_quadrature(material):
     """H/d_p (the height with 1e-4 of the mass above it) by the sigma-substituted Gauss
-    quadrature of fem_granular.profile.AtmosphereMap against scipy's adaptive quad of
+    quadrature of fem_granular.base.profile.AtmosphereMap against scipy's adaptive quad of
     M_t / v(s), and the inverse map y -> sigma = -ln(1 - s) round trip far above H, where
     the tail is exponential."""
     from scipy.integrate import quad
@@ -212,9 +213,9 @@ def test_library_refuses_and_forwards_the_top(monkeypatch, tmp_path):
     import shutil
     import subprocess
 
-    from fem_granular import distribute
-    from fem_granular.session import Session
-    from fem_granular.spectrum import Spectrum
+    from fem_granular.diagram import distribute
+    from fem_granular.studies import Session
+    from fem_granular.eigen import Spectrum
 
     with pytest.raises(InputError, match="no linear stability problem"):
         Spectrum(Resolution(8, 3), top=ZS)

@@ -1,0 +1,98 @@
+"""`fem-granular evolve`: the nonlinear evolution of the layer (K_x = 0) from its base state."""
+
+from fem_granular.cli.args import EXIT_NUMERICAL, add_material_args, add_point_args, add_resolution_args, emit_json, material_from, report_error, resolution_from
+from fem_granular.core.argtypes import finite_float, integer
+from fem_granular.core import InputError
+
+ORDER = 90
+
+
+def register(sub):
+    p = sub.add_parser("evolve", help="integrate the nonlinear 1D layer in time from its base "
+                                      "state plus a perturbation (PETSc TS)")
+    add_point_args(p)
+    add_material_args(p)
+    add_resolution_args(p)
+    p.add_argument("--surface", choices=("moving", "flat"), default="moving",
+                   help="the free surface moves with the layer (the only one that conserves "
+                        "mass; 'flat' is refused)")
+    p.add_argument("--amplitude", type=finite_float, default=1e-4,
+                   help="L2 norm of the initial departure in (logit v, log T*) (1e-4)")
+    p.add_argument("--perturb", choices=("mode", "random"), default="mode",
+                   help="leading moving-surface K_x = 0 mode, or smooth random (mode)")
+    p.add_argument("--seed", type=integer, default=0, help="seed of --perturb random (0)")
+    p.add_argument("--t-end", dest="t_end", type=finite_float, default=None,
+                   help="final time in (H/g)^(1/2) (default: 12 / |Re Omega| of the leading "
+                        "mode, within [20, 2e4])")
+    p.add_argument("--tol", type=finite_float, default=1e-6,
+                   help="relative error tolerance of the adaptive steps; absolute: tol * "
+                        "amplitude (1e-6)")
+    p.add_argument("--max-steps", dest="max_steps", type=integer, default=100_000,
+                   help="stop after this many steps (100000)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from OUT/checkpoint.npz (same parameters)")
+    p.add_argument("--no-images", dest="images", action="store_false",
+                   help="history and checkpoint only (no XDMF/VTX, PNG, GIF)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_evolve)
+
+
+def cmd_evolve(args):
+    from pathlib import Path
+
+    from fem_granular.evolve import EvolveConfig, check_config
+    from fem_granular.core.files import check_output
+
+    if args.surface != "moving":
+        raise InputError("--surface flat: the evolution needs the moving surface (a lid held "
+                         "at Y = 1 lets mass through it and has no time-dependent problem)")
+    if getattr(args, "top", "force-balance") != "force-balance":
+        raise InputError(f"--top {args.top}: the evolution is written for the paper's force "
+                         "balance at the surface only (forms/lagrangian.py)")
+    resolution = resolution_from(args, eigen=True)
+    material = material_from(args)
+    out = check_output(Path(args.out), what="--out", directory=True)
+    if args.Mt <= 0 or args.Qt <= 0:
+        raise InputError("--Mt and --Qt must be positive")
+    cfg = EvolveConfig(Mt=args.Mt, Qt=args.Qt, material=material, resolution=resolution,
+                       amplitude=args.amplitude, t_end=args.t_end, perturb=args.perturb,
+                       seed=args.seed, tol=args.tol, max_steps=args.max_steps)
+    check_config(cfg)
+    if args.resume and not (out / "checkpoint.npz").exists():
+        raise InputError(f"--resume: {out / 'checkpoint.npz'} does not exist")
+    from tqdm import tqdm
+
+    from fem_granular.evolve import evolve
+
+    with tqdm(total=args.t_end, unit="t", file=__import__("sys").stderr, disable=None,
+              bar_format="{l_bar}{bar}| t = {n:.4g}/{total:.4g} [{elapsed}<{remaining}]") as bar:
+        record = evolve(cfg, out, resume=args.resume, progress=bar, images=args.images)
+    from fem_granular.core.files import write_json
+
+    write_json(out / "result.json", record)
+    if args.json:
+        emit_json(record)
+    else:
+        o = record
+        m, f = o["eigenvalue_moving_surface"], o["eigenvalue_flat_surface"]
+        print(f"evolution at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {o['outcome']}"
+              + (f" ({o['cause']})" if o["outcome"] == "failed" else "")
+              + (f", period {o['period']:.6g}" if o["outcome"] == "periodic" else ""))
+        print(f"  leading K_x = 0 eigenvalue: moving surface {m['re']:.8g} {m['im']:+.8g}i, "
+              f"flat surface {f['re']:.8g} {f['im']:+.8g}i")
+        if o["growth_rate_fit"] is not None:
+            print(f"  fitted rate {o['growth_rate_fit']:.8g} over t in "
+                  f"[{o['fit_window'][0]:.4g}, {o['fit_window'][1]:.4g}]")
+        print(f"  {o['steps']} steps to t = {o['final_state']['t']:.6g} "
+              f"({o['integrator']['type']}), {o['runtime_s']:.1f} s; energy residual "
+              f"{o['energy_residual_max']:.1e}, mass drift {o['mass_drift']:.1e}")
+        print(f"  files in {out}")
+        for w in o["warnings"]:
+            print(f"  warning: {w}")
+    if record["outcome"] == "failed":
+        # A numerical failure is an error, not an answer; the run up to it stays in the files.
+        report_error(f"the evolution failed at t = {record['final_state']['t']:.6g}: "
+                f"{record['cause']} (the history up to there is in {out})")
+        return EXIT_NUMERICAL
+    return 0

@@ -1,0 +1,122 @@
+"""Command line: `fem-granular COMMAND ...` (commands in fem_granular/cli/commands/).
+
+Contracts: bad input prints one line starting with `error:` on stderr and exits with
+status 2; a numerical failure prints one `error:` line naming its cause and exits with 1;
+no traceback, no NaN in any output, no half-written file. FEM_GRANULAR_DEBUG=1 shows the
+traceback of an internal error.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import warnings
+
+from fem_granular.cli.args import EXIT_INPUT, EXIT_NUMERICAL, ArgumentParser, report_error
+from fem_granular.core import InputError, SolverError
+
+
+def build_parser():
+    from fem_granular.cli import commands
+
+    parser = ArgumentParser(prog="fem-granular",
+                            description="Kinetic-theory base state and linear stability of a "
+                                        "uniformly driven granular layer (FEniCSx).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for module in commands.modules():
+        module.register(sub)
+    for command in sub.choices.values():
+        command.add_argument("--petsc-option", action="append", default=[], metavar="-NAME[=VALUE]",
+                             help="a PETSc/SLEPc option, repeatable (e.g. -eps_ncv=40, "
+                                  "-fem_granular_base_snes_monitor); prefixes: README")
+    return parser
+
+
+def joined_petsc_options(argv: list[str]) -> list[str]:
+    """`--petsc-option -NAME=VALUE` as `--petsc-option=-NAME=VALUE`: argparse takes a value
+    that starts with a dash for an option of its own and refuses the spaced form."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] == "--petsc-option" and i + 1 < len(argv) and argv[i + 1].startswith("-") \
+                and not argv[i + 1].startswith("--"):
+            out.append(f"--petsc-option={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+# PETSc error codes a user's input can reach, and what they mean here.
+_PETSC_CAUSES = {
+    55: "out of memory",
+    71: "zero pivot in the LU factorisation (the shift --target coincides with an "
+        "eigenvalue, or the matrix is singular): move --target",
+    72: "floating-point exception (the input overflows the operator)",
+}
+
+
+def _petsc_failure(exc) -> str | None:
+    """One line for a PETSc/SLEPc error, or None if `exc` is not one."""
+    try:
+        from petsc4py import PETSc
+    except ImportError:
+        return None
+    if not isinstance(exc, PETSc.Error):
+        return None
+    code = getattr(exc, "ierr", None)
+    cause = _PETSC_CAUSES.get(code, f"PETSc error code {code}")
+    return f"PETSc/SLEPc failed: {cause}"
+
+
+def main(argv=None):
+    # PETSc's own signal handler turns a closed pipe (| head) into an MPI_ABORT banner.
+    os.environ.setdefault("PETSC_OPTIONS", "-no_signal_handler")
+    # Form compilation logs through the root logger; keep stdout/stderr for results.
+    logging.basicConfig(level=logging.WARNING)
+    logging.getLogger().setLevel(logging.WARNING)
+    try:
+        args = build_parser().parse_args(joined_petsc_options(
+            sys.argv[1:] if argv is None else list(argv)))
+        from fem_granular.core.options import apply_user_options, remove_options
+
+        applied = apply_user_options(args.petsc_option)
+        try:
+            with warnings.catch_warnings():
+                # A floating-point warning means a number went bad: an error, not a remark.
+                warnings.simplefilter("error", RuntimeWarning)
+                warnings.filterwarnings("ignore", category=UserWarning, module="matplotlib")
+                return args.func(args)
+        finally:
+            remove_options(applied)  # main() may run many times in one process (tests)
+    except InputError as exc:
+        report_error(str(exc))
+        return EXIT_INPUT
+    except SolverError as exc:
+        report_error(str(exc))
+        return EXIT_NUMERICAL
+    except BrokenPipeError:
+        return 0
+    except (OverflowError, FloatingPointError, ZeroDivisionError, RuntimeWarning) as exc:
+        report_error(f"numerical overflow or invalid value ({exc}): the input lies outside the range "
+                "in which the model can be evaluated in double precision")
+        return EXIT_NUMERICAL
+    except KeyboardInterrupt:
+        report_error("interrupted")
+        return 130
+    except Exception as exc:  # an internal error still gets the one-line contract
+        if os.environ.get("FEM_GRANULAR_DEBUG"):
+            raise
+        petsc = _petsc_failure(exc)
+        if petsc:
+            report_error(petsc)
+            return EXIT_NUMERICAL
+        report_error(f"internal error ({type(exc).__name__}: {exc}); rerun with "
+                "FEM_GRANULAR_DEBUG=1 for the traceback")
+        return EXIT_NUMERICAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

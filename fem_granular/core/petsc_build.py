@@ -1,0 +1,31 @@
+"""Which PETSc build this process runs on.
+
+Debian ships a real and a complex PETSc/SLEPc; one process holds one, chosen by PETSC_DIR
+and SLEPC_DIR before the interpreter starts. scripts/setup.sh puts a start-up hook in
+.venv (00-fem-granular-petsc.pth) that sets both to the complex build, so every command run
+with .venv/bin/python or .venv/bin/fem-granular is complex without anyone exporting
+anything. FEM_GRANULAR_SCALAR=real selects the real build (dolfinx_mpc is built against it).
+"""
+
+import numpy as np
+
+from fem_granular.core.errors import SolverError
+
+
+def scalar_type():
+    from petsc4py import PETSc
+
+    return PETSc.ScalarType
+
+
+def is_complex() -> bool:
+    return np.dtype(scalar_type()).kind == "c"
+
+
+def require_complex():
+    if not is_complex():
+        raise SolverError(
+            "this process runs the real PETSc build, but fem-granular needs the complex one: "
+            "run it with .venv/bin/python or .venv/bin/fem-granular (made by `make test`), "
+            "whose start-up hook selects the complex build, and do not set "
+            "FEM_GRANULAR_SCALAR=real")

@@ -1,0 +1,23 @@
+"""The eigenproblem A(K) q = Omega B q of the linearised layer: its operator from the forms
+(`StabilityProblem`, A(K) = A0 + K A1 + K^2 A2 by `ufl.derivative` and `ufl.diff`), the
+SLEPc solver behind an options prefix (`GeneralisedEigenSolver`), the spectrum with error
+estimates and the one leading-eigenvalue policy (`Spectrum`), the moving free surface, exact
+sensitivities, one eigenvalue followed in K (`Branch`) and the 2D periodic problem."""
+
+from fem_granular.eigen.branch import BRANCH_PREFIX, Branch, BranchError, Point
+from fem_granular.eigen.mode import HasOmega, Mode
+from fem_granular.eigen.moving_surface import (SURFACES, MovingSurface, check_surface,
+                                               leading_mass_record, mass_balance)
+from fem_granular.eigen.problem import DEFAULT_TARGET, StabilityProblem, bind_base
+from fem_granular.eigen.sensitivities import MATERIAL_FIELDS, PARAMS, sensitivity
+from fem_granular.eigen.solver import EPS_PREFIX, GeneralisedEigenSolver
+from fem_granular.eigen.spectrum import (DEFAULT_ATOL, DEFAULT_RTOL, Eigenvalue, ShiftError,
+                                         Spectrum)
+
+__all__ = [
+    "BRANCH_PREFIX", "DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_TARGET", "EPS_PREFIX",
+    "MATERIAL_FIELDS", "PARAMS", "SURFACES", "Branch", "BranchError", "Eigenvalue",
+    "GeneralisedEigenSolver", "HasOmega", "Mode", "MovingSurface", "Point", "ShiftError",
+    "Spectrum", "StabilityProblem", "bind_base", "check_surface", "leading_mass_record",
+    "mass_balance", "sensitivity",
+]

@@ -1,0 +1,374 @@
+"""Nonlinear evolution of the layer (K_x = 0) from its base state: PETSc TS on the
+Lagrangian problem (fem_granular.evolve.lagrangian, forms.lagrangian).
+
+The semi-discrete system is F(t, x, x_t) = 0, the residual and Jacobian assembled by
+dolfinx; PETSc TS integrates it with options prefix TS_PREFIX (`-fem_granular_evolve_ts_type
+bdf`, `..._ts_rtol`, `..._ts_adapt_type none`, `..._snes_monitor` all work). The default is
+ARKIMEX L2 used fully implicitly: second order, L-stable, with an embedded first-order error
+estimate driving the basic step controller. It is a one-step method, so the state of a run
+is (t, x, next dt) and nothing else: that is what a checkpoint holds, and every CHECKPOINT
+steps the integrator is restarted from exactly that (in an uninterrupted run too), so a
+resumed run repeats the uninterrupted one step for step.
+
+Tolerances are relative to the perturbation (`tol` relative, `tol * amplitude` absolute):
+the unknowns are departures from the base state in V, logit v and log T*, scale-free and
+zero at the base state, so an absolute tolerance fixed in these units would be either
+meaningless for a 1e-4 perturbation or wasteful for an O(1) one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from fem_granular.core import compat
+from fem_granular.core import InputError, SolverError
+from fem_granular.evolve.lagrangian import DensityProbe, LagrangianProblem, check_physical, leading_mode
+from fem_granular.core.options import set_defaults
+from fem_granular.core import Material, Resolution
+
+TS_PREFIX = "fem_granular_evolve_"
+TS_OPTIONS = {
+    "ts_type": "arkimex",
+    "ts_arkimex_type": "l2",
+    "ts_arkimex_fully_implicit": "",
+    "ts_adapt_type": "basic",
+    "snes_type": "newtonls",
+    "snes_linesearch_type": "basic",
+    # Newton to 1e-8 of each stage's first residual, or to 1e-10 absolute: the residual of
+    # the energy rows cannot fall much below ~1e-11 (round-off of terms of the size of Q_t
+    # that cancel), and the stage error this leaves is far below the TS tolerances.
+    "snes_rtol": 1e-8,
+    "snes_atol": 1e-10,
+    "snes_max_it": 20,
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+}
+CHECKPOINT = 200             # steps between checkpoints (and integrator restarts)
+FRAMES = 400                 # profiles kept for the images, XDMF and GIF
+PROFILE_POINTS = 161         # mass coordinates of each stored profile
+HISTORY = ("t", "step", "dt", "height", "v_plate", "T_plate", "v_top", "T_top", "V_top",
+           "E_kin", "E_th", "E_pot", "input", "wall_loss", "dissipation", "surface_work",
+           "balance_power", "energy_residual", "perturbation_norm")
+
+
+@dataclasses.dataclass(frozen=True)
+class EvolveConfig:
+    Mt: float
+    Qt: float
+    material: Material = Material()
+    resolution: Resolution = Resolution()
+    amplitude: float = 1e-4
+    t_end: float | None = None       # default: from the leading eigenvalue (default_t_end)
+    perturb: str = "mode"            # "mode" | "random" | "none"
+    seed: int = 0
+    tol: float = 1e-6
+    max_steps: int = 100_000
+    dt0: float | None = None         # first step (default tol-based)
+    fixed_dt: float | None = None    # fixed steps (order measurements), no error control
+
+    def key(self) -> str:
+        """Hash of everything that determines the trajectory (t_end and max_steps may change
+        on resume: they only say where to stop)."""
+        d = dataclasses.asdict(self)
+        d.pop("t_end"), d.pop("max_steps")
+        d["material"] = self.material.as_dict()
+        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def check_config(cfg: EvolveConfig):
+    from fem_granular.core.budget import check_evolution
+
+    if not (math.isfinite(cfg.amplitude) and 0.0 <= cfg.amplitude <= 1.0):
+        raise InputError(f"--amplitude must lie in [0, 1], got {cfg.amplitude:g}")
+    if cfg.perturb not in ("mode", "random", "none"):
+        raise InputError(f"--perturb must be mode or random, got {cfg.perturb!r}")
+    if not (math.isfinite(cfg.tol) and 1e-12 <= cfg.tol <= 1e-1):
+        raise InputError(f"--tol must lie in [1e-12, 0.1], got {cfg.tol:g}")
+    if cfg.t_end is not None and not (math.isfinite(cfg.t_end) and cfg.t_end > 0):
+        raise InputError(f"--t-end must be a positive number, got {cfg.t_end:g}")
+    for name in ("dt0", "fixed_dt"):
+        x = getattr(cfg, name)
+        if x is not None and not (math.isfinite(x) and x > 0):
+            raise InputError(f"{name} must be a positive number, got {x:g}")
+    check_evolution(cfg.max_steps, cfg.resolution.cells * cfg.resolution.degree, FRAMES,
+                    PROFILE_POINTS)
+
+
+def default_t_end(omega: complex) -> float:
+    """Long enough for the leading mode to change by e^12 (decay to ~1e-5 of its start, or
+    growth through saturation from a small amplitude), within [20, 2e4]."""
+    rate = abs(omega.real)
+    return float(min(max(12.0 / max(rate, 1e-12), 20.0), 2e4))
+
+
+class Integrator:
+    """PETSc TS on a LagrangianProblem whose base state is set."""
+
+    def __init__(self, problem: LagrangianProblem, atol: float, rtol: float,
+                 fixed_dt: float | None = None):
+        self.problem = problem
+        self.f = compat.create_vector(problem.F)
+        self.A = compat.create_matrix(problem.J)
+        self.x = self.f.duplicate()
+        self.ts = PETSc.TS().create(MPI.COMM_SELF)
+        self.ts.setProblemType(PETSc.TS.ProblemType.NONLINEAR)
+        self.ts.setIFunction(self._ifunction, self.f)
+        self.ts.setIJacobian(self._ijacobian, self.A)
+        # A failed Newton solve only shrinks the step; so does a rejected step, up to 50 in a
+        # row. Set through the API: the option names changed in PETSc 3.25, and a deprecated
+        # name prints a warning on stdout (set before setFromOptions: the user's wins).
+        self.ts.setMaxSNESFailures(-1)
+        self.ts.setMaxStepRejections(50)
+        defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol)
+        if fixed_dt is not None:
+            defaults["ts_adapt_type"] = "none"
+        set_defaults(self.ts, TS_PREFIX, defaults)
+        self.ts.setExactFinalTime(PETSc.TS.ExactFinalTime.MATCHSTEP)
+        self.ts.setMaxSteps(10**9)
+        self.ts.setMaxTime(1e300)
+        self.evaluations = 0
+
+    def _ifunction(self, ts, t, x, xdot, f):
+        self.evaluations += 1
+        f.array[:] = self.problem.residual(x.array_r, xdot.array_r)
+
+    def _ijacobian(self, ts, t, x, xdot, shift, J, P):
+        self.problem.jacobian(P, x.array_r, xdot.array_r, shift)
+        if J != P:
+            J.assemble()
+        return True
+
+    def restart(self, t: float, x: np.ndarray, dt: float, step: int):
+        """The integrator's whole state: time, solution, next step (module docstring)."""
+        self.x.array[:] = x
+        self.ts.setTime(t)
+        self.ts.setTimeStep(dt)
+        self.ts.setStepNumber(step)
+        self.ts.setSolution(self.x)
+        self.ts.setUp()
+        self.ts.restartStep()
+
+    def step(self, dt_max: float) -> tuple[float, float]:
+        """One accepted step no longer than dt_max; returns (t, the controller's next dt)."""
+        dt = self.ts.getTimeStep()
+        if dt > dt_max:
+            self.ts.setTimeStep(dt_max)
+        self.ts.step()
+        reason = self.ts.getConvergedReason()
+        if reason < 0:
+            raise SolverError(f"the time integrator failed at t = {self.ts.getTime():.6g} "
+                              f"(PETSc TS reason {reason})")
+        return self.ts.getTime(), self.ts.getTimeStep()
+
+    def solution(self) -> np.ndarray:
+        return self.ts.getSolution().array_r.copy()
+
+    def kind(self) -> str:
+        t = self.ts.getType()
+        if t == "arkimex":
+            t += " " + self.ts.getARKIMEXType()
+        return t
+
+
+@dataclasses.dataclass
+class Run:
+    """Everything a run has produced so far (what a checkpoint holds)."""
+
+    t: float
+    x: np.ndarray
+    dt: float
+    step: int
+    history: list
+    frames: list          # (t, Y, V, v, T) arrays on PROFILE_POINTS mass coordinates
+    energy0: float
+    work: float           # time integral of the power so far
+    input_total: float
+    next_frame: float
+    history_x0: np.ndarray | None = None     # the initial state (not checkpointed: rebuilt)
+
+
+def initial_state(problem: LagrangianProblem, cfg: EvolveConfig, mode) -> np.ndarray:
+    """Base state (zero departures) plus the perturbation, scaled to `amplitude` in the norm
+    of LagrangianProblem.scalars (L2 over s of the logit-v and log-T* departures)."""
+    n = problem.u.x.array.size
+    x = np.zeros(n, dtype=PETSc.ScalarType)
+    if cfg.perturb == "none" or cfg.amplitude == 0.0:
+        return x
+    if cfg.perturb == "mode":
+        vec = np.asarray(mode.vector)
+        dens = vec[problem.offsets[1]]
+        k = int(np.argmax(np.abs(dens)))
+        q = np.real(vec * np.conj(dens[k]) / abs(dens[k]))
+    else:
+        rng = np.random.default_rng(cfg.seed)
+        q = np.zeros(n)
+        for field in (1, 2):
+            dofs = problem.offsets[field]
+            s = problem.field_coordinates(field)
+            c = rng.standard_normal(6) / np.arange(1, 7)
+            q[dofs] = sum(ck * np.cos(k * np.pi * s) for k, ck in enumerate(c))
+    q[problem.plate_dofs] = 0.0
+    norm = problem.scalars(q.astype(PETSc.ScalarType))["norm"]
+    if norm == 0.0:
+        raise SolverError("the initial perturbation has zero norm")
+    return (q * (cfg.amplitude / norm)).astype(PETSc.ScalarType)
+
+
+def energy(sc: dict) -> float:
+    return sc["E_kin"] + sc["E_th"] + sc["E_pot"]
+
+
+def power(sc: dict) -> float:
+    """dE/dt of forms.lagrangian's budget (units of Q_t)."""
+    return (sc["input"] - sc["wall_loss"] - sc["dissipation"] - sc["surface_work"]
+            + sc["balance_power"])
+
+
+# ---- the run ------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class Setup:
+    """What a run needs before its first step: the problems with their base states, the
+    leading moving-surface and flat-surface K_x = 0 eigenvalues."""
+
+    problem: LagrangianProblem
+    mode: object                  # lagrangian.LeadingMode
+    flat: object                  # spectrum.Eigenvalue (or None)
+    setup_s: float
+
+
+def prepare(cfg: EvolveConfig, flat: bool = True) -> Setup:
+    check_config(cfg)
+    t0 = time.perf_counter()
+    fine = LagrangianProblem(cfg.resolution, cfg.material)
+    fine.base(cfg.Mt, cfg.Qt, cfg.material)
+    coarse = None
+    if cfg.resolution.cells >= 4:
+        coarse = LagrangianProblem(cfg.resolution.with_cells(cfg.resolution.cells // 2),
+                                   cfg.material)
+        coarse.base(cfg.Mt, cfg.Qt, cfg.material)
+    mode = leading_mode(fine, coarse)
+    leading_flat = None
+    if flat:
+        from fem_granular.eigen import Spectrum
+
+        spectrum = Spectrum(cfg.resolution, cfg.material)
+        spectrum.set_point(cfg.Mt, cfg.Qt, cfg.material)
+        leading_flat = spectrum.leading(0.0)
+    return Setup(fine, mode, leading_flat, time.perf_counter() - t0)
+
+
+class Interrupted(Exception):
+    """Raised by `integrate` after `stop_after` steps (tests of resuming)."""
+
+
+def _save_checkpoint(path: Path, run: Run, key: str):
+    from fem_granular.core.files import atomic_path
+
+    frames = np.array([np.concatenate([[f[0]], *f[1:]]) for f in run.frames])
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, key=key, t=run.t, x=run.x, dt=run.dt, step=run.step,
+                     history=np.array(run.history, dtype=float), frames=frames,
+                     scalars=np.array([run.energy0, run.work, run.input_total, run.next_frame]))
+
+
+def _load_checkpoint(path: Path, key: str) -> Run:
+    with np.load(path, allow_pickle=False) as d:
+        if str(d["key"]) != key:
+            raise InputError(f"{path} belongs to a run with other parameters (operating point, "
+                             "material, resolution, amplitude, perturbation or tolerance): "
+                             "resume with the same ones, or start without --resume")
+        n = PROFILE_POINTS
+        frames = [(f[0], *(f[1 + i * n:1 + (i + 1) * n] for i in range(4))) for f in d["frames"]]
+        e0, work, inp, nxt = (float(v) for v in d["scalars"])
+        return Run(t=float(d["t"]), x=d["x"].astype(PETSc.ScalarType), dt=float(d["dt"]),
+                   step=int(d["step"]), history=[list(r) for r in d["history"]], frames=frames,
+                   energy0=e0, work=work, input_total=inp, next_frame=nxt)
+
+
+def _row(problem, sc, t, step, dt, run: Run):
+    E = energy(sc)
+    resid = (E - run.energy0 - run.work) / max(run.input_total, 1e-300) if run.input_total else 0.0
+    return [t, step, dt, sc["height"], sc["v_plate"], sc["T_plate"], sc["v_top"], sc["T_top"],
+            sc["V_top"], sc["E_kin"], sc["E_th"], sc["E_pot"], sc["input"], sc["wall_loss"],
+            sc["dissipation"], sc["surface_work"], sc["balance_power"], resid,
+            sc["norm"]]
+
+
+def integrate(setup: Setup, cfg: EvolveConfig, out: Path | None, resume: bool = False,
+              progress=None, stop_after: int | None = None) -> dict:
+    """Integrate to t_end (or max_steps); returns {"run", "t_end", "failure", "integrator",
+    "runtime_s"}. A checkpoint goes to out/checkpoint.npz every CHECKPOINT steps."""
+    problem = setup.problem
+    t_end = cfg.t_end or default_t_end(setup.mode.omega)
+    atol = cfg.tol * max(cfg.amplitude, 1e-6)
+    integ = Integrator(problem, atol=atol, rtol=cfg.tol, fixed_dt=cfg.fixed_dt)
+    s_prof = np.linspace(0.0, 1.0, PROFILE_POINTS)
+    key = cfg.key()
+    ckpt = None if out is None else Path(out) / "checkpoint.npz"
+    t0 = time.perf_counter()
+    if resume and ckpt is not None and ckpt.exists():
+        run = _load_checkpoint(ckpt, key)
+    else:
+        x0 = initial_state(problem, cfg, setup.mode)
+        sc = problem.scalars(x0)
+        dt0 = cfg.fixed_dt or cfg.dt0 or min(1e-3, t_end / 100)
+        run = Run(t=0.0, x=x0, dt=dt0, step=0, history=[], frames=[], energy0=energy(sc),
+                  work=0.0, input_total=0.0, next_frame=0.0)
+        run.history.append(_row(problem, sc, 0.0, 0, 0.0, run))
+    run.history_x0 = initial_state(problem, cfg, setup.mode)
+    density = DensityProbe(problem)
+    if progress is not None:
+        progress.update(run.t)
+    failure = None
+    sc_prev = problem.scalars(run.x)
+    steps_here = 0
+    try:
+        while run.t < t_end * (1 - 1e-12) and run.step < cfg.max_steps:
+            if run.step % CHECKPOINT == 0:
+                integ.restart(run.t, run.x, run.dt, run.step)
+                if run.t >= run.next_frame:
+                    run.frames.append((run.t, *problem.profiles(run.x, s_prof)))
+                    run.next_frame = run.t + t_end / FRAMES
+                if ckpt is not None:
+                    _save_checkpoint(ckpt, run, key)
+                if stop_after is not None and steps_here >= stop_after:
+                    raise Interrupted(run.t)
+            t_prev = run.t
+            t, dt_next = integ.step(cfg.fixed_dt or (t_end - run.t))
+            x = integ.solution()
+            s_d, v_d = density(x)
+            check_physical(problem, x, t, s_d, v_d)
+            sc = problem.scalars(x)
+            h = t - t_prev
+            run.work += 0.5 * h * (power(sc_prev) + power(sc))
+            run.input_total += 0.5 * h * (sc_prev["input"] + sc["input"])
+            run.t, run.x, run.dt, run.step = t, x, (cfg.fixed_dt or dt_next), run.step + 1
+            steps_here += 1
+            run.history.append(_row(problem, sc, t, run.step, h, run))
+            if run.t >= run.next_frame and run.step % CHECKPOINT != 0:
+                run.frames.append((run.t, *problem.profiles(x, s_prof)))
+                run.next_frame = run.t + t_end / FRAMES
+            sc_prev = sc
+            if progress is not None:
+                progress.update(h)
+    except SolverError as exc:
+        failure = str(exc)
+    except PETSc.Error as exc:
+        failure = (f"the time integrator failed at t = {run.t:.6g} (PETSc error "
+                   f"{getattr(exc, 'ierr', exc)}): the step could not be made small enough")
+    if not run.frames or run.frames[-1][0] < run.t:
+        run.frames.append((run.t, *problem.profiles(run.x, s_prof)))
+    return {"run": run, "t_end": t_end, "failure": failure, "integrator": integ.kind(),
+            "evaluations": integ.evaluations, "runtime_s": time.perf_counter() - t0}
