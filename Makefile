@@ -1,11 +1,12 @@
-# The two commands of the README. Both run scripts/setup.sh first, which installs whatever
-# is missing (Debian packages, .venv, the project) and returns at once when nothing is.
+# The two commands of the README (make demo, make test) and the edit loop (make test-fast).
+# Each runs scripts/setup.sh first, which installs whatever is missing (Debian packages,
+# .venv, the project) and returns at once when nothing is.
 VENV := .venv
 OUT ?= results/
 
 DIST ?= trixie
 
-.PHONY: demo test setup bench clean test-debian
+.PHONY: demo test test-fast setup bench clean test-debian lint
 
 setup:
 	@bash scripts/setup.sh
@@ -13,11 +14,19 @@ setup:
 demo: setup
 	$(VENV)/bin/fem-granular reproduce --out $(OUT)
 
-test: setup
+# The layering (import-linter's contracts in pyproject.toml), then the whole suite.
+test: setup lint
 	$(VENV)/bin/python -m pytest -q
 
+# The edit loop: consistency and contract tests on this release, the slow ones left out.
+test-fast: setup lint
+	$(VENV)/bin/python -m pytest -q -m "(consistency or contract) and not slow"
+
+lint:
+	$(VENV)/bin/lint-imports --no-cache
+
 bench: setup
-	$(VENV)/bin/python benchmarks/run_all.py
+	$(VENV)/bin/python -m benchmarks.run_all
 
 # The suite on another Debian release in a chroot (built once with debootstrap, then reused):
 # make test-debian DIST=trixie | DIST=sid. Needs root.

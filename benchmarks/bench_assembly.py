@@ -6,7 +6,7 @@ StabilityProblem, at the paper's points A (K = 0.5) and B (K = 2.2), default res
 (P3 on 48 cells), in-plane and 3D (K, Kz) = (1.3, 0.9). The solve is repeated at one K
 here (benchmarks/bench_eigen.py times K sweeps and profiles the parts).
 
-Run: `.venv/bin/python benchmarks/bench_assembly.py`. Wall-clock medians (and the fastest
+Run: `.venv/bin/python -m benchmarks.bench_assembly`. Wall-clock medians (and the fastest
 run, the machine may be shared); the two variants alternate so load affects both alike.
 """
 

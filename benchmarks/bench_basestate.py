@@ -3,7 +3,7 @@ dolfinx FEM (this package) against scipy.integrate.solve_bvp on the same equatio
 (benchmarks/bvp_reference.py), in the same run; plus the first, form-compiling FEM solve in
 a fresh process with an empty JIT cache.
 
-Run: `.venv/bin/python benchmarks/bench_basestate.py` (about 5 s, a third of it the
+Run: `.venv/bin/python -m benchmarks.bench_basestate` (about 5 s, a third of it the
 compile measurement) or `make bench`.
 
 Accuracy is the largest of the relative errors of H/d_p and of v and T* at 101 heights,
@@ -31,8 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import bvp_reference as bvp  # noqa: E402
+from benchmarks import bvp_reference as bvp
 
 from fem_granular.base import BaseStateSolver
 from fem_granular.core import Resolution

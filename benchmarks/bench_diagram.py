@@ -3,7 +3,7 @@ chief eigenvalues to 1e-4 in Omega_r, the rows' roots and the curves of figure 8
 newton chief search against the scan-and-Brent reference, serially and with `mpirun -n 2`,
 all in the same run; then `neutral --Mt 4.75` by both methods.
 
-Run: `.venv/bin/python benchmarks/bench_diagram.py [--resolution] [--curves]` or `make
+Run: `.venv/bin/python -m benchmarks.bench_diagram [--resolution] [--curves]` or `make
 bench` (about 4-6 minutes on 2 cores, most of it the scan reference; --curves adds the
 curves of fig 8 located between grid neighbours, which takes far longer).
 

@@ -2,7 +2,7 @@
 full reassembly measured in the same run, at the paper's point A (K_x = 0.5) and point B
 (K_x = 2.2); with a profile of where the time goes and a dense QZ for scale.
 
-Run: `.venv/bin/python benchmarks/bench_eigen.py [--quick]` (about 60 s, 25 s with
+Run: `.venv/bin/python -m benchmarks.bench_eigen [--quick]` (about 60 s, 25 s with
 `--quick`) or `make bench`.
 
 Accuracy: |Omega - Omega_ref| / |Omega_ref| of the leading eigenvalue against a reference

@@ -45,41 +45,26 @@ top conditions to Y = 1 + eta (eta times the base gradients of sigma_YY, of the 
 pressure and of Phi_Y): the deformable-surface linearisation of MODEL.md's open question.
 `density="PN"` gives equal order for v' (has spurious eigenvalues; for comparison only).
 
-Command line: ``python benchmarks/chebyshev_reference.py`` prints the self-convergence table
+Command line: ``python -m benchmarks.chebyshev_reference`` prints the self-convergence table
 at points A and B (see benchmarks/CHEBYSHEV.md).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import scipy.linalg
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from forms import coefficients as cf       # noqa: E402
-from forms import constitutive as law      # noqa: E402
+from benchmarks import bvp_reference
+from forms import coefficients as cf
+from forms import constitutive as law
 
 
-def _load_bvp():
-    if "bvp_reference" in sys.modules:
-        return sys.modules["bvp_reference"]
-    path = Path(__file__).resolve().parent / "bvp_reference.py"
-    spec = importlib.util.spec_from_file_location("bvp_reference", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module      # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
 
 
-bvp = _load_bvp()
+bvp = bvp_reference
 
 
 # ---- Chebyshev collocation on [0, 1] --------------------------------------------------------

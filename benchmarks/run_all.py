@@ -3,7 +3,7 @@ interpreter, print their output, and at the end repeat every line that states a 
 target (so the comparisons measured in each benchmark's own run are read in one place).
 Exit status 1 if any failed.
 
-Run: `.venv/bin/python benchmarks/run_all.py [NAME ...]` (NAME: e.g. `diagram` for
+Run: `.venv/bin/python -m benchmarks.run_all [NAME ...]` (NAME: e.g. `diagram` for
 bench_diagram.py only) or `make bench`.
 """
 
@@ -27,7 +27,7 @@ def main(argv=None) -> int:
         print(f"=== {script.name} ===", flush=True)
         t0 = time.perf_counter()
         # A process per benchmark: no benchmark's compiled forms or warm caches help another.
-        proc = subprocess.Popen([sys.executable, str(script)], cwd=HERE.parent,
+        proc = subprocess.Popen([sys.executable, "-m", f"benchmarks.{script.stem}"], cwd=HERE.parent,
                                 stdout=subprocess.PIPE, text=True)
         for line in proc.stdout:
             print(line, end="", flush=True)

@@ -4,25 +4,25 @@
   pytest -m contract     MUST pass: CLI flags, JSON keys, exit statuses, errors, files, caches.
   pytest -m regression   is EXPECTED to move (stored numbers; `-m paper`: the paper's digits):
                          review each failure as a change of results, then re-record the stored
-                         values with `.venv/bin/python tests/test_release_reference.py --record`
+                         values with `.venv/bin/python tests/eigen/test_release_reference.py --record`
                          and update the measured numbers quoted in the failing tests.
 A consistency or contract failure is a bug in the edit, never an expected change.
 Shared fixtures: solvers are expensive to set up, so tests share them."""
 
 import contextlib
-import importlib.util
+import csv
 import io
 import json
-import sys
+import math
+import struct
 from pathlib import Path
 
 import pytest
 
 from fem_granular.base import BaseStateSolver
 from fem_granular.core import Material
+from fem_granular.core.paper import POINT_A, POINT_B
 
-POINT_A = (3.0, 19.83)
-POINT_B = (4.75, 51.31)
 # Consistency tests run at these operating points and materials (table 1 and a different one).
 POINTS = [POINT_A, POINT_B, (2.5, 60.0), (5.0, 27.7)]
 OTHER_MATERIAL = Material(e_p=0.8, e_w=0.7, phi=0.3, v_m=0.6)
@@ -40,17 +40,36 @@ def state_A(base_solver):
     return base_solver.solve(*POINT_A)
 
 
-def load_benchmark(name: str):
-    """A module of benchmarks/ (not a package), e.g. bvp_reference, registered in sys.modules
-    (its dataclasses look their module up there)."""
-    if name in sys.modules:
-        return sys.modules[name]
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+# ---- shared checks of the files scenes and commands write -------------------------------------
+def check_png(path, min_bytes: int = 10_000, min_size=(200, 150)) -> tuple[int, int]:
+    """A PNG that an image viewer can show: the signature, an IHDR of at least `min_size`
+    pixels, more than `min_bytes` (a blank canvas compresses to far less). Returns (w, h)."""
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    assert data[12:16] == b"IHDR", f"{path} has no IHDR chunk"
+    width, height = struct.unpack(">II", data[16:24])
+    assert width >= min_size[0] and height >= min_size[1], f"{path}: {width} x {height} pixels"
+    assert len(data) > min_bytes, f"{path}: {len(data)} bytes, looks blank"
+    return width, height
+
+
+def read_csv(path, numeric=True) -> list[dict]:
+    """The rows of a CSV the package wrote, as dicts; with `numeric`, every field that parses
+    as a number is a float, and no number may be NaN or infinite (the package never writes
+    one)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows, f"{path} has no rows"
+    if numeric:
+        for row in rows:
+            for key, value in row.items():
+                try:
+                    x = float(value)
+                except (TypeError, ValueError):
+                    continue
+                assert math.isfinite(x), f"{path}: {key} = {value}"
+                row[key] = x
+    return rows
 
 
 def cli_json(*argv):

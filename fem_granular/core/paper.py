@@ -15,3 +15,11 @@ POINT_B = (4.75, 51.31)
 # the stationary mode becomes a layer mode at Q_tc2.
 QTC1_MT475 = 51.31
 QTC2_MT475 = 126.45
+
+# ---- base state and figures 2-9, 20-21 (quoted values of those scenes) ------------------------
+
+
+# ---- figures 10-19, 22-26 ----------------------------------------------------------------------
+
+
+# ---- figures 27-28, sensitivities, work-precision and tables 3-6, extreme cases ------------------

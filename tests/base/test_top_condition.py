@@ -243,7 +243,7 @@ def test_library_refuses_and_forwards_the_top(monkeypatch, tmp_path):
 
 # ---- regression: figure 7 ------------------------------------------------------------------
 def _fig07():
-    path = Path(__file__).resolve().parents[1] / "demos" / "fig07_richman_martin.py"
+    path = Path(__file__).resolve().parents[2] / "demos" / "fig07_richman_martin.py"
     spec = importlib.util.spec_from_file_location("fig07_richman_martin", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module

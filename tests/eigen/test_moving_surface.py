@@ -11,13 +11,15 @@ Contract: the flag, its default, the JSON keys, cache keys and the mpirun forwar
 import math
 
 import numpy as np
+import importlib
+
 import pytest
 
 from fem_granular.eigen import MovingSurface, mass_balance
 from fem_granular.core import Material, Resolution
 from fem_granular.eigen import StabilityProblem
 
-from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS, cli_json, load_benchmark
+from conftest import MATERIAL_IDS, MATERIALS, POINT_A, POINT_B, POINTS, cli_json
 
 RESOLUTION = Resolution(32, 3)
 
@@ -190,7 +192,7 @@ def test_agrees_with_the_chebyshev_free_surface(point, Ks):
     keeps the kinematic row at K = 0, so its neutral 0 is left out there)."""
     from fem_granular.eigen import Spectrum
 
-    ch = load_benchmark("chebyshev_reference")
+    ch = importlib.import_module("benchmarks.chebyshev_reference")
     spectrum = Spectrum(Resolution(48, 3), surface="moving")
     spectrum.set_point(*point)
     ref = ch.Solver(*point, guess=ch.bvp.seed_from(spectrum.state))
@@ -332,7 +334,7 @@ def test_report_scene_compute_small():
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "demos" / "fig27_moving_surface.py"
+    path = Path(__file__).resolve().parents[2] / "demos" / "fig27_moving_surface.py"
     spec = importlib.util.spec_from_file_location("fig27_moving_surface", path)
     demo = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(demo)

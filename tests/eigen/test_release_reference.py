@@ -17,7 +17,7 @@ from conftest import cli_json
 
 
 pytestmark = pytest.mark.regression
-REFERENCE = json.loads((Path(__file__).parent / "data" / "release_reference.json").read_text())
+REFERENCE = json.loads((Path(__file__).resolve().parents[1] / "data" / "release_reference.json").read_text())
 
 
 POINTS = [("3.0", "19.83"), ("4.75", "51.31")]
@@ -42,7 +42,7 @@ def test_leading_eigenvalue_matches_the_stored_value(case):
     assert abs(complex(got["re"], got["im"]) - complex(case["re"], case["im"])) <= 1e-8, (got, case)
 
 
-def record(path=Path(__file__).parent / "data" / "release_reference.json"):
+def record(path=Path(__file__).resolve().parents[1] / "data" / "release_reference.json"):
     """Recompute every stored value with the CLI defaults and write the file."""
     from fem_granular.core import compat
     from fem_granular.core.files import write_json

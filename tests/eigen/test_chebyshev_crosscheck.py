@@ -9,9 +9,6 @@ agrees with the FEM at 96 cells, degree 4, to ~1e-11; the FEM at its default res
 (B, K = 2.2). The tolerances below are about 10x those differences.
 """
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -22,18 +19,7 @@ from conftest import POINT_A, POINT_B
 pytestmark = pytest.mark.consistency
 
 
-def _load(name):
-    if name in sys.modules:
-        return sys.modules[name]
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module      # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-cheb = _load("chebyshev_reference")
+from benchmarks import chebyshev_reference as cheb  # noqa: E402
 
 
 @pytest.fixture(scope="module", params=[POINT_A, POINT_B], ids=["A", "B"])

@@ -4,6 +4,8 @@ finite elements, no weak form) agrees with the FEM base state."""
 
 
 import numpy as np
+import importlib
+
 import pytest
 
 from fem_granular.base import BaseStateSolver
@@ -17,9 +19,8 @@ Y = np.linspace(0.0, 1.0, 41)
 
 
 def _load_bvp():
-    from conftest import load_benchmark
-
-    return load_benchmark("bvp_reference")
+    
+    return importlib.import_module("benchmarks.bvp_reference")
 
 
 bvp = _load_bvp()

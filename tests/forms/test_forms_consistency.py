@@ -13,6 +13,8 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import importlib
+
 import pytest
 import ufl
 from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
@@ -40,9 +42,8 @@ def lun_savage_g0(v, p):
 
 
 def _load_bvp():
-    from conftest import load_benchmark
-
-    return load_benchmark("bvp_reference")
+    
+    return importlib.import_module("benchmarks.bvp_reference")
 
 
 # ---- (a) derivatives ------------------------------------------------------------------------
