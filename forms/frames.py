@@ -12,8 +12,17 @@ frame: ``frame.grad(base, pert)`` is the gradient of a field whose X-independent
   the Galerkin projection onto exp(i K X) over one period.
 * PlaneFrame: a 2D mesh of (X, s), used to check the Fourier reduction on a mesh that is
   periodic in X: d/dX is the mesh derivative, d/dY = J d/ds as above.
+* ALEFrame: the same 2D mesh of (X, s) as the reference of a layer whose free surface moves,
+  Y = h(X, t) Y0(s) (forms.layer2d): every derivative and integral is carried to the moving
+  layer through the map, and the surface's force balance acts along its tilted normal.
 
-Both are pure UFL: the mesh, measures and constants are handed in.
+All are pure UFL: the mesh, measures and constants are handed in.
+
+Two pieces of the residual differ between a layer with a fixed top and one whose top moves,
+so the frame provides them: `top_traction` (the top's force balance tested against the
+velocity test function, n . xi p_top per unit reference length) and `continuity` (the mass
+balance: the Fourier and plane frames keep the form of forms.perturbation; the ALE frame writes
+it in conservation form, so the discrete mass of the moving layer is conserved to round-off).
 """
 
 import ufl
@@ -53,6 +62,14 @@ class FourierFrame:
     def top(self, integrand):
         return integrand * self.ds_top
 
+    def top_traction(self, pressure, xi):
+        """The top's normal stress `pressure` tested against xi: flat top, normal e_Y."""
+        return ufl.inner(pressure, xi[1])
+
+    def continuity(self, v, u, grad_u, grad_v, v_t, zeta):
+        """The mass balance v_t + div(v u) = 0 tested against zeta (v_t at a fixed point)."""
+        return ufl.inner(v_t + v * ufl.tr(grad_u) + ufl.dot(u, grad_v), zeta)
+
 
 class PlaneFrame(FourierFrame):
     """(X, s) mesh: x[0] = X (periodic), x[1] = s; no Z dependence."""
@@ -69,3 +86,55 @@ class PlaneFrame(FourierFrame):
     def grad(self, base, pert):
         total = base + pert
         return ufl.as_vector([self.dX(total), self.dY(total), ufl.zero()])
+
+
+class ALEFrame(PlaneFrame):
+    """(X, s) reference mesh of a layer whose free surface moves: the physical point of the
+    reference point (X, s) is (X, Y) with Y = h(X, t) Y0(s), h the surface height (h = 1 at
+    rest; a field constant in s, forms.layer2d) and Y0 the base state's height of the mass
+    coordinate s (dY0/ds = dY0_ds, given by the base state exactly). The map's Jacobian
+
+        F = [[1, 0], [dY/dX, dY/ds]] = [[1, 0], [h_X Y0, h dY0/ds + Y0 h_s]],
+
+    det F = dY/ds, carries gradients (grad f = F^-T grad_ref f) and volumes (dX dY =
+    det F dX ds); the plate (s = 0) stays at Y = 0. The mesh moves with velocity
+    w = (0, h_t Y0, 0), so a rate at a fixed reference point is the physical rate plus w.grad:
+    `eulerian_rate` converts. The surface s = 1 has normal n dGamma = (-h_X, 1) dX, along
+    which the top's force balance acts (`top_traction`). Mass is balanced in conservation
+    form (`continuity`): d/dt (det F v) + div_ref(det F F^-1 v (u - w)) = 0, tested against
+    zeta, with no flux through plate or surface (the kinematic condition of forms.layer2d
+    keeps the surface a material one), so zeta = 1 gives d/dt of the mass = 0 exactly."""
+
+    def __init__(self, h, h_t, Y0, dY0_ds, dx, ds_plate, ds_top):
+        self.h, self.h_t, self.Y0 = h, h_t, Y0
+        self.dY_dX = h.dx(0) * Y0
+        self.dY_ds = h * dY0_ds + Y0 * h.dx(1)
+        self.dY_ds_t = h_t * dY0_ds + Y0 * h_t.dx(1)     # d(det F)/dt
+        self.velocity = ufl.as_vector([0.0, h_t * Y0, 0.0])
+        super().__init__(J=1 / self.dY_ds, dx=dx, ds_plate=ds_plate, ds_top=ds_top)
+
+    def dX(self, pert):
+        if _is_zero(pert):
+            return ufl.zero()
+        return pert.dx(0) - self.dY_dX * self.J * pert.dx(1)
+
+    def grad(self, base, pert):
+        total = base + pert
+        return ufl.as_vector([self.dX(total), self.dY(total), ufl.zero()])
+
+    def volume(self, integrand):
+        return integrand * self.dY_ds * self.dx
+
+    def eulerian_rate(self, rate, grad):
+        """The physical rate d/dt at a fixed point from the rate at a fixed reference point
+        (`rate`) and the field's physical gradient (a vector, or rows of one per component)."""
+        return rate - ufl.dot(grad, self.velocity)
+
+    def top_traction(self, pressure, xi):
+        return ufl.inner(pressure, xi[1] - self.h.dx(0) * xi[0])
+
+    def continuity(self, v, u, grad_u, grad_v, v_t, zeta):
+        # d(det F v)/dt / det F at a fixed reference point
+        v_ref_t = v_t + ufl.dot(self.velocity, grad_v)
+        return (ufl.inner(v_ref_t + v * self.dY_ds_t * self.J, zeta)
+                - ufl.inner(v * (u - self.velocity), self.grad(0, zeta)))

@@ -69,7 +69,7 @@ def nonlinear_residual(frame, p, C, Qt, state, rates, tests, top=law.DEFAULT_TOP
     sigma = law.stress(v, T, grad_u, C, p)
     Phi = law.heat_flux(v, T, grad_v, grad_T, p)
 
-    continuity = ufl.inner(v_t + v * ufl.tr(grad_u) + ufl.dot(u, grad_v), zeta)
+    continuity = frame.continuity(v, u, grad_u, grad_v, v_t, zeta)
     momentum = (ufl.inner(v / C * (u_t + ufl.dot(grad_u, u) + E_Y), xi)
                 - ufl.inner(sigma, grad_xi))
     energy = (ufl.inner(1.5 * v / C**1.5 * (T_t + ufl.dot(u, grad_T))
@@ -80,9 +80,9 @@ def nonlinear_residual(frame, p, C, Qt, state, rates, tests, top=law.DEFAULT_TOP
     heating = law.slip_heating(v, T, u[0] ** 2 + u[2] ** 2, C, p)
     plate = (ufl.inner(k * u[0], xi[0]) + ufl.inner(k * u[2], xi[2])
              + ufl.inner(law.plate_energy_flux(v, T, Qt, p, heating) / C, w))
-    top = ufl.inner(law.top_pressure(v, p, top), xi[1])
+    surface = frame.top_traction(law.top_pressure(v, p, top), xi)
     return cf.compilable(frame.volume(continuity + momentum + energy) + frame.plate(plate)
-                         + frame.top(top))
+                         + frame.top(surface))
 
 
 def _dv(f, v0, p):

@@ -1,0 +1,184 @@
+"""The nonlinear (X, Y) layer with its moving free surface, discretised (forms.layer2d).
+
+The reference mesh is one period [0, L] x [0, 1] of (X, s), its s-nodes those of the base
+state's 1D mesh (fem_granular.eigen.periodic.plane_mesh), periodic in X by a dolfinx_mpc
+constraint, so this module runs on the real PETSc build (Debian's dolfinx_mpc is real only).
+Unknowns: U, V (Lagrange p), the departures a1, theta1 of logit(v/v_m) and log T* from the
+base state (degree p - 1 and p, as in the 1D problem: 0 < v < v_m and T* > 0 in every state)
+and the departure dh of the surface height from 1 (degree p, constant in s). Zero unknowns
+are the base state, interpolated exactly from the 1D solution (same s-nodes and degree).
+
+Well balancing as in fem_granular.evolve.lagrangian: the residual at the base state (of the
+order of the discretisation error in the momentum rows) is subtracted, so the discrete base
+state is an exact fixed point; the Jacobian, hence the linearisation, is unchanged.
+
+The linearisation A = -dR/dq, B = dR/dq_t at the base state, by ufl.derivative of the same
+residual, is a generalised eigenproblem with no Fourier ansatz and no boundary transfer: on a
+box of one wavelength its eigenvalues are those of the moving-surface Fourier problem at n K_x,
+n = 0, 1, 2, ... (`eigenvalues`; fem_granular.studies.layer_modes compares the two routes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+from ufl.algorithms.apply_derivatives import apply_derivatives
+
+from forms import coefficients as cf
+from forms import layer2d as layer_forms
+
+from fem_granular.base import BaseState, BaseStateSolver, quadrature_degree, solids_fraction, temperature
+from fem_granular.core import InputError, Material, Resolution, SolverError, compat
+from fem_granular.core.meshes import PLATE, TOP
+from fem_granular.eigen.periodic import RIGHT, plane_mesh
+from fem_granular.eigen.solver import make_eps, subspace_size
+
+FIELDS = ("U", "V", "a", "theta", "h")
+LAYER_PREFIX = "fem_granular_layer_"
+
+
+class LayerProblem:
+    """Residual, Jacobian and linearisation of the (X, Y) layer on one periodic box."""
+
+    def __init__(self, length: float, nx: int, resolution: Resolution = Resolution(),
+                 material: Material = Material(), comm=MPI.COMM_WORLD):
+        import dolfinx_mpc
+
+        if np.dtype(PETSc.ScalarType).kind == "c":
+            raise SolverError("the (X, Y) layer runs on the real PETSc build "
+                              "(FEM_GRANULAR_SCALAR=real): Debian's dolfinx_mpc is real only")
+        if not (math.isfinite(length) and length > 0):
+            raise InputError(f"the period L must be a positive number, got {length!r}")
+        if int(nx) < 2:
+            raise InputError(f"the layer needs at least 2 cells in X, got {nx}")
+        degree = resolution.degree
+        if degree < 2:
+            raise InputError(f"the layer needs degree 2-6 (the density uses degree - 1), got {degree}")
+        self.length, self.nx, self.resolution, self.material = float(length), int(nx), resolution, material
+        self.base_solver = BaseStateSolver(resolution, material, MPI.COMM_SELF)
+        msh, self.facet_tags = plane_mesh(self.length, nx, resolution.cells, resolution.grading, comm)
+        self.mesh = msh
+        P, Pv = compat.element(msh, degree), compat.element(msh, degree - 1)
+        self.space = compat.functionspace(msh, compat.mixed_element([P, P, Pv, P, P]))
+        self.base_space = compat.functionspace(msh, compat.element(msh, degree, shape=(3,)))
+        self.base_fn = fem.Function(self.base_space, name="base")   # (a0, theta0, Y0)
+
+        def constant(x):
+            return fem.Constant(msh, PETSc.ScalarType(x))
+
+        self.hdp, self.Mt, self.Qt = constant(1.0), constant(1.0), constant(1.0)
+        self.shift = constant(0.0)
+        self.params = material.bundle(constant)
+        p = self.params
+        self.u = fem.Function(self.space, name="state")
+        self.u_t = fem.Function(self.space, name="rate")
+        a0, theta0, Y0 = ufl.split(self.base_fn)
+        U, V, a1, th1, dh = ufl.split(self.u)
+        U_t, V_t, a_t, th_t, dh_t = ufl.split(self.u_t)
+        var = ufl.variable(a0 + a1)
+        dv_da = ufl.replace(apply_derivatives(ufl.diff(solids_fraction(var, p.v_m), var)),
+                            {var: a0 + a1})
+        v = solids_fraction(a0 + a1, p.v_m)
+        T = temperature(theta0 + th1)
+        h = 1.0 + dh
+        v0 = solids_fraction(a0, p.v_m)
+        metadata = {"quadrature_degree": quadrature_degree(degree)}
+        dx = ufl.Measure("dx", domain=msh, metadata=metadata)
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=self.facet_tags, metadata=metadata)
+        fr = layer_forms.frame(h, dh_t, Y0, self.Mt / (self.hdp * v0), dx, ds(PLATE), ds(TOP))
+        self.frame = fr
+        zero = ufl.zero()
+        u = ufl.as_vector([U, V, zero])
+        u_t = ufl.as_vector([U_t, V_t, zero])
+        xi_U, xi_V, zeta, w, psi = ufl.TestFunctions(self.space)
+        xi = ufl.as_vector([xi_U, xi_V, zero])
+        C = 1 / self.hdp
+        self.C = C
+        R = layer_forms.residual(fr, p, C, self.Qt, (u, v, T, h), (u_t, dv_da * a_t, T * th_t, dh_t),
+                                 (xi, zeta, w, psi))
+        trial = ufl.TrialFunction(self.space)
+        dR_du = ufl.derivative(R, self.u, trial)
+        dR_dut = ufl.derivative(R, self.u_t, trial)
+        self.F = fem.form(R)
+        self.J = fem.form(dR_du + self.shift * dR_dut)
+        self.A_lin = fem.form(-dR_du)
+        self.B_lin = fem.form(dR_dut)
+        self.mass_form = fem.form(cf.compilable(layer_forms.mass(fr, v)))
+
+        fdim = msh.topology.dim - 1
+        plate = self.facet_tags.find(PLATE)
+        V_dofs = fem.locate_dofs_topological(self.space.sub(1), fdim, plate)
+        self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), V_dofs, self.space.sub(1))]
+        L = self.length
+
+        def to_master(x):
+            out = x.copy()
+            out[0] = x[0] - L
+            return out
+
+        self.mpc = dolfinx_mpc.MultiPointConstraint(self.space)
+        for i in range(len(FIELDS)):
+            self.mpc.create_periodic_constraint_topological(self.space.sub(i), self.facet_tags,
+                                                            RIGHT, to_master, self.bcs)
+        self.mpc.finalize()
+        self.state: BaseState | None = None
+
+    @property
+    def dofs(self) -> int:
+        return self.space.dofmap.index_map.size_global * self.space.dofmap.index_map_bs
+
+    def set_base(self, state: BaseState):
+        """The 1D base state (a function of s) on the box: exact (same s-nodes and degree);
+        Y0(s), the height of s in the base state, interpolated with it."""
+        ev, f, Ymap = state.evaluator, state.function, state.map
+
+        def values(x):
+            ab = ev.eval(f, x[1])
+            return np.vstack([ab[:, 0], ab[:, 1], Ymap.Y(x[1])])
+
+        self.base_fn.interpolate(values)
+        self.hdp.value = state.H_over_dp
+        self.Mt.value = state.Mt
+        self.Qt.value = state.Qt
+        state.material.update(self.params)
+        self.state = state
+
+    def base(self, Mt: float, Qt: float) -> BaseState:
+        state = self.base_solver.solve(Mt, Qt, self.material)
+        self.set_base(state)
+        return state
+
+    # ---- the linearisation ----------------------------------------------------------------
+    def eigenvalues(self, nev: int = 12, target: float = 1.0) -> list[complex]:
+        """The `nev` eigenvalues of largest real part of A q = Omega B q at the base state
+        (complex ones in conjugate pairs)."""
+        import dolfinx_mpc
+
+        if self.state is None:
+            raise SolverError("no base state set")
+        self.u.x.array[:] = 0.0
+        self.u_t.x.array[:] = 0.0
+        A = dolfinx_mpc.assemble_matrix(self.A_lin, self.mpc, bcs=self.bcs, diagval=1.0)
+        B = dolfinx_mpc.assemble_matrix(self.B_lin, self.mpc, bcs=self.bcs, diagval=0.0)
+        eps = make_eps(self.mesh.comm, LAYER_PREFIX, max_it=1000)
+        eps.setOperators(A, B)
+        eps.setTarget(target)
+        eps.setDimensions(nev, subspace_size(LAYER_PREFIX, nev, max(3 * nev, 40)))
+        eps.solve()
+        out = []
+        for i in range(eps.getConverged()):
+            omega = complex(eps.getEigenvalue(i))
+            if math.isfinite(omega.real) and math.isfinite(omega.imag):
+                out.append(omega)
+        eps.destroy()
+        A.destroy()
+        B.destroy()
+        if not out:
+            raise SolverError("SLEPc found no eigenvalue of the (X, Y) layer's linearisation")
+        out.sort(key=lambda w: (-w.real, -w.imag))
+        return out[:nev]
