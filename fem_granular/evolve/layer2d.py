@@ -71,12 +71,29 @@ class LayerProblem:
         def constant(x):
             return fem.Constant(msh, PETSc.ScalarType(x))
 
+        fdim = msh.topology.dim - 1
+        plate = self.facet_tags.find(PLATE)
+        V_dofs = fem.locate_dofs_topological(self.space.sub(1), fdim, plate)
+        self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), V_dofs, self.space.sub(1))]
+        L = self.length
+
+        def to_master(x):
+            out = x.copy()
+            out[0] = x[0] - L
+            return out
+
+        self.mpc = dolfinx_mpc.MultiPointConstraint(self.space)
+        for i in range(len(FIELDS)):
+            self.mpc.create_periodic_constraint_topological(self.space.sub(i), self.facet_tags,
+                                                            RIGHT, to_master, self.bcs)
+        self.mpc.finalize()
         self.hdp, self.Mt, self.Qt = constant(1.0), constant(1.0), constant(1.0)
         self.shift = constant(0.0)
         self.params = material.bundle(constant)
         p = self.params
-        self.u = fem.Function(self.space, name="state")
-        self.u_t = fem.Function(self.space, name="rate")
+        # the state lives on the constraint's space (its vectors are the solver's)
+        self.u = fem.Function(self.space if getattr(self, "_plain", False) else self.mpc.function_space, name="state")
+        self.u_t = fem.Function(self.space if getattr(self, "_plain", False) else self.mpc.function_space, name="rate")
         a0, theta0, Y0 = ufl.split(self.base_fn)
         U, V, a1, th1, dh = ufl.split(self.u)
         U_t, V_t, a_t, th_t, dh_t = ufl.split(self.u_t)
@@ -104,29 +121,16 @@ class LayerProblem:
         trial = ufl.TrialFunction(self.space)
         dR_du = ufl.derivative(R, self.u, trial)
         dR_dut = ufl.derivative(R, self.u_t, trial)
+        self.R_ufl = R
         self.F = fem.form(R)
         self.J = fem.form(dR_du + self.shift * dR_dut)
         self.A_lin = fem.form(-dR_du)
         self.B_lin = fem.form(dR_dut)
         self.mass_form = fem.form(cf.compilable(layer_forms.mass(fr, v)))
 
-        fdim = msh.topology.dim - 1
-        plate = self.facet_tags.find(PLATE)
-        V_dofs = fem.locate_dofs_topological(self.space.sub(1), fdim, plate)
-        self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), V_dofs, self.space.sub(1))]
-        L = self.length
-
-        def to_master(x):
-            out = x.copy()
-            out[0] = x[0] - L
-            return out
-
-        self.mpc = dolfinx_mpc.MultiPointConstraint(self.space)
-        for i in range(len(FIELDS)):
-            self.mpc.create_periodic_constraint_topological(self.space.sub(i), self.facet_tags,
-                                                            RIGHT, to_master, self.bcs)
-        self.mpc.finalize()
         self.state: BaseState | None = None
+        self.balance = None
+        self.slaves = np.asarray(self.mpc.slaves, dtype=np.int32)
 
     @property
     def dofs(self) -> int:
@@ -147,6 +151,8 @@ class LayerProblem:
         self.Qt.value = state.Qt
         state.material.update(self.params)
         self.state = state
+        self.balance = None
+        self.balance = self.base_residual()
 
     def base(self, Mt: float, Qt: float) -> BaseState:
         state = self.base_solver.solve(Mt, Qt, self.material)
@@ -154,9 +160,10 @@ class LayerProblem:
         return state
 
     # ---- the linearisation ----------------------------------------------------------------
-    def eigenvalues(self, nev: int = 12, target: float = 1.0) -> list[complex]:
+    def eigenvalues(self, nev: int = 12, target: float = 1.0, vectors: bool = False):
         """The `nev` eigenvalues of largest real part of A q = Omega B q at the base state
-        (complex ones in conjugate pairs)."""
+        (complex ones in conjugate pairs); with `vectors`, [(Omega, real part of its
+        eigenvector, imaginary part)] with the slaves set from their masters."""
         import dolfinx_mpc
 
         if self.state is None:
@@ -173,12 +180,90 @@ class LayerProblem:
         out = []
         for i in range(eps.getConverged()):
             omega = complex(eps.getEigenvalue(i))
-            if math.isfinite(omega.real) and math.isfinite(omega.imag):
+            if not (math.isfinite(omega.real) and math.isfinite(omega.imag)):
+                continue
+            if vectors:
+                vr, vi = A.createVecRight(), A.createVecRight()
+                eps.getEigenpair(i, vr, vi)
+                for vec in (vr, vi):
+                    self.mpc.homogenize(vec)
+                    self.mpc.backsubstitution(vec)
+                out.append((omega, vr, vi))
+            else:
                 out.append(omega)
         eps.destroy()
         A.destroy()
         B.destroy()
         if not out:
             raise SolverError("SLEPc found no eigenvalue of the (X, Y) layer's linearisation")
-        out.sort(key=lambda w: (-w.real, -w.imag))
+        key = (lambda e: (-e[0].real, -e[0].imag)) if vectors else (lambda w: (-w.real, -w.imag))
+        out.sort(key=key)
         return out[:nev]
+
+    # ---- the nonlinear problem -------------------------------------------------------------
+    def new_vector(self) -> PETSc.Vec:
+        import dolfinx_mpc
+
+        return dolfinx_mpc.assemble_vector(self.F, self.mpc)
+
+    def new_matrix(self) -> PETSc.Mat:
+        import dolfinx_mpc
+
+        return dolfinx_mpc.assemble_matrix(self.J, self.mpc, bcs=self.bcs, diagval=1.0)
+
+    def _load(self, x: PETSc.Vec, xdot: PETSc.Vec | None = None):
+        """x (and xdot) into the state functions, the constraint's slaves set from their
+        masters (the solver's vectors carry slaves that the residual only drives there)."""
+        for fn, vec in ((self.u, x), (self.u_t, xdot)):
+            target = compat.petsc_vec(fn)
+            if vec is None:
+                target.set(0.0)
+            else:
+                vec.copy(target)
+            target.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+            # dolfinx_mpc 0.5 adds the masters' values to the slaves': zero them first
+            self.mpc.homogenize(target)
+            self.mpc.backsubstitution(target)
+
+    def residual(self, x: PETSc.Vec, xdot: PETSc.Vec | None, f: PETSc.Vec, balanced: bool = True):
+        """f = R(x, xdot), the base state's residual subtracted when `balanced`; Dirichlet
+        rows: the value itself; slave rows: the slave less its master's value."""
+        import dolfinx_mpc
+
+        self._load(x, xdot)
+        with f.localForm() as loc:
+            loc.set(0.0)
+        dolfinx_mpc.assemble_vector(self.F, self.mpc, b=f)
+        f.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        if balanced and self.balance is not None:
+            f.axpy(-1.0, self.balance)
+        n = f.getLocalSize()
+        fa, xa, ua = f.array, x.array_r, compat.petsc_vec(self.u).array_r
+        dofs = self.bcs[0]._cpp_object.dof_indices()[0] if hasattr(self.bcs[0], "_cpp_object") \
+            else self.bcs[0].dof_indices()[0]
+        dofs = dofs[dofs < n]
+        fa[dofs] = xa[dofs]
+        s = self.slaves[self.slaves < n]
+        fa[s] = xa[s] - ua[s]
+        return f
+
+    def jacobian(self, A: PETSc.Mat, x: PETSc.Vec, xdot: PETSc.Vec | None, shift: float):
+        """dR/dx + shift dR/dxdot (Dirichlet and slave rows: identity)."""
+        import dolfinx_mpc
+
+        self._load(x, xdot)
+        self.shift.value = shift
+        dolfinx_mpc.assemble_matrix(self.J, self.mpc, bcs=self.bcs, diagval=1.0, A=A)
+        return A
+
+    def base_residual(self) -> PETSc.Vec:
+        zero = self.new_vector()
+        zero.set(0.0)
+        f = zero.duplicate()
+        return self.residual(zero, None, f, balanced=False).copy()
+
+    def mass(self, x: PETSc.Vec) -> float:
+        """The layer's mass per unit plate area (the period's mean of int v dY)."""
+        self._load(x)
+        local = fem.assemble_scalar(self.mass_form)
+        return float(np.real(self.mesh.comm.allreduce(local, op=MPI.SUM))) / self.length
