@@ -61,6 +61,8 @@ def residual(fr, p, C, Qt, state, rates, tests, top=law.DEFAULT_TOP):
                 fr.eulerian_rate(T_t, fr.grad(T, 0)))
     R = pert_forms.nonlinear_residual(fr, p, C, Qt, (u, v, 0, T, 0), physical, (xi, zeta, w),
                                       top)
+    if isinstance(psi, ufl.constantvalue.Zero):      # the surface's rows not asked for
+        return R
     return R + surface_terms(fr, u, h, h_t, psi)
 
 
@@ -75,3 +77,32 @@ def mass(fr, v):
     """The layer's mass per unit plate area, as a reference-mesh form: int v dY over the
     period (divide by the period for the mean)."""
     return fr.volume(v)
+
+
+def energies(fr, u, v, T, C):
+    """Kinetic, thermal and potential energy of the layer as reference-mesh forms, in the
+    units of forms.lagrangian's budget (per unit plate length once divided by the period):
+    int [C^(-3/2) v (|u|^2 / 2 + Y) + (3/2) C^(-1/2) v T*] dX dY."""
+    Y = fr.h * fr.Y0
+    return (fr.volume(C**-1.5 * v * ufl.dot(u, u) / 2), fr.volume(1.5 * C**-0.5 * v * T),
+            fr.volume(C**-1.5 * v * Y))
+
+
+def power_tests(u, C):
+    """The test functions (xi, zeta, w, psi) that turn the residual into the energy budget:
+    momentum against C^(-1/2) u, energy against C (everything in the units of Q_t), mass and
+    the surface height against nothing. With them, the residual's plate terms are all the
+    plate takes from the layer (wall loss less input, slip friction less slip heating) and its
+    top terms the work of the top's force balance, whatever terms forms.constitutive holds."""
+    zero = ufl.zero()
+    return (C**-0.5 * u, zero, C + zero, zero)
+
+
+def dissipation(fr, v, T, p, C):
+    """Collisional dissipation of the layer (a reference-mesh form), units of Q_t."""
+    return fr.volume(law.dissipation(v, T, p) / C)
+
+
+def plate_input(fr, v, T, Qt, p):
+    """What the vibrated plate feeds in (constitutive.plate_energy_input), units of Q_t."""
+    return law.plate_energy_input(v, T, Qt, p) * fr.ds_plate

@@ -90,6 +90,30 @@ def cell_node_coordinates(mesh) -> np.ndarray:
     return np.array([gx[dofmap.links(c)] for c in range(ncells)])
 
 
+def colliding_cells(mesh, points: np.ndarray) -> np.ndarray:
+    """For each point (rows of an (n, 3) array), a local cell of `mesh` that contains it, or
+    -1 where no local cell does (another rank's, under MPI). The bounding-box tree's names
+    changed in dolfinx 0.6."""
+    from dolfinx import geometry
+
+    tdim = mesh.topology.dim
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if hasattr(geometry, "bb_tree"):
+        tree = geometry.bb_tree(mesh, tdim)
+        candidates = geometry.compute_collisions_points(tree, points)
+    else:
+        tree = geometry.BoundingBoxTree(mesh, tdim)
+        candidates = geometry.compute_collisions(tree, points)
+    cells = geometry.compute_colliding_cells(mesh, candidates, points)
+    owned = mesh.topology.index_map(tdim).size_local
+    out = np.full(len(points), -1, dtype=np.int32)
+    for i in range(len(points)):
+        links = [c for c in cells.links(i) if c < owned]
+        if links:
+            out[i] = links[0]
+    return out
+
+
 def vtk_mesh(space):
     """(cells, cell types, points) of a function space for pyvista."""
     from dolfinx import plot

@@ -127,10 +127,71 @@ class LayerProblem:
         self.A_lin = fem.form(-dR_du)
         self.B_lin = fem.form(dR_dut)
         self.mass_form = fem.form(cf.compilable(layer_forms.mass(fr, v)))
+        self._departures = (a1, th1)
+        self._budget = self._budget_forms(fr, p, C, (u, v, T, h), (u_t, dv_da * a_t, T * th_t, dh_t))
 
         self.state: BaseState | None = None
         self.balance = None
         self.slaves = np.asarray(self.mpc.slaves, dtype=np.int32)
+
+    def _budget_forms(self, fr, p, C, state, rates):
+        """The energy budget's forms (forms.layer2d): energies, dissipation, plate input, and
+        the residual's own plate and top terms tested for power (no term listed here)."""
+        u, v, T, h = state
+        kin, th, pot = layer_forms.energies(fr, u, v, T, C)
+        R = layer_forms.residual(fr, p, C, self.Qt, state, rates, layer_forms.power_tests(u, C))
+        parts = {PLATE: [], TOP: []}
+        for itg in R.integrals():
+            if itg.integral_type() == "exterior_facet" and itg.subdomain_id() in parts:
+                parts[itg.subdomain_id()].append(itg)
+        forms = {"E_kin": kin, "E_th": th, "E_pot": pot,
+                 "dissipation": layer_forms.dissipation(fr, v, T, p, C),
+                 "input": layer_forms.plate_input(fr, v, T, self.Qt, p),
+                 "plate_terms": ufl.Form(parts[PLATE]), "surface_work": ufl.Form(parts[TOP]),
+                 "mass": layer_forms.mass(fr, v),
+                 "surface": h * fr.ds_top,
+                 "norm2": (self._departures[0] ** 2 + self._departures[1] ** 2) * fr.dx}
+        return {k: fem.form(cf.compilable(f)) for k, f in forms.items()}
+
+    def budget(self, x: PETSc.Vec) -> dict:
+        """The energy budget's terms per unit plate length at state x (units of Q_t and of
+        forms.lagrangian's energies): de/dt = input - wall_loss - dissipation - surface_work
+        (+ balance_power, the well-balancing vector's power), wall_loss being all the plate
+        takes back (its terms in the residual, plus the input)."""
+        self._load(x)
+        comm = self.mesh.comm
+        out = {k: float(np.real(comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM))) / self.length
+               for k, f in self._budget.items()}
+        out["wall_loss"] = out.pop("plate_terms") + out["input"]
+        out["mean_height"] = out.pop("surface")
+        out["balance_power"] = self.balance_power(x)
+        out["perturbation_norm"] = math.sqrt(max(out.pop("norm2"), 0.0))
+        return out
+
+    def balance_power(self, x: PETSc.Vec) -> float:
+        """Power of the well-balancing vector: its momentum rows against C^(-1/2) u, its
+        energy rows against C (forms.layer2d.power_tests), per unit plate length."""
+        if self.balance is None:
+            return 0.0
+        C = 1.0 / float(np.real(self.hdp.value))
+        b, q = self.balance.array_r, x.array_r
+        owned = self.owned_masks()
+        local = (C**-0.5 * float(b[owned[0]] @ q[owned[0]] + b[owned[1]] @ q[owned[1]])
+                 + C * float(np.sum(b[owned[3]])))
+        return self.mesh.comm.allreduce(local, op=MPI.SUM) / self.length
+
+    def owned_masks(self) -> list[np.ndarray]:
+        """Per field, the owned, non-slave local dofs (indices into the solver's vectors)."""
+        if getattr(self, "_owned", None) is None:
+            n = self.new_vector().getLocalSize()
+            slaves = np.zeros(n, dtype=bool)
+            slaves[self.slaves[self.slaves < n]] = True
+            self._owned = []
+            for i in range(len(FIELDS)):
+                dofs = np.asarray(self.space.sub(i).collapse()[1], dtype=np.int64)
+                dofs = dofs[dofs < n]
+                self._owned.append(dofs[~slaves[dofs]])
+        return self._owned
 
     @property
     def dofs(self) -> int:
@@ -183,12 +244,18 @@ class LayerProblem:
             if not (math.isfinite(omega.real) and math.isfinite(omega.imag)):
                 continue
             if vectors:
-                vr, vi = A.createVecRight(), A.createVecRight()
-                eps.getEigenpair(i, vr, vi)
-                for vec in (vr, vi):
-                    self.mpc.homogenize(vec)
-                    self.mpc.backsubstitution(vec)
-                out.append((omega, vr, vi))
+                raw = A.createVecRight(), A.createVecRight()
+                eps.getEigenpair(i, *raw)
+                pair = []
+                for vec in raw:          # into a ghosted vector of the constraint's space
+                    ghosted = self.new_vector()
+                    vec.copy(ghosted)
+                    ghosted.ghostUpdate(addv=PETSc.InsertMode.INSERT,
+                                        mode=PETSc.ScatterMode.FORWARD)
+                    self.mpc.homogenize(ghosted)
+                    self.mpc.backsubstitution(ghosted)
+                    pair.append(ghosted)
+                out.append((omega, *pair))
             else:
                 out.append(omega)
         eps.destroy()

@@ -1,0 +1,339 @@
+"""Time integration of the (X, Y) layer (fem_granular.evolve.layer2d) by PETSc TS.
+
+The semi-discrete system is F(t, x, x_t) = 0 with the constraint's slave and Dirichlet rows
+made trivial (LayerProblem.residual); PETSc TS integrates it under the options prefix of the
+1D command, TS_PREFIX (`-fem_granular_evolve_ts_type bdf`, `..._ts_rtol`, ...), by default
+ARKIMEX L2 used fully implicitly (second order, L-stable, embedded error estimate), LU by
+MUMPS under MPI. As in fem_granular.evolve.integrate, the state of a run is (t, x, next dt):
+every CHECKPOINT steps the integrator restarts from exactly that, in an uninterrupted run too,
+so a resumed run repeats the history step for step.
+
+Tolerances are relative to the perturbation (`tol` relative, `tol * amplitude` absolute),
+for the reason given in fem_granular.evolve.integrate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from fem_granular.core import InputError, Material, Resolution, SolverError
+from fem_granular.core.options import set_defaults
+from fem_granular.core.provenance import forms_hash, package_version, result_options
+from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, TS_PREFIX
+from fem_granular.evolve.layer2d import FIELDS, LayerProblem
+from fem_granular.evolve.layer2d_sample import BoxSampler
+
+MODES = 3          # X-harmonics whose amplitudes the history records
+AMPLITUDE_COLUMNS = tuple(f"{f}_{n}" for f in ("h", "v", "T", "U", "V") for n in range(1, MODES + 1))
+HISTORY = (("t", "step", "dt") + AMPLITUDE_COLUMNS
+           + ("E_kin", "E_th", "E_pot", "input", "wall_loss", "dissipation", "surface_work",
+              "balance_power", "energy_residual", "mass", "mean_height", "perturbation_norm"))
+FRAMES = 120       # sampled states kept for the images and the animation
+
+
+@dataclasses.dataclass(frozen=True)
+class LayerConfig:
+    """One (X, Y) run: operating point, material, the box (period L, nx cells in X) and the
+    1D resolution in s, the initial perturbation, the end time and the tolerance."""
+
+    Mt: float
+    Qt: float
+    length: float
+    nx: int
+    material: Material = Material()
+    resolution: Resolution = Resolution(cells=24, degree=3, grading=3.0)
+    amplitude: float = 1e-4
+    perturb: str = "mode"            # "mode" | "random" | "none"
+    seed: int = 0
+    t_end: float = 50.0
+    tol: float = 1e-6
+    max_steps: int = 100_000
+    fixed_dt: float | None = None
+
+    def key(self) -> str:
+        """What determines the trajectory (t_end and max_steps only say where to stop), with
+        the code, the physics and the PETSc options that change results."""
+        d = dataclasses.asdict(self)
+        d.pop("t_end"), d.pop("max_steps")
+        d["material"] = self.material.as_dict()
+        d["provenance"] = {"version": package_version(), "physics": forms_hash(),
+                           "options": result_options()}
+        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def check_config(cfg: LayerConfig):
+    if not (math.isfinite(cfg.length) and cfg.length > 0):
+        raise InputError(f"the period L must be a positive number, got {cfg.length!r}")
+    if not (isinstance(cfg.nx, int) and 2 <= cfg.nx <= 4096):
+        raise InputError(f"--nx must be an integer from 2 to 4096, got {cfg.nx!r}")
+    if not (math.isfinite(cfg.amplitude) and 0.0 <= cfg.amplitude <= 1.0):
+        raise InputError(f"--amplitude must lie in [0, 1], got {cfg.amplitude!r}")
+    if cfg.perturb not in ("mode", "random", "none"):
+        raise InputError(f"--perturb must be mode or random, got {cfg.perturb!r}")
+    if not (math.isfinite(cfg.tol) and 1e-12 <= cfg.tol <= 1e-1):
+        raise InputError(f"--tol must lie in [1e-12, 0.1], got {cfg.tol!r}")
+    if not (math.isfinite(cfg.t_end) and cfg.t_end > 0):
+        raise InputError(f"--t-end must be a positive number, got {cfg.t_end!r}")
+
+
+class TimeStepper:
+    """PETSc TS on a problem with residual(x, xdot, f) and jacobian(A, x, xdot, shift)
+    methods and vectors of its own (new_vector, new_matrix)."""
+
+    def __init__(self, problem, atol: float, rtol: float, fixed_dt: float | None = None):
+        self.problem = problem
+        self.f = problem.new_vector()
+        self.A = problem.new_matrix()
+        self.x = self.f.duplicate()
+        comm = problem.mesh.comm
+        self.ts = PETSc.TS().create(comm)
+        self.ts.setProblemType(PETSc.TS.ProblemType.NONLINEAR)
+        self.ts.setIFunction(self._ifunction, self.f)
+        self.ts.setIJacobian(self._ijacobian, self.A)
+        self.ts.setMaxSNESFailures(-1)
+        self.ts.setMaxStepRejections(50)
+        defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol)
+        if comm.size > 1:
+            defaults["pc_factor_mat_solver_type"] = "mumps"
+        if fixed_dt is not None:
+            defaults["ts_adapt_type"] = "none"
+        set_defaults(self.ts, TS_PREFIX, defaults)
+        self.ts.setExactFinalTime(PETSc.TS.ExactFinalTime.MATCHSTEP)
+        self.ts.setMaxSteps(10**9)
+        self.ts.setMaxTime(1e300)
+        self.evaluations = 0
+
+    def _ifunction(self, ts, t, x, xdot, f):
+        self.evaluations += 1
+        self.problem.residual(x, xdot, f)
+
+    def _ijacobian(self, ts, t, x, xdot, shift, J, P):
+        self.problem.jacobian(P, x, xdot, shift)
+        if J != P:
+            J.assemble()
+        return True
+
+    def restart(self, t: float, x: PETSc.Vec, dt: float, step: int):
+        x.copy(self.x)
+        self.ts.setTime(t)
+        self.ts.setTimeStep(dt)
+        self.ts.setStepNumber(step)
+        self.ts.setSolution(self.x)
+        self.ts.setUp()
+        self.ts.restartStep()
+
+    def step(self, dt_max: float) -> tuple[float, float]:
+        if self.ts.getTimeStep() > dt_max:
+            self.ts.setTimeStep(dt_max)
+        self.ts.step()
+        if self.ts.getConvergedReason() < 0:
+            raise SolverError(f"the time integrator failed at t = {self.ts.getTime():.6g} "
+                              f"(PETSc TS reason {self.ts.getConvergedReason()})")
+        return self.ts.getTime(), self.ts.getTimeStep()
+
+    def tolerances(self) -> dict:
+        """What the TS actually uses, after the user's options."""
+        rtol, atol = self.ts.getTolerances()
+        kind = self.ts.getType()
+        if kind == "arkimex":
+            kind += " " + self.ts.getARKIMEXType()
+        return {"type": kind, "rtol": float(np.max(np.atleast_1d(rtol))),
+                "atol": float(np.max(np.atleast_1d(atol)))}
+
+
+# ---- initial states ---------------------------------------------------------------------
+def initial_state(problem: LayerProblem, cfg: LayerConfig, mode=None) -> PETSc.Vec:
+    """The base state (zero departures) plus the perturbation scaled to `amplitude` in the
+    norm of `perturbation_norm`: the leading eigenvector of the linearisation (`mode`, real
+    part), or a smooth random field (a few X-harmonics times a few cosines in s, in the
+    departures of logit v and log T*)."""
+    x = problem.new_vector()
+    x.set(0.0)
+    if cfg.perturb == "none" or cfg.amplitude == 0.0:
+        return x
+    if cfg.perturb == "mode":
+        if mode is None:
+            raise SolverError("a mode perturbation needs the leading eigenvector")
+        mode.copy(x)
+    else:
+        rng = np.random.default_rng(cfg.seed)
+        K = 2.0 * math.pi / problem.length
+        coeffs = rng.standard_normal((2, 6, 4, 2)) / np.arange(1, 7)[None, :, None, None]
+        for j, field in enumerate((2, 3)):
+            space, dofs = problem.space.sub(field).collapse()
+            X, s = space.tabulate_dof_coordinates()[:, 0], space.tabulate_dof_coordinates()[:, 1]
+            dofs = np.asarray(dofs)
+            n = x.getLocalSize()
+            keep = dofs < n
+            val = np.zeros(dofs.size)
+            for m in range(1, 7):
+                for k in range(4):
+                    c, d = coeffs[j, m - 1, k]
+                    val += (c * np.cos(m * K * X) + d * np.sin(m * K * X)) * np.cos(k * math.pi * s)
+            x.array[dofs[keep]] = val[keep]
+    problem.mpc.homogenize(x)
+    problem.mpc.backsubstitution(x)
+    norm = perturbation_norm(problem, x)
+    if norm == 0.0:
+        raise SolverError("the initial perturbation has zero norm")
+    x.scale(cfg.amplitude / norm)
+    return x
+
+
+def perturbation_norm(problem: LayerProblem, x: PETSc.Vec) -> float:
+    """sqrt of the box mean of int (a1^2 + theta1^2) ds: the departures of logit v and log T*
+    (the norm of the 1D problem, fem_granular.evolve.lagrangian, averaged over X)."""
+    return problem.budget(x)["perturbation_norm"]
+
+
+# ---- the run --------------------------------------------------------------------------------
+@dataclasses.dataclass
+class Run:
+    """Everything a run has produced so far (what a checkpoint holds)."""
+
+    t: float
+    x: np.ndarray              # local part of the solver's vector
+    dt: float
+    step: int
+    history: list
+    frames: list               # (t, sampled fields dict)
+    energy0: float
+    work: float
+    input_total: float
+    next_frame: float
+
+
+def energy(b: dict) -> float:
+    return b["E_kin"] + b["E_th"] + b["E_pot"]
+
+
+def power(b: dict) -> float:
+    """de/dt of the budget (forms.layer2d; LayerProblem.budget), units of Q_t."""
+    return b["input"] - b["wall_loss"] - b["dissipation"] - b["surface_work"] + b["balance_power"]
+
+
+def _row(b: dict, amps: dict, t: float, step: int, dt: float, run: Run) -> list:
+    resid = (energy(b) - run.energy0 - run.work) / run.input_total if run.input_total else 0.0
+    return ([t, step, dt] + [amps[c] for c in AMPLITUDE_COLUMNS]
+            + [b["E_kin"], b["E_th"], b["E_pot"], b["input"], b["wall_loss"], b["dissipation"],
+               b["surface_work"], b["balance_power"], resid, b["mass"], b["mean_height"],
+               b["perturbation_norm"]])
+
+
+def _vec(problem, array) -> PETSc.Vec:
+    x = problem.new_vector()
+    x.array[:] = array
+    return x
+
+
+def _save_checkpoint(path: Path, run: Run, key: str, comm):
+    """Rank 0 writes the gathered state (the solver's vector in global order)."""
+    from fem_granular.core.files import atomic_path
+
+    parts = comm.gather(np.asarray(run.x), root=0)
+    if comm.rank != 0:
+        return
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, key=key, t=run.t, x=np.concatenate(parts), dt=run.dt, step=run.step,
+                     sizes=np.array([p.size for p in parts]),
+                     history=np.array(run.history, dtype=float),
+                     scalars=np.array([run.energy0, run.work, run.input_total, run.next_frame]))
+
+
+def _load_checkpoint(path: Path, key: str, comm) -> Run:
+    data = None
+    if comm.rank == 0:
+        with np.load(path, allow_pickle=False) as d:
+            data = {k: d[k] for k in d.files}
+    data = comm.bcast(data, root=0)
+    if str(data["key"]) != key:
+        raise InputError(f"{path} belongs to another run (operating point, material, box, "
+                         "resolution, perturbation, tolerance, code, physics or PETSc "
+                         "options): resume with the same ones, or start without --resume")
+    sizes = data["sizes"]
+    if sizes.size != comm.size:
+        raise InputError(f"{path} was written by {sizes.size} ranks; resume on as many")
+    start = int(np.sum(sizes[:comm.rank]))
+    x = data["x"][start:start + sizes[comm.rank]]
+    e0, work, inp, nxt = (float(v) for v in data["scalars"])
+    return Run(t=float(data["t"]), x=x, dt=float(data["dt"]), step=int(data["step"]),
+               history=[list(r) for r in data["history"]], frames=[], energy0=e0, work=work,
+               input_total=inp, next_frame=nxt)
+
+
+def integrate(problem: LayerProblem, cfg: LayerConfig, x0: PETSc.Vec, out: Path | None,
+              resume: bool = False, progress=None, stop_after: int | None = None) -> dict:
+    """Integrate to t_end (or max_steps): {"run", "failure", "integrator", "evaluations",
+    "runtime_s"}; a checkpoint goes to out/checkpoint.npz every CHECKPOINT steps."""
+    comm = problem.mesh.comm
+    atol = cfg.tol * max(cfg.amplitude, 1e-6)
+    stepper = TimeStepper(problem, atol=atol, rtol=cfg.tol, fixed_dt=cfg.fixed_dt)
+    sampler = BoxSampler(problem)
+    key = cfg.key()
+    ckpt = None if out is None else Path(out) / "checkpoint.npz"
+    t0 = time.perf_counter()
+    exists = comm.bcast(bool(ckpt is not None and comm.rank == 0 and ckpt.exists()), root=0)
+    if resume and exists:
+        run = _load_checkpoint(ckpt, key, comm)
+    else:
+        b = problem.budget(x0)
+        run = Run(t=0.0, x=x0.array_r.copy(), dt=cfg.fixed_dt or min(1e-3, cfg.t_end / 100),
+                  step=0, history=[], frames=[], energy0=energy(b), work=0.0, input_total=0.0,
+                  next_frame=0.0)
+        run.history.append(_row(b, sampler.amplitudes(sampler.fields(x0), MODES), 0.0, 0, 0.0,
+                                run))
+    failure = None
+    x = _vec(problem, run.x)
+    b_prev = problem.budget(x)
+    steps_here = 0
+    if progress is not None:
+        progress.update(run.t)
+    try:
+        while run.t < cfg.t_end * (1 - 1e-12) and run.step < cfg.max_steps:
+            if run.step % CHECKPOINT == 0:
+                stepper.restart(run.t, _vec(problem, run.x), run.dt, run.step)
+                if ckpt is not None:
+                    _save_checkpoint(ckpt, run, key, comm)
+                if stop_after is not None and steps_here >= stop_after:
+                    raise Interrupted(run.t)
+            t_prev = run.t
+            t, dt_next = stepper.step(cfg.fixed_dt or (cfg.t_end - run.t))
+            x = stepper.ts.getSolution()
+            b = problem.budget(x)
+            h = t - t_prev
+            run.work += 0.5 * h * (power(b_prev) + power(b))
+            run.input_total += 0.5 * h * (b_prev["input"] + b["input"])
+            run.t, run.x, run.dt, run.step = t, x.array_r.copy(), (cfg.fixed_dt or dt_next), run.step + 1
+            steps_here += 1
+            fields = sampler.fields(x)
+            run.history.append(_row(b, sampler.amplitudes(fields, MODES), t, run.step, h, run))
+            if run.t >= run.next_frame:
+                run.frames.append((run.t, fields))
+                run.next_frame = run.t + cfg.t_end / FRAMES
+            b_prev = b
+            if progress is not None:
+                progress.update(h)
+    except SolverError as exc:
+        failure = str(exc)
+    except PETSc.Error as exc:
+        failure = (f"the time integrator failed at t = {run.t:.6g} (PETSc error "
+                   f"{getattr(exc, 'ierr', exc)}): the step could not be made small enough")
+    if not run.frames or run.frames[-1][0] < run.t:
+        run.frames.append((run.t, sampler.fields(_vec(problem, run.x))))
+    return {"run": run, "failure": failure, "integrator": stepper.tolerances(),
+            "evaluations": stepper.evaluations, "sampler": sampler,
+            "runtime_s": time.perf_counter() - t0}
+
+
+class Interrupted(Exception):
+    """Raised by `integrate` after `stop_after` steps (tests of resuming)."""
