@@ -133,3 +133,47 @@ def check_output(path, suffixes=None, what: str = "--out", directory: bool = Fal
         raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is not writable "
                          f"({exc.strerror or exc})") from None
     return path
+
+
+@contextlib.contextmanager
+def shared_scratch(path, comm):
+    """For writers that run on every MPI rank of `comm` into one file or directory (dolfinx's
+    XDMF and VTX writers): yield a scratch directory next to `path` that every rank sees
+    (rank 0 makes it), then rank 0 moves the results into place (`path`, and for an .xdmf
+    its .h5) after all ranks have written; on failure nothing is moved."""
+    import shutil
+
+    path = Path(path)
+    scratch = None
+    if comm.rank == 0:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scratch = tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent)
+    scratch = Path(comm.bcast(scratch, root=0))
+    ok = False
+    try:
+        yield scratch / path.name
+        ok = True
+    finally:
+        ok = comm.allreduce(ok, op=_logical_and())
+        if comm.rank == 0:
+            try:
+                if ok:
+                    if path.suffix == ".xdmf":
+                        with atomic_path(path.with_suffix(".h5")) as tmp:
+                            os.replace(scratch / path.with_suffix(".h5").name, tmp)
+                    if (scratch / path.name).is_dir():
+                        if path.is_dir():
+                            shutil.rmtree(path)
+                        os.replace(scratch / path.name, path)
+                    else:
+                        with atomic_path(path) as tmp:
+                            os.replace(scratch / path.name, tmp)
+            finally:
+                shutil.rmtree(scratch, ignore_errors=True)
+        comm.barrier()
+
+
+def _logical_and():
+    from mpi4py import MPI
+
+    return MPI.LAND

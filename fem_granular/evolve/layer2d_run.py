@@ -206,6 +206,7 @@ class Run:
     step: int
     history: list
     frames: list               # (t, sampled fields dict)
+    states: list               # (t, PETSc Vec) for the time series
     energy0: float
     work: float
     input_total: float
@@ -267,7 +268,8 @@ def _load_checkpoint(path: Path, key: str, comm) -> Run:
     x = data["x"][start:start + sizes[comm.rank]]
     e0, work, inp, nxt = (float(v) for v in data["scalars"])
     return Run(t=float(data["t"]), x=x, dt=float(data["dt"]), step=int(data["step"]),
-               history=[list(r) for r in data["history"]], frames=[], energy0=e0, work=work,
+               history=[list(r) for r in data["history"]], frames=[], states=[], energy0=e0,
+               work=work,
                input_total=inp, next_frame=nxt)
 
 
@@ -288,8 +290,8 @@ def integrate(problem: LayerProblem, cfg: LayerConfig, x0: PETSc.Vec, out: Path 
     else:
         b = problem.budget(x0)
         run = Run(t=0.0, x=x0.array_r.copy(), dt=cfg.fixed_dt or min(1e-3, cfg.t_end / 100),
-                  step=0, history=[], frames=[], energy0=energy(b), work=0.0, input_total=0.0,
-                  next_frame=0.0)
+                  step=0, history=[], frames=[], states=[], energy0=energy(b), work=0.0,
+                  input_total=0.0, next_frame=0.0)
         run.history.append(_row(b, sampler.amplitudes(sampler.fields(x0), MODES), 0.0, 0, 0.0,
                                 run))
     failure = None
@@ -319,6 +321,7 @@ def integrate(problem: LayerProblem, cfg: LayerConfig, x0: PETSc.Vec, out: Path 
             run.history.append(_row(b, sampler.amplitudes(fields, MODES), t, run.step, h, run))
             if run.t >= run.next_frame:
                 run.frames.append((run.t, fields))
+                run.states.append((run.t, x.copy()))
                 run.next_frame = run.t + cfg.t_end / FRAMES
             b_prev = b
             if progress is not None:
@@ -329,7 +332,9 @@ def integrate(problem: LayerProblem, cfg: LayerConfig, x0: PETSc.Vec, out: Path 
         failure = (f"the time integrator failed at t = {run.t:.6g} (PETSc error "
                    f"{getattr(exc, 'ierr', exc)}): the step could not be made small enough")
     if not run.frames or run.frames[-1][0] < run.t:
-        run.frames.append((run.t, sampler.fields(_vec(problem, run.x))))
+        last = _vec(problem, run.x)
+        run.frames.append((run.t, sampler.fields(last)))
+        run.states.append((run.t, last))
     return {"run": run, "failure": failure, "integrator": stepper.tolerances(),
             "evaluations": stepper.evaluations, "sampler": sampler,
             "runtime_s": time.perf_counter() - t0}
