@@ -78,8 +78,14 @@ def main(argv=None):
     logging.basicConfig(level=logging.WARNING)
     logging.getLogger().setLevel(logging.WARNING)
     try:
-        args = build_parser().parse_args(joined_petsc_options(
-            sys.argv[1:] if argv is None else list(argv)))
+        argv_list = joined_petsc_options(sys.argv[1:] if argv is None else list(argv))
+        args = build_parser().parse_args(argv_list)
+        real = getattr(args, "real_petsc", None)
+        if real is not None and real(args) and os.environ.get("FEM_GRANULAR_SCALAR") != "real":
+            # before PETSc starts: this process holds the complex build (cli.evolve2d)
+            from fem_granular.cli.evolve2d import rerun_on_real_build
+
+            return rerun_on_real_build(argv_list, in_process=argv is not None)
         from fem_granular.core.options import apply_user_options, remove_options
 
         applied = apply_user_options(args.petsc_option)

@@ -78,3 +78,33 @@ def check_evolution(max_steps: int, dofs: int, frames: int, points: int):
         raise InputError(f"the evolution would hold about {nbytes / 2**30:.3g} GiB (history, "
                          f"profiles, matrices), above the cap of "
                          f"{MAX_EVOLVE_BYTES / 2**30:.3g} GiB (fem_granular/budget.py)")
+
+
+# The (X, Y) layer: cells of its box (nx in X times the 1D cells in s) and the memory of its
+# LU factorisation, estimated from the dofs (five fields, degree p, on quadrilaterals) with a
+# fill that grows like dofs^1.5 (nested dissection on a 2D mesh); measured factorisations
+# stay below the estimate.
+MAX_LAYER_CELLS = 200_000
+MAX_LAYER_BYTES = 8 * 2**30
+
+
+def layer_dofs(nx: int, cells: int, degree: int) -> int:
+    """Unknowns of the layer: U, V, T*, h of degree p and v of degree p - 1 on nx x cells."""
+    per = lambda p: (nx * p) * (cells * p + 1)          # noqa: E731  (periodic in X)
+    return 4 * per(degree) + per(degree - 1)
+
+
+def check_layer(nx: int, cells: int, degree: int, max_steps: int):
+    n = int(nx) * int(cells)
+    if n > MAX_LAYER_CELLS:
+        raise InputError(f"the (X, Y) box has {nx} x {cells} = {n:,} cells, above the cap of "
+                         f"{MAX_LAYER_CELLS:,} (fem_granular/core/budget.py)")
+    dofs = layer_dofs(nx, cells, degree)
+    nbytes = 8 * 40 * dofs**1.5
+    if nbytes > MAX_LAYER_BYTES:
+        raise InputError(f"the (X, Y) box would need about {nbytes / 2**30:.3g} GiB for its "
+                         f"factorisation ({dofs:,} unknowns), above the cap of "
+                         f"{MAX_LAYER_BYTES / 2**30:.3g} GiB (fem_granular/core/budget.py)")
+    if not (isinstance(max_steps, int) and 1 <= max_steps <= MAX_EVOLVE_STEPS):
+        raise InputError(f"--max-steps must be an integer from 1 to {MAX_EVOLVE_STEPS:,} "
+                         f"(fem_granular/core/budget.py), got {max_steps!r}")

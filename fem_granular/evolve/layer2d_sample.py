@@ -73,7 +73,8 @@ class BoxSampler:
         T = temperature(base[:, 1] + sub[3])
         h = 1.0 + sub[4]
         shape = self.shape
-        return {"U": sub[0].reshape(shape), "V": sub[1].reshape(shape), "v": v.reshape(shape),
+        return {"X": self.X, "L": P.length,
+                "U": sub[0].reshape(shape), "V": sub[1].reshape(shape), "v": v.reshape(shape),
                 "T": T.reshape(shape), "h": h.reshape(shape), "Y": (h * base[:, 2]).reshape(shape),
                 "v0": solids_fraction(base[:, 0], vm).reshape(shape),
                 "T0": temperature(base[:, 1]).reshape(shape)}

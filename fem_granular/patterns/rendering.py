@@ -103,7 +103,7 @@ def field_image(grid, cmap: str, bounds, pixels=(480, 480)) -> np.ndarray:
     return np.asarray(image)
 
 
-def _pixels(bounds, longest=480):
+def window_pixels(bounds, longest=480):
     """Window size with the aspect ratio of the rectangle bounds = (x0, x1, y0, y1)."""
     w, h = bounds[1] - bounds[0], bounds[3] - bounds[2]
     if w >= h:
@@ -172,7 +172,7 @@ def render_vertical(patterns: list[VerticalPattern], path, titles=None, ncols: i
             continue
         pat = patterns[k]
         grid, _ = pattern_grid(pat)
-        image = field_image(grid, colormap(pat.field), bounds, _pixels(bounds, pixels))
+        image = field_image(grid, colormap(pat.field), bounds, window_pixels(bounds, pixels))
         extent = (0.0, pat.width, 0.0, 1.0) if x_physical else bounds
         ax.imshow(image, extent=extent, origin="upper", interpolation="bilinear")
         ax.set_aspect("auto")
@@ -321,3 +321,12 @@ def render_surface(surface: SurfacePattern, path, title: str | None = None,
     save_figure(fig, path)
     close(fig)
     return path
+
+
+def structured_grid(X: np.ndarray, Y: np.ndarray, values: np.ndarray):
+    """A pyvista structured grid of points (X, Y) (2D arrays of one shape) with point data
+    "value" (for field_image)."""
+    pv = _pyvista()
+    grid = pv.StructuredGrid(np.asarray(X, float), np.asarray(Y, float), np.zeros_like(X, float))
+    grid.point_data["value"] = np.asarray(values, float).ravel(order="F")
+    return grid

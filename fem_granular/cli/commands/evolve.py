@@ -35,11 +35,32 @@ def register(sub):
                    help="history and checkpoint only (no XDMF/VTX, PNG, GIF)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=cmd_evolve)
+    g = p.add_argument_group("the (X, Y) layer (--dim 2)")
+    g.add_argument("--dim", type=integer, choices=(1, 2), default=1,
+                   help="1: the K_x = 0 layer in its mass coordinate (default); 2: the layer "
+                        "in (X, Y), periodic in X, its free surface moving")
+    g.add_argument("--L", type=finite_float, default=None, help="the box's period in X (units of H)")
+    g.add_argument("--K", type=finite_float, default=None,
+                   help="a wavenumber K_x: the box holds --waves of its wavelengths")
+    g.add_argument("--waves", type=integer, default=1, help="wavelengths 2 pi / K in the box (1)")
+    g.add_argument("--nx", type=integer, default=None, help="cells in X (8 per wavelength)")
+    p.set_defaults(func=cmd_evolve, real_petsc=_two_d)
+
+
+def _two_d(args) -> bool:
+    return args.dim == 2
 
 
 def cmd_evolve(args):
     from pathlib import Path
+
+    if args.dim == 2:
+        from fem_granular.cli.evolve2d import cmd_evolve2d
+
+        return cmd_evolve2d(args)
+    given = [f"--{n}" for n in ("L", "K", "nx") if getattr(args, n) is not None]
+    if given or args.waves != 1:
+        raise InputError(f"{', '.join(given or ['--waves'])}: the box options need --dim 2")
 
     from fem_granular.evolve import EvolveConfig, check_config
     from fem_granular.core.files import check_output
