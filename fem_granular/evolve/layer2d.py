@@ -221,10 +221,14 @@ class LayerProblem:
         return state
 
     # ---- the linearisation ----------------------------------------------------------------
-    def eigenvalues(self, nev: int = 12, target: float = 1.0, vectors: bool = False):
+    def eigenvalues(self, nev: int = 12, target: float = 1.0, vectors: bool = False,
+                    near: complex | None = None):
         """The `nev` eigenvalues of largest real part of A q = Omega B q at the base state
         (complex ones in conjugate pairs); with `vectors`, [(Omega, real part of its
-        eigenvector, imaginary part)] with the slaves set from their masters."""
+        eigenvector, imaginary part)] with the slaves set from their masters. `near`: the
+        `nev` eigenvalues nearest this value instead (shift-and-invert at its real part,
+        nearest in modulus; a complex value is reached through the real shift), nearest
+        first."""
         import dolfinx_mpc
 
         if self.state is None:
@@ -235,7 +239,13 @@ class LayerProblem:
         B = dolfinx_mpc.assemble_matrix(self.B_lin, self.mpc, bcs=self.bcs, diagval=0.0)
         eps = make_eps(self.mesh.comm, LAYER_PREFIX, max_it=1000)
         eps.setOperators(A, B)
-        eps.setTarget(target)
+        if near is None:
+            eps.setTarget(target)
+        else:
+            from slepc4py import SLEPc
+
+            eps.setTarget(float(np.real(near)))
+            eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_MAGNITUDE)
         eps.setDimensions(nev, subspace_size(LAYER_PREFIX, nev, max(3 * nev, 40)))
         eps.solve()
         out = []
@@ -263,8 +273,11 @@ class LayerProblem:
         B.destroy()
         if not out:
             raise SolverError("SLEPc found no eigenvalue of the (X, Y) layer's linearisation")
-        key = (lambda e: (-e[0].real, -e[0].imag)) if vectors else (lambda w: (-w.real, -w.imag))
-        out.sort(key=key)
+        value = (lambda e: e[0]) if vectors else (lambda w: w)
+        if near is None:
+            out.sort(key=lambda e: (-value(e).real, -value(e).imag))
+        else:
+            out.sort(key=lambda e: abs(value(e) - near))
         return out[:nev]
 
     # ---- the nonlinear problem -------------------------------------------------------------
@@ -334,3 +347,22 @@ class LayerProblem:
         self._load(x)
         local = fem.assemble_scalar(self.mass_form)
         return float(np.real(self.mesh.comm.allreduce(local, op=MPI.SUM))) / self.length
+
+    def linear_csr(self) -> dict:
+        """The linearisation (A = -dR/dq, B = dR/dq_t at the base state, periodic, Dirichlet
+        and slave rows: 1 in A, 0 in B) as CSR arrays {"A": (indptr, indices, data), "B":
+        ...}: for an eigen solve elsewhere (a complex shift needs the complex PETSc build,
+        fem_granular.studies.two_routes). Serial boxes only."""
+        import dolfinx_mpc
+
+        if self.mesh.comm.size > 1:
+            raise SolverError("the linearisation's CSR arrays are gathered on one process only")
+        self.u.x.array[:] = 0.0
+        self.u_t.x.array[:] = 0.0
+        out = {}
+        for name, form, diag in (("A", self.A_lin, 1.0), ("B", self.B_lin, 0.0)):
+            M = dolfinx_mpc.assemble_matrix(form, self.mpc, bcs=self.bcs, diagval=diag)
+            indptr, indices, data = M.getValuesCSR()
+            out[name] = (indptr.copy(), indices.copy(), np.real(data).copy())
+            M.destroy()
+        return out
