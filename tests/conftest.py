@@ -17,11 +17,16 @@ import math
 import struct
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fem_granular.base import BaseStateSolver
 from fem_granular.core import Material
 from fem_granular.core.paper import POINT_A, POINT_B
+
+# tests/layer runs on the real PETSc build, in its own session (make test); not in this one.
+if np.dtype(__import__("petsc4py.PETSc", fromlist=["PETSc"]).ScalarType).kind == "c":
+    collect_ignore = ["layer"]
 
 # Consistency tests run at these operating points and materials (table 1 and a different one).
 POINTS = [POINT_A, POINT_B, (2.5, 60.0), (5.0, 27.7)]

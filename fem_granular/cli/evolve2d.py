@@ -67,7 +67,7 @@ def cmd_evolve2d(args) -> int:
     from fem_granular.core.files import check_output, write_json
     from fem_granular.eigen.fourier_point import fourier_spectrum
     from fem_granular.evolve.layer2d_record import evolve_layer
-    from fem_granular.evolve.layer2d_run import LayerConfig
+    from fem_granular.evolve.layer2d_run import LayerConfig, check_config
 
     length, K_box = box_from(args)
     resolution = resolution_from(args, eigen=True)
@@ -79,6 +79,7 @@ def cmd_evolve2d(args) -> int:
     cfg = LayerConfig(Mt=args.Mt, Qt=args.Qt, length=length, nx=int(nx), material=material,
                       resolution=resolution, amplitude=args.amplitude, perturb=args.perturb,
                       seed=args.seed, t_end=t_end, tol=args.tol, max_steps=args.max_steps)
+    check_config(cfg)                    # before any solve: bad input is one error line
     comm = MPI.COMM_WORLD
     fourier = None
     if comm.rank == 0:
