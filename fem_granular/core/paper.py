@@ -17,6 +17,59 @@ QTC1_MT475 = 51.31
 QTC2_MT475 = 126.45
 
 # ---- base state and figures 2-9, 20-21 (quoted values of those scenes) ------------------------
+# Figures 3 and 4 (captions): (a) M_t = 3.5 at the energy inputs of its curves, (b)
+# Q_t = 34.99 at the holdups of its curves; section 3: the density peak lies "usually at
+# Y_c = 0.7-0.9".
+FIG03_MT = 3.5
+FIG03_QT_VALUES = (23.32, 34.99, 46.65, 58.31, 69.97)
+FIG03_QT = 34.99
+FIG03_MT_VALUES = (2.75, 3.5, 4.25, 4.75, 5.5)
+FIG03_YC_RANGE = (0.7, 0.9)
+# Figure 5 (caption): (a) e_w = 0.5 and 0.97 at (M_t, Q_t) = (4.25, 58.31), a point of its
+# own (not point A); (b) M_t = 4.75 at the energy inputs of its curves; (c) Q_t = 104.96 at
+# the holdups of its curves, e_w = 0.5 in (b) and (c).
+FIG05_POINT = (4.25, 58.31)
+FIG05_EW_VALUES = (0.5, 0.97)
+FIG05_MT_B = 4.75
+FIG05_QT_B_VALUES = (46.65, 58.31, 69.97, 81.63, 104.96)
+FIG05_QT_C = 104.96
+FIG05_MT_C_VALUES = (2.75, 3.5, 4.25, 4.75, 5.5)
+# Figure 6 (section 3): at M_t = 3.5 the profiles at (e_w, Q_t) = (0.97, 23.32) are "the same"
+# as at (0.5, 69.97).
+FIG06_MT = 3.5
+FIG06_ELASTIC = (0.97, 23.32)
+FIG06_DISSIPATIVE = (0.5, 69.97)
+# Figure 7 (section 3): the two points of the comparison with Richman & Martin (1992), and
+# whether Richman's solids fraction has a 'step change' at the free surface there (it
+# "varies smoothly to zero" at the second).
+FIG07_POINTS = ((5.0, 27.7), (3.0, 19.8))
+FIG07_RICHMAN_STEP = {(5.0, 27.7): True, (3.0, 19.8): False}
+# Figure 8: the critical values the paper quotes (section 4 text, captions of figures 10 and
+# 11): (M_t, Q_t, what happens, the curve of figure 8 that carries it, "Qt" if it is read
+# along Q_t at that M_t, "Mt" along M_t at that Q_t).
+FIG08_CRITICAL = (
+    (4.75, 51.31, "S-C reaches zero (Q_tc1, point B)", "S_zero", "Qt"),
+    (4.75, 68.80, "L-C reaches zero (fig 10c b')", "L_zero", "Qt"),
+    (4.75, 79.30, "L-C has vanished (fig 10c c')", "only_S", "Qt"),
+    (4.75, 114.29, "L-C reappears (fig 10c e')", "only_S", "Qt"),
+    (4.75, 126.45, "stationary -> layer mode (Q_tc2, f')", "divide", "Qt"),
+    (3.35, 26.24, "L-C reaches zero (fig 10b a')", "L_zero", "Qt"),
+    (3.35, 30.32, "L-C = S-C, lower branch (b')", "divide", "Qt"),
+    (3.35, 49.56, "L-C = S-C, upper branch (d')", "divide", "Qt"),
+    (3.35, 58.31, "S-C has disappeared (f')", "S_boundary", "Qt"),
+    (2.75, 15.74, "L-C reaches zero (fig 10a b')", "L_zero", "Qt"),
+    (2.75, 46.65, "S-C has blended into L-C (e')", "S_boundary", "Qt"),
+    (3.10, 46.67, "S-C is born (fig 11 b')", "S_boundary", "Mt"),
+    (3.32, 46.67, "S-C becomes dominant (fig 11 c')", "divide", "Mt"),
+    (4.56, 46.67, "dominant reaches zero (fig 11 e')", "S_zero", "Mt"),
+)
+# Figure 10(b)'s holdup, not a row of figure 8's grid.
+FIG10B_MT = 3.35
+# Figure 9 (section 5): at A the dominant eigenvalue is the layer mode at K_x = 0; at B it is
+# at K_x = 2.2, on the neutral curve (Omega_r about 0); at both, regimes I and III are
+# standing waves and II travelling.
+POINT_B_K = 2.2
+FIG09_REGIMES = ("standing", "travelling", "standing")
 
 
 # ---- figures 10-19, 22-26 ----------------------------------------------------------------------
