@@ -1,13 +1,10 @@
 """Richman & Martin's top condition (zero normal stress, `--top zero-stress`) as a model
 variant: the empty surface it makes (v(1) = 0, an atmosphere without a top), its residual,
 balances, height map and self-convergence in the height y; the CLI contract (the flag, the
-JSON's "height" record, the refusal of the stability commands); the figure-7 numbers."""
+JSON's "height" record, the refusal of the stability commands). The figure-7 numbers are
+tests/studies/test_richman_martin.py's."""
 
-import importlib.util
-import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -239,39 +236,3 @@ def test_library_refuses_and_forwards_the_top(monkeypatch, tmp_path):
     assert a.top == "force-balance" and b.top == ZS
     assert session.base(3.0, 19.8, cells=8, top=ZS) is b
     assert session.stats["base_solves"] == 2
-
-
-# ---- regression: figure 7 ------------------------------------------------------------------
-def _fig07():
-    path = Path(__file__).resolve().parents[2] / "demos" / "fig07_richman_martin.py"
-    spec = importlib.util.spec_from_file_location("fig07_richman_martin", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-# Recorded from this code (P3, 48 cells; zero stress with grading 5), not from the paper,
-# which gives no numbers for figure 7: matched Q_t, largest relative T difference over the
-# common height, the 90-10 % fall width of the zero-stress profile (d_p), its H/d_p.
-FIG07_RECORDED = {(5.0, 27.7): (24.1061, 0.170, 0.89, 10.7305),
-                  (3.0, 19.8): (16.6654, 0.106, 1.80, 9.9058)}
-
-
-@pytest.mark.regression
-def test_fig07_numbers_and_findings():
-    demo = _fig07()
-    data = demo.compute()
-    for c in data["points"]:
-        Qt_zs, T_rel, width, H_zs = FIG07_RECORDED[(c["Mt"], c["Qt"])]
-        assert c["v0_zs"] == pytest.approx(c["v0"], abs=1e-10)
-        assert c["Qt_zs"] == pytest.approx(Qt_zs, abs=1e-4)
-        assert c["T_rel_max"] == pytest.approx(T_rel, abs=1e-3)
-        assert c["fall_zs"]["width"] == pytest.approx(width, abs=1e-2)
-        assert c["H_zs"] == pytest.approx(H_zs, abs=1e-4)
-    text = " ".join(demo.findings(data))
-    # the step at both points in our model; the zero-stress step only at (5, 27.7)
-    assert text.count("Our profile ends in a step change") == 2
-    assert "a step by the criterion" in text and "not a step by the criterion" in text
-    assert text.count("(agrees)") == 2
-    json.dumps({k: v for k, v in data.items() if k != "points"})
