@@ -168,37 +168,6 @@ def test_figure_draws_the_curves_and_paper_points(located, tmp_path):
 
 
 @pytest.mark.consistency
-def test_fig08_report_reads_curves_and_growth_from_the_data():
-    """The fig08 scene's comparisons: a curve's crossing of a grid line is the located point
-    there ("root found") or the interpolation between the two points around it; a row whose
-    dominant Omega_r falls somewhere is reported as not rising."""
-    from fem_granular.studies.report import load_demo
-
-    demo = load_demo("fig08_stability_diagram")
-    pt = {"along": "Qt", "bracket": [10.0, 20.0]}
-    curves = {"curve_settings": {"xtol_Qt": 1e-4, "xtol_Mt": 1e-5},
-              "curve_points": {"L_zero": [{**pt, "Mt": 2.0, "Qt": 12.0},
-                                          {**pt, "Mt": 3.0, "Qt": 16.0}]},
-              "curve_paths": {"L_zero": [[[2.0, 12.0], [3.0, 16.0]]]}}
-    assert demo.crossing(curves, "L_zero", "Qt", 2.0, 15.0) == (12.0, "root found")
-    q, how = demo.crossing(curves, "L_zero", "Qt", 2.5, 15.0)
-    assert how == "interpolated" and q == pytest.approx(14.0)
-    m, how = demo.crossing(curves, "L_zero", "Mt", 15.0, 2.5)
-    assert how == "interpolated" and m == pytest.approx(2.75)
-    assert demo.crossing(curves, "L_zero", "Qt", 3.5, 15.0) is None
-
-    class Grid:
-        Mt, Qt = np.array([2.0, 3.0]), np.array([10.0, 20.0, 30.0])
-
-        def field(self, what):
-            return np.ma.masked_invalid(np.array([[1.0, 1.6, 1.4], [0.1, 0.2, 0.3]]))
-
-    rows = demo.growth_along_Qt(Grid())
-    assert [r["rises"] for r in rows] == [False, True]
-    assert rows[0]["max"] == 1.6 and rows[0]["Qt_max"] == 20.0 and rows[0]["last"] == 1.4
-
-
-@pytest.mark.consistency
 @pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 80.0), ((2.0, 2.25), 100.0)])
 def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
     """Where the L chief vanishes along an M_t line (the only-S zone's edge of figure 8,

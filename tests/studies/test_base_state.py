@@ -4,7 +4,7 @@ checked; and the verdicts of each figure follow the data (synthetic numbers, no 
 
 import numpy as np
 import pytest
-from conftest import check_png, read_csv
+from conftest import MATERIAL_IDS, MATERIALS, check_png, read_csv
 
 from fem_granular.studies import Session
 from fem_granular.studies import base_state as study
@@ -67,6 +67,42 @@ def test_fig06_plates_carrying_the_same_bed_have_the_same_profiles(tmp_path, ses
     assert len(sink) == len(matched) > 10
     assert max(abs(a["v"] - b["v"]) for a, b in zip(sink, matched)) < 1e-7
     assert max(abs(a["T"] / b["T"] - 1) for a, b in zip(sink, matched)) < 1e-6
+
+
+# ---- the studies on small inputs, other materials ----------------------------------------------
+SMALL = {"cells": 16, "degree": 2}
+Y_COARSE = np.linspace(0.0, 1.0, 21)
+
+
+@pytest.mark.regression
+@pytest.mark.paper
+def test_fig03_04_the_papers_trends_hold_on_a_coarse_mesh(session):
+    data = study.profiles(session, Qt_values=(23.32, 46.65, 69.97), Mt_values=(2.75, 4.75),
+                          Y=Y_COARSE, **SMALL)
+    assert [v.holds for v in study.profiles_verdicts(data)] == [True] * 9
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+def test_fig05_energy_budget_closes(session, material):
+    """Above the plate the flux is what the plate lets through (input - wall loss), it
+    falls up the bed and nothing is left at the top, for any material."""
+    data = study.energy_flux(session, Qt_b_values=(46.65, 81.63), Mt_c_values=(2.75, 5.5),
+                             Y=Y_COARSE, material=material, **SMALL)
+    for _, c in study.flux_curves(data):
+        assert np.all(np.diff(c["flux"]) < 0)
+        assert c["flux"][0] == pytest.approx(c["Qt"] * c["transferred"], rel=1e-12)
+        assert abs(c["imbalance"]) < 1e-9
+    assert data["top"] < 1e-9
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+def test_fig06_equal_height_is_the_same_bed(session, material):
+    data = study.source_sink(session, Y=Y_COARSE, material=material, **SMALL)
+    m = data["matched_pair"]
+    assert m["dH_rel"] < 1e-9 and m["dv"] < 1e-7 and m["dT_rel"] < 1e-6
+    assert 0.0 < data["matched"]["Qt"] < data["sink"]["Qt"]
 
 
 # ---- the verdicts, on synthetic data ---------------------------------------------------------
