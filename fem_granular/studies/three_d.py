@@ -140,8 +140,8 @@ def stability(data) -> dict:
 def shear_leads(data, tol=1e-8) -> list[float]:
     """K_x of the K_z = 0 row where the five-field leading eigenvalue lies above the
     in-plane one (a transverse shear mode leads)."""
-    return [float(k) for k, e3, e2 in zip(data["Kx"], data["curves"].get(0.0, []),
-                                          data["in_plane"]) if e3 is not None and e3.re > e2.re + tol]
+    row = zip(data["Kx"], data["curves"].get(0.0, []), data["in_plane"])
+    return [float(k) for k, e3, e2 in row if e3 is not None and e3.re > e2.re + tol]
 
 
 def _growing(re: float) -> str:
