@@ -30,83 +30,23 @@
 # self-convergence: the error estimates (against half the cells) of the chiefs at the zeros.
 
 # +
-import time
 from pathlib import Path
 
-import numpy as np
-
 from fem_granular.core import files
-from fem_granular.diagram import Cache, cache_inputs, make_search
-from fem_granular.chiefs import KSearch, neutral_curve
-from fem_granular.core import SWEEP_RESOLUTION, Material
 from fem_granular.core.plotting import close, figure
-from fem_granular.studies import run_scene
-from fem_granular.studies import Session
+from fem_granular.studies import Session, run_scene
+from fem_granular.studies import neutral_lines as nl
+from fem_granular.studies.verdicts import markdown
 
-E_W = (0.5, 0.7, 0.9)
-E_P = (0.85, 0.9, 0.95)
-MT_VALUES = np.round(np.arange(2.5, 5.5 + 1e-9, 0.5), 10)
-MT_QUICK = np.round(np.arange(2.5, 5.5 + 1e-9, 1.0), 10)
-QT_GUESS = 12.0
 STYLES = ("-", "--", ":")
 # -
 
 
-# ## Computation
-
-def materials():
-    base = Material()
-    out = {("a", e): base.replace(e_w=e) for e in E_W}
-    out.update({("b", e): base.replace(e_p=e) for e in E_P})
-    return out
-
-
-def _as_dict(curve):
-    rows = []
-    for r in curve["rows"]:
-        rows.append({"Mt": r["Mt"], "Qt": r["Qt"], "set": r["set"],
-                     **{w: (None if r[w] is None else r[w].as_dict()) for w in ("L", "S")}})
-    return {"rows": rows, "dividing": curve["dividing"]}
-
-
-def one_material(material, Mt_values, resolution, cache):
-    inputs = cache_inputs("neutral_curve", material, resolution, KSearch(),
-                          Mt=list(Mt_values), Qt_guess=QT_GUESS)
-    found = cache.load(inputs) if cache else None
-    if found is not None:
-        return {k: v for k, v in found.items() if k != "inputs"}, True
-    search = make_search(resolution, material)
-    t0 = time.perf_counter()
-    curve = _as_dict(neutral_curve(search, Mt_values, QT_GUESS, material))
-    curve["runtime_s"] = time.perf_counter() - t0
-    curve["solves"] = search.solves
-    # Error estimates of the chiefs at the zeros (their Omega_r is ~0 there).
-    curve["max_error_estimate"] = max(
-        [r[w]["error_estimate"] for r in curve["rows"] for w in ("L", "S") if r.get(w) and
-         "error_estimate" in r[w]] + [0.0])
-    if cache:
-        cache.store(inputs, curve)
-    return curve, False
-
-
-def compute(Mt_values=MT_VALUES, resolution=None, cache_dir=None):
-    resolution = resolution or SWEEP_RESOLUTION
-    cache = Cache(cache_dir) if cache_dir is not None else None
-    t0 = time.perf_counter()
-    curves, cached = {}, 0
-    memo = {}
-    for key, material in materials().items():
-        if material not in memo:
-            memo[material] = one_material(material, Mt_values, resolution, cache)
-            cached += memo[material][1]
-        curves[key] = memo[material][0]
-    return {"curves": curves, "resolution": resolution, "cached": cached,
-            "runtime_s": time.perf_counter() - t0}
-
+# ## Figure
 
 def plot(data, path):
     fig, axes = figure(ncols=2, width=5.2, height=4.6)
-    for ax, panel, values, name in ((axes[0, 0], "a", E_W, "e_w"), (axes[0, 1], "b", E_P, "e_p")):
+    for ax, (panel, values, name) in zip(axes[0], nl.PANELS):
         dividing = []
         for style, e in zip(STYLES, values):
             c = data["curves"][(panel, e)]
@@ -131,70 +71,56 @@ def plot(data, path):
     close(fig)
 
 
-def neutral_at(curve, Mt):
-    for r in curve["rows"]:
-        if abs(r["Mt"] - Mt) < 1e-9:
-            return r["Qt"]
-    return None
+# ## Scene
 
-
-def monotone(values, increasing):
-    pairs = list(zip(values[:-1], values[1:]))
-    return all((b > a) if increasing else (b < a) for a, b in pairs)
-
-
-def scene(out: Path, session: Session, quick: bool = False) -> str:
-    Mt_values = MT_QUICK if quick else MT_VALUES
-    data = compute(Mt_values, cache_dir=out / "cache")
-    plot(data, out / "fig13_restitution.png")
+def write_csv(data, path):
     rows = []
     for (panel, e), c in data["curves"].items():
         for r in c["rows"]:
             rows.append([panel, e, r["Mt"], r["Qt"] if r["Qt"] is not None else "",
                          r["set"] or "", r["L"]["Qt"] if r["L"] else "",
                          r["S"]["Qt"] if r["S"] else ""])
-    files.write_csv(out / "fig13_restitution.csv",
-                 ["panel", "value", "Mt", "Qt_neutral", "set", "Qt_L_zero", "Qt_S_zero"], rows)
-    res = data["resolution"]
+    files.write_csv(path, ["panel", "value", "Mt", "Qt_neutral", "set", "Qt_L_zero",
+                           "Qt_S_zero"], rows)
+
+
+def table(data) -> list[str]:
+    Mts = data["Mt"]
+    lines = ["| panel | value | neutral Q_t at M_t = " + " / ".join(f"{m:g}" for m in Mts)
+             + " | dividing point (M_t, Q_t) |", "|---|---|---|---|"]
+    for (panel, e), c in data["curves"].items():
+        qs = " / ".join("-" if nl.neutral_at(c, m) is None else f"{nl.neutral_at(c, m):.2f}"
+                        for m in Mts)
+        dv = ", ".join(f"({d['Mt']:.3f}, {d['Qt']:.2f})" for d in c["dividing"]) or "none in range"
+        lines.append(f"| ({panel}) | {'e_w' if panel == 'a' else 'e_p'} = {e:g} | {qs} | {dv} |")
+    return lines
+
+
+def scene(out: Path, session: Session, quick: bool = False) -> str:
+    data = nl.fig13_compute(nl.FIG13_MT_QUICK if quick else nl.FIG13_MT,
+                            cache_dir=out / "cache")
+    plot(data, out / "fig13_restitution.png")
+    write_csv(data, out / "fig13_restitution.csv")
+    res, Mts = data["resolution"], data["Mt"]
     err = max(c.get("max_error_estimate", 0.0) for c in data["curves"].values())
-    lines = [
+    return "\n".join([
         "## Figure 13: neutral contours for several restitution coefficients",
         "",
         "![fig13](fig13_restitution.png)",
         "",
-        f"Data: `fig13_restitution.csv`. {len(Mt_values)} values of M_t "
-        f"({Mt_values[0]:g}-{Mt_values[-1]:g}) per material, zeros by brentq to 1e-3 in Q_t; "
+        f"Data: `fig13_restitution.csv`. {len(Mts)} values of M_t "
+        f"({Mts[0]:g}-{Mts[-1]:g}) per material, zeros by brentq to 1e-3 in Q_t; "
         f"P{res.degree} on {res.cells} cells. {data['runtime_s']:.1f} s "
         f"({data['cached']} of 5 materials from the cache). Self-convergence: largest error "
         f"estimate of a chief at its zero (against {res.cells // 2} cells) {err:.2e}.",
         "",
-        "| panel | value | neutral Q_t at M_t = " + " / ".join(f"{m:g}" for m in Mt_values)
-        + " | dividing point (M_t, Q_t) |",
-        "|---|---|---|---|",
-    ]
-    for (panel, e), c in data["curves"].items():
-        qs = " / ".join("-" if neutral_at(c, m) is None else f"{neutral_at(c, m):.2f}"
-                        for m in Mt_values)
-        dv = ", ".join(f"({d['Mt']:.3f}, {d['Qt']:.2f})" for d in c["dividing"]) or "none in range"
-        lines.append(f"| ({panel}) | {'e_w' if panel == 'a' else 'e_p'} = {e:g} | {qs} | {dv} |")
-    checks = []
-    for panel, values, name in (("a", E_W, "e_w"), ("b", E_P, "e_p")):
-        curves = [data["curves"][(panel, e)] for e in values]
-        both = [m for m in Mt_values if all(neutral_at(c, m) is not None for c in curves)]
-        lower = bool(both) and all(
-            monotone([neutral_at(c, m) for c in curves], increasing=False) for m in both)
-        div = [c["dividing"][0]["Mt"] if c["dividing"] else None for c in curves]
-        shrinks = None not in div and monotone(div, increasing=True)
-        checks.append(
-            f"- ({panel}) Paper: a lower {name} needs more energy to reach the least-stable "
-            "state and enlarges the range of the stationary mode. Ours: raising "
-            f"{name} lowers the neutral Q_t at every M_t: {'yes' if lower else '**not**'} "
-            f"({len(both)} of {len(Mt_values)} M_t have a neutral point for every {name}); "
-            "the dividing point moves to larger M_t (the stationary mode's range shrinks): "
-            f"{'yes' if shrinks else '**not**'} (M_t = "
-            + ", ".join("-" if d is None else f"{d:.3f}" for d in div) + ").")
-    lines += [""] + checks + ["", "The paper gives no numbers for figure 13 in its text."]
-    return "\n".join(lines)
+        *table(data),
+        "",
+        "The paper's reading of figure 13 (section 4); it gives no numbers for figure 13 in "
+        "its text:",
+        "",
+        markdown(nl.fig13_verdicts(data)),
+    ])
 
 
 if __name__ == "__main__":

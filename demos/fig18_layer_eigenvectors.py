@@ -25,61 +25,14 @@
 # Part of `fem-granular reproduce`. Self-convergence: the same curves on half the cells.
 
 # +
-import time
 from pathlib import Path
-
-import numpy as np
 
 from fem_granular.core import files
 from fem_granular.core.plotting import close, figure
-from fem_granular.studies import run_scene
-from fem_granular.studies import Session
-from fem_granular.core import Resolution
-
-MT = 3.0
-QT_VALUES = (23.32, 29.15, 34.99, 46.65)
-CURVE_NAMES = ("a'", "b'", "c'", "d'")
-Y_PLOT = np.linspace(0.0, 1.0, 201)
+from fem_granular.studies import Session, run_scene
+from fem_granular.studies import eigenvectors as ev
+from fem_granular.studies.verdicts import markdown
 # -
-
-
-# ## Computation
-
-def leading_vector(session, Mt, Qt, K, cells):
-    """Leading eigenvalue (Spectrum.leading's policy) with its vector, through the
-    Session's memo."""
-    return session.leading(Mt, Qt, K, vectors=True, cells=cells)
-
-
-def curve(session, Mt, Qt, Y, cells, name):
-    e = leading_vector(session, Mt, Qt, 0.0, cells)
-    v = e.mode.fields(Y)["nu"]
-    mod = np.abs(v)
-    k = int(np.argmax(mod))
-    return {"name": name, "Mt": Mt, "Qt": Qt, "eigenvalue": e, "v": v, "Y_max": float(Y[k]),
-            "v_max": float(mod[k]), "v_top": float(mod[-1]), "v_plate": float(mod[0]),
-            "drop_to_top": float(1.0 - mod[-1] / mod[k])}
-
-
-def compute(Mt=MT, Qt_values=QT_VALUES, Y=Y_PLOT, cells=None, session=None):
-    session = session or Session()
-    Y = np.asarray(Y, dtype=float)
-    t0 = time.perf_counter()
-    names = CURVE_NAMES if len(Qt_values) == len(CURVE_NAMES) else \
-        [f"Q_t = {q:g}" for q in Qt_values]
-    curves = [curve(session, Mt, Qt, Y, cells, name) for Qt, name in zip(Qt_values, names)]
-    return {"Mt": Mt, "Y": Y, "curves": curves, "cells": cells or Resolution().cells,
-            "runtime_s": time.perf_counter() - t0}
-
-
-def self_convergence(fine, coarse) -> dict:
-    return {
-        "v": max(float(np.max(np.abs(f["v"] - c["v"])) / f["v_max"])
-                 for f, c in zip(fine["curves"], coarse["curves"])),
-        "Y_max": max(abs(f["Y_max"] - c["Y_max"]) for f, c in zip(fine["curves"], coarse["curves"])),
-        "omega": max(abs(f["eigenvalue"].omega - c["eigenvalue"].omega)
-                     for f, c in zip(fine["curves"], coarse["curves"])),
-    }
 
 
 # ## Figure
@@ -113,61 +66,50 @@ def plot(data, path):
 
 # ## Scene
 
-def write_csv(data, out):
+def write_csv(data, path):
     rows = [[c["name"], c["Mt"], c["Qt"], Y, v.real, v.imag]
             for c in data["curves"] for Y, v in zip(data["Y"], c["v"])]
-    files.write_csv(out / "fig18_layer_eigenvectors.csv", ["curve", "Mt", "Qt", "Y", "Re_nu", "Im_nu"],
-                 rows)
+    files.write_csv(path, ["curve", "Mt", "Qt", "Y", "Re_nu", "Im_nu"], rows)
 
 
-def shape(c) -> str:
-    if c["drop_to_top"] < 0.02:
-        return "rises to the top"
-    if c["drop_to_top"] < 0.15:
-        return "rises, then levels off"
-    return "peak inside the bed"
-
-
-def scene(out: Path, session: Session, quick: bool = False) -> str:
-    Y = Y_PLOT[::4] if quick else Y_PLOT
-    data = compute(Y=Y, session=session)
-    coarse = compute(Y=Y, cells=data["cells"] // 2, session=session)
-    conv = self_convergence(data, coarse)
-    plot(data, out / "fig18_layer_eigenvectors.png")
-    write_csv(data, out)
-    lines = [
-        "## Figure 18: layer-mode eigenvector v_e at M_t = 3.0 for several Q_t",
-        "",
-        "![fig18](fig18_layer_eigenvectors.png)",
-        "",
-        (f"Data: `fig18_layer_eigenvectors.csv`. Leading eigenvalue at K_x = 0 and its "
-        f"eigenvector, P3/P2 on {data['cells']} cells, {data['runtime_s']:.2f} s for the four "
-        "points (base states included). Normalisation: unit L2 norm over all fields, v_e "
-        "real and positive at its largest modulus."),
-        (f"Self-convergence against {data['cells'] // 2} cells: eigenvalues change by at most "
-        f"{conv['omega']:.1e}, v_e by at most {conv['v']:.1e} of its maximum, the height of "
-        f"the maximum by {conv['Y_max']:.1e}."),
-        "",
-        ("| curve | Q_t | Omega | error estimate | Y of max \\|v_e\\| | \\|v_e\\| plate / max / top "
-        "| fall from max to top | shape |"),
-        "|---|---|---|---|---|---|---|---|",
-    ]
+def table(data) -> list[str]:
+    lines = ["| curve | Q_t | Omega | error estimate | Y of max \\|v_e\\| "
+             "| \\|v_e\\| plate / max / top | fall from max to top | shape |",
+             "|---|---|---|---|---|---|---|---|"]
     for c in data["curves"]:
         e = c["eigenvalue"]
         lines.append(f"| {c['name']} | {c['Qt']:g} | {e.re:+.6f} | {e.error_estimate:.1e} | "
                      f"{c['Y_max']:.3f} | {c['v_plate']:.4f} / {c['v_max']:.4f} / "
-                     f"{c['v_top']:.4f} | {100 * c['drop_to_top']:.1f} % | {shape(c)} |")
-    curves = data["curves"]
-    where = ", ".join(f"{c['Y_max']:.2f}" for c in curves)
-    drops = ", ".join(f"{100 * c['drop_to_top']:.0f} %" for c in curves)
-    qts = ", ".join(f"{c['Qt']:g}" for c in curves)
-    lines += ["", ("Paper: at low Q_t (a') v_e rises with height and then changes little; at "
-              "higher Q_t (b', c', d') it forms a peak in the middle of the bed. Ours: the "
-              f"maximum of \\|v_e\\| lies at Y = {where}; it falls from its maximum to the free "
-              f"surface by {drops} for Q_t = {qts}. (The shape column is our reading with our "
-              "thresholds: a fall below 2 % 'rises to the top', below 15 % 'levels off', "
-              "otherwise a peak.)")]
-    return "\n".join(lines)
+                     f"{c['v_top']:.4f} | {100 * c['drop_to_top']:.1f} % | {ev.shape(c)} |")
+    return lines
+
+
+def scene(out: Path, session: Session, quick: bool = False) -> str:
+    Y = ev.Y_PLOT[::4] if quick else ev.Y_PLOT
+    data = ev.fig18_compute(Y=Y, session=session)
+    coarse = ev.fig18_compute(Y=Y, cells=data["cells"] // 2, session=session)
+    conv = ev.fig18_convergence(data, coarse)
+    plot(data, out / "fig18_layer_eigenvectors.png")
+    write_csv(data, out / "fig18_layer_eigenvectors.csv")
+    return "\n".join([
+        "## Figure 18: layer-mode eigenvector v_e at M_t = 3.0 for several Q_t",
+        "",
+        "![fig18](fig18_layer_eigenvectors.png)",
+        "",
+        f"Data: `fig18_layer_eigenvectors.csv`. Leading eigenvalue at K_x = 0 and its "
+        f"eigenvector, P3/P2 on {data['cells']} cells, {data['runtime_s']:.2f} s for the four "
+        "points (base states included). Normalisation: unit L2 norm over all fields, v_e "
+        "real and positive at its largest modulus.",
+        f"Self-convergence against {data['cells'] // 2} cells: eigenvalues change by at most "
+        f"{conv['omega']:.1e}, v_e by at most {conv['v']:.1e} of its maximum, the height of "
+        f"the maximum by {conv['Y_max']:.1e}.",
+        "",
+        *table(data),
+        "",
+        "The paper's shapes (section 5), against ours:",
+        "",
+        markdown(ev.fig18_verdicts(data)),
+    ])
 
 
 if __name__ == "__main__":

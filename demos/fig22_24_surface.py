@@ -35,69 +35,14 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
-
 from fem_granular import patterns
-from fem_granular.patterns import rendering
-from fem_granular.studies import run_scene
-from fem_granular.studies import Session
-from fem_granular.core import Resolution
+from fem_granular.studies import Session, run_scene
+from fem_granular.studies import surface_patterns as sp
+from fem_granular.studies.verdicts import markdown
 
-POINT_B = (4.75, 51.31)
-K_B = 2.2
 FILES = {"stripes": "fig22_stripes.png", "squares": "fig23_squares.png",
          "hexagons": "fig24_hexagons.png"}
-FIGURE = {"stripes": 22, "squares": 23, "hexagons": 24}
-# A symmetry holds when rotating changes the field by round-off only.
-SYMMETRY_TOL = 1e-9
 # -
-
-
-# ## Computation
-
-def compute(Mt=POINT_B[0], Qt=POINT_B[1], K=K_B, radius_wavelengths=patterns.DEFAULT_RADIUS_WAVELENGTHS,
-            cells=None, degree=None, session=None):
-    session = session or Session()
-    t0 = time.perf_counter()
-    e = patterns.leading_with_vector(session, Mt, Qt, K, cells=cells, degree=degree)
-    radius = radius_wavelengths * 2 * math.pi / K
-    surfaces = {name: patterns.surface_pattern(e.mode, K, name, radius=radius,
-                                               error_estimate=e.error_estimate)
-                for name in patterns.PATTERNS}
-    return {"Mt": Mt, "Qt": Qt, "K": K, "eigenvalue": e, "surfaces": surfaces,
-            "radius": radius, "cells": cells or Resolution().cells,
-            "runtime_s": time.perf_counter() - t0}
-
-
-def symmetries(surface) -> dict:
-    """Rotation asymmetries (0 = symmetric) for the angles that matter per pattern."""
-    if surface.pattern == "stripes":
-        # Uniform along Z: shift by an arbitrary distance; mirror X -> -X (standing wave).
-        X = np.linspace(-surface.radius / 2, surface.radius / 2, 401)
-        p0 = surface_values(surface, X, 0.0)
-        scale = np.max(np.abs(p0))
-        return {"shift along Z": float(np.max(np.abs(surface_values(surface, X, 1.2345) - p0)) / scale),
-                "rotation by 90 deg": patterns.rotation_asymmetry(surface, 90.0)}
-    if surface.pattern == "squares":
-        return {"rotation by 90 deg": patterns.rotation_asymmetry(surface, 90.0),
-                "rotation by 45 deg": patterns.rotation_asymmetry(surface, 45.0)}
-    return {"rotation by 60 deg": patterns.rotation_asymmetry(surface, 60.0),
-            "rotation by 120 deg": patterns.rotation_asymmetry(surface, 120.0),
-            "rotation by 30 deg": patterns.rotation_asymmetry(surface, 30.0)}
-
-
-def surface_values(surface, X, Z):
-    return patterns.surface_field(surface.amplitude, surface.K, surface.pattern, X, Z)
-
-
-EXPECTED = {"shift along Z": True, "rotation by 90 deg": {"stripes": False, "squares": True},
-            "rotation by 45 deg": False, "rotation by 60 deg": True, "rotation by 120 deg": True,
-            "rotation by 30 deg": False}
-
-
-def _expected(name, pattern):
-    x = EXPECTED[name]
-    return x[pattern] if isinstance(x, dict) else x
 
 
 # ## Figures
@@ -109,7 +54,7 @@ def plot(data, out: Path):
         a = surf.amplitude
         amp = (f"{a.real:.4f}" if abs(a.imag) <= 1e-10 * abs(a) else
                f"{a.real:.4f} {a.imag:+.4f}i")
-        title = (f"Figure {FIGURE[name]}: {name} ({angles} deg) at B, "
+        title = (f"Figure {sp.FIGURE[name]}: {name} ({angles} deg) at B, "
                  f"$(M_t, Q_t)$ = ({data['Mt']:g}, {data['Qt']:g}), $K$ = {data['K']:g}\n"
                  f"$\\Omega$ = {e.re:.5f} {e.im:+.5f}i, $v_e(Y{{=}}1)$ = {amp}")
         patterns.render_surface(surf, out / FILES[name], title=title)
@@ -118,26 +63,17 @@ def plot(data, out: Path):
 # ## Scene
 
 def scene(out: Path, session: Session, quick: bool = False) -> str:
-    data = compute(session=session)
+    data = sp.compute(session=session)
     t0 = time.perf_counter()
     plot(data, out)
     t_render = time.perf_counter() - t0
     e = data["eigenvalue"]
     amp = data["surfaces"]["stripes"].amplitude
-    lines = []
-    all_ok = True
-    for name, surf in data["surfaces"].items():
-        parts = []
-        for what, value in symmetries(surf).items():
-            holds = value < SYMMETRY_TOL
-            ok = holds == _expected(what, name)
-            all_ok &= ok
-            parts.append(f"{what}: {value:.1e} ({'symmetric' if holds else 'not symmetric'}"
-                         f"{'' if ok else ', UNEXPECTED'})")
-        lines.append(f"- {name} (figure {FIGURE[name]}): " + "; ".join(parts) + ".")
     lam = 2 * math.pi / data["K"]
     ranges = "; ".join(f"{name} {lo:.3f} to {hi:.3f}" for name, (lo, hi) in
-                       ((n, rendering.surface_range(s)) for n, s in data["surfaces"].items()))
+                       ((n, patterns.surface_range(s)) for n, s in data["surfaces"].items()))
+    directions = "; ".join(f"{n}: {', '.join(f'{a:g}' for a in s.directions)} deg"
+                           for n, s in data["surfaces"].items())
     return "\n".join([
         "## Figures 22-24: surface patterns at point B",
         "",
@@ -158,28 +94,20 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"rendering {t_render:.2f} s.",
         "",
         "Panels (a) draw the superposed directions as wave vectors +-K_j in the (K_x, K_z) "
-        "plane, theta_j = " + "; ".join(
-            f"{n}: {', '.join(f'{a:g}' for a in s.directions)} deg"
-            for n, s in data["surfaces"].items())
-        + ". (The paper's caption of figure 22(a) calls the stripes' perturbation one 'in the "
-        "Z-direction'; here its wave vector is along X and its crests run along Z.) Colour "
-        f"bars span the computed range of p(v') / |v_e(1)| over the container: {ranges}.",
+        f"plane, theta_j = {directions}. (The paper's caption of figure 22(a) calls the "
+        "stripes' perturbation one 'in the Z-direction'; here its wave vector is along X and "
+        "its crests run along Z.) Colour bars span the computed range of p(v') / |v_e(1)| over "
+        f"the container: {ranges}.",
         "",
         "Symmetries of the computed patterns (relative change of the field under the "
-        "operation, over the inner half of the container):",
+        "operation, over the inner half of the container), and the paper's description:",
         "",
-        *lines,
+        markdown(sp.verdicts(data)),
         "",
-        ("All symmetries are as the superpositions require" if all_ok else
-         "Some symmetries are NOT as required (see above)")
-        + (". As in the paper, " if all_ok else ". Where they hold, ")
-        + "dark (dense) and bright (dilute) zones alternate at the surface: "
-        "parallel stripes, a checkerboard of squares, and a hexagonal lattice of "
-        + ("dense spots in a dilute network" if amp.real > 0 else "dilute spots in a dense network")
-        + f" (v_e(1) {'> 0' if amp.real > 0 else '< 0'}; the sign of a linear mode is arbitrary, "
-        "its opposite is the same pattern shifted by half a wavelength for stripes and squares, "
-        "while for hexagons it swaps spots and network). As the paper notes, linear theory does "
-        "not select among the patterns: any set of directions superposes with the same growth rate.",
+        "The sign of a linear mode is arbitrary: its opposite is the same pattern shifted by "
+        "half a wavelength for stripes and squares, while for hexagons it swaps spots and "
+        "network. As the paper notes, linear theory does not select among the patterns: any "
+        "set of directions superposes with the same growth rate.",
     ])
 
 

@@ -21,5 +21,91 @@ QTC2_MT475 = 126.45
 
 # ---- figures 10-19, 22-26 ----------------------------------------------------------------------
 
+# Figure 10 (caption): Q_t of the curves a', b', ... at each M_t.
+FIG10_CURVES = {
+    2.75: (11.66, 15.74, 29.15, 34.99, 46.65),
+    3.35: (26.24, 30.32, 40.82, 49.56, 52.48, 58.31),
+    4.75: (51.31, 68.80, 79.30, 99.13, 114.29, 126.45, 134.11),
+}
+# Figure 10 (section 4 text, paragraphs on 10(a)-(c)): what the paper says of each curve.
+FIG10_SAYS = {
+    (2.75, 11.66): "growth rate negative for every K_x",
+    (2.75, 15.74): "L-C reaches zero (least-stable point)",
+    (2.75, 29.15): "unstable, L-C dominant",
+    (2.75, 34.99): "unstable, L-C dominant",
+    (2.75, 46.65): "S-C has blended into L-C (gone)",
+    (3.35, 26.24): "L-C reaches zero",
+    (3.35, 30.32): "L-C = S-C",
+    (3.35, 40.82): "S-C dominant",
+    (3.35, 49.56): "L-C = S-C again (upper branch)",
+    (3.35, 52.48): "L-C dominant again",
+    (3.35, 58.31): "S-C gone",
+    (4.75, 51.31): "S-C reaches zero, S dominant",
+    (4.75, 68.80): "L-C also reaches zero, S still dominant",
+    (4.75, 79.30): "L-C begins to vanish",
+    (4.75, 99.13): "one peak only (no L-C)",
+    (4.75, 114.29): "L-C reappears",
+    (4.75, 126.45): "L-C catches S-C: layer mode from here",
+    (4.75, 134.11): "L-C the only chief",
+}
+# The curve the text names as the first without a chief ((a): S-C "finally disappears" at
+# e'; (b): at f'; (c): L-C "begins to vanish" at c'), as (chief, curve index); and what it
+# says of the S-C wavenumber as Q_t rises ((a): "appears at a smaller K_x").
+FIG10_VANISH = {2.75: ("S", 4), 3.35: ("S", 5), 4.75: ("L", 2)}
+FIG10_S_K = {2.75: "falls"}
+
+# Figure 11 (caption and section 4 text): Q_t, the M_t of the curves, the paper's statement
+# of each, and the M_t of its three events (S chief born, S dominant, dominant zero).
+FIG11_QT = 46.67
+FIG11_SAYS = {
+    2.5: "layer mode, L-C the only chief",
+    3.1: "S-C newborn",
+    3.32: "L-C = S-C (S dominant after)",
+    4.0: "stationary mode (S dominant)",
+    4.56: "dominant Omega_r reaches zero",
+    5.0: "stable",
+}
+FIG11_EVENTS = {"S_born": 3.1, "S_dominant": 3.32, "neutral": 4.56}
+
+# Figure 12 (section 4, the paragraph on figure 12): its M_t, the set on top at small and
+# large M_t, and the M_t where the two chiefs are "of about the same magnitude".
+FIG12_MT = (2.75, 3.35, 4.25, 4.75)
+FIG12_ON_TOP = {2.75: "L", 4.25: "S", 4.75: "S"}
+FIG12_EVEN = 3.35
+
+# Figure 13 (caption and text): the restitution coefficients of its two panels.
+FIG13_E_W = (0.5, 0.7, 0.9)
+FIG13_E_P = (0.85, 0.9, 0.95)
+
+# Figure 14 (section 4): M_t = 4.75, between Q_tc1 and Q_tc2 (QTC1_MT475, QTC2_MT475 above).
+FIG14_MT = 4.75
+
+# Figures 15-19 (captions): K_x of the panels at A and B, the Q_t of the curves and panels.
+FIG16_K = (0.1, 0.4, 0.55, 0.8, 2.0, 4.0)
+FIG17_K = (0.1, 0.5, 0.7, 0.8, 2.2, 4.0)
+FIG18_MT = 3.0
+FIG18_QT = (23.32, 29.15, 34.99, 46.65)
+FIG19_MT = 4.75
+FIG19_QT = (58.31, 68.80, 87.46, 99.13, 110.79, 122.45)
+
+# Figures 22-26 (captions): the standing mode at B and its wavenumber.
+K_B = 2.2
+
+# Figure 15 (section 5, the paragraph on figure 15): its statements on the eigenvector at A.
+FIG15_SAYS = {
+    "T_gt_v": "T_e is larger than v_e",
+    "V_smallest": "V_e is the smallest",
+    "T_decreases": "|T_e| decreases from bottom to top",
+    "v_increases": "|v_e| increases with height",
+    "V_zero_at_plate": "V_e is zero at the plate",
+    "V_max_at_top": "V_e is maximal at the free surface",
+    "U_real_zero": "the real part of U_e is zero",
+}
+# Figure 18 (section 5): the shape of v_e per curve: a' rises "and changes little beyond",
+# b'-d' "a peak in the middle of the bed".
+FIG18_SAYS = ("rises, then changes little", "peak in the middle", "peak in the middle",
+              "peak in the middle")
+
+
 
 # ---- figures 27-28, sensitivities, work-precision and tables 3-6, extreme cases ------------------

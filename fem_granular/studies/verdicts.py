@@ -89,3 +89,8 @@ def _plain(x):
     if isinstance(x, complex):
         return {"re": x.real, "im": x.imag}
     return x
+
+
+def shifted(ours: float, paper: float, spec: str = ".2f") -> str:
+    """Our value as printed with its relative shift from the paper's: '26.50 (+1.0 %)'."""
+    return f"{ours:{spec}} ({100 * (ours - paper) / paper:+.1f} %)"
