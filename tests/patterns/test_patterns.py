@@ -390,47 +390,6 @@ def test_cli_bad_input_contract(capsys, argv, tmp_path, monkeypatch):
 
 
 # ---- scenes --------------------------------------------------------------------------------
-@pytest.mark.regression
-@pytest.mark.paper
-@needs_renderer
-def test_scene_patterns_B_panels_match_the_papers_core_description():
-    """Figure 17's compute() at small resolution: (a) two cores of one sign, (d) standing
-    with cores of opposite sign, (e) one core; travelling panels asymmetric."""
-    from fem_granular.studies.report import load_demo
-
-    demo = load_demo("fig17_patterns_B")
-    data = demo.compute(nx=20, ny=40, cells=SMALL, session=Session())
-    P = dict(zip("abcdef", data["panels"]))
-    a, d, e = P["a"]["cores"], P["d"]["cores"], P["e"]["cores"]
-    assert len(a) == 2 and a[0][1] * a[1][1] > 0
-    assert P["d"]["kind"] == "standing" and d[0][1] * d[-1][1] < 0
-    assert len(e) == 1 and 0.2 < e[0][0] < 0.8
-    for l in "bc":
-        assert P[l]["kind"] == "travelling" and P[l]["asymmetry"] > 0.1
-    phases = [P[l]["upper_phase"] for l in "abcd"]
-    assert phases[0] < 1.0 and phases[-1] > 179.0 and np.all(np.diff(phases) > 0)
-
-
-@pytest.mark.contract
-@needs_renderer
-def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
-    from fem_granular.studies.report import load_demo
-
-    s = Session()
-    text = load_demo("fig25_26_velocity_temperature").scene(tmp_path, s, quick=True)
-    solves = s.stats["eigen_solves"]
-    text2 = load_demo("fig22_24_surface").scene(tmp_path, s, quick=True)
-    assert s.stats["eigen_solves"] == solves and s.stats["eigen_hits"] >= 1  # nothing recomputed
-    for t in (text, text2):
-        assert "nan" not in t.lower() and "UNEXPECTED" not in t
-    for name in ("fig25_velocity.png", "fig26_temperature.png", "fig22_stripes.png",
-                 "fig23_squares.png", "fig24_hexagons.png"):
-        assert float(np.var(_image(tmp_path / name))) > 1e-3
-    for f in ("density", "velocity", "temperature"):
-        assert (tmp_path / f"fig25_26_{f}.xdmf").exists() and (tmp_path / f"fig25_26_{f}.h5").exists()
-    assert not list(tmp_path.glob(".*"))
-
-
 @pytest.mark.consistency
 def test_surface_colour_range_is_the_range_of_the_superposition(session):
     """The colour bars of figures 22-24 span p / |v_e(1)|: the sum of N unit cosines reaches

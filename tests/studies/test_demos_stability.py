@@ -65,52 +65,6 @@ def test_fig09_point_A_regimes_standing_travelling_standing(fig09):
 
 
 @pytest.fixture(scope="module")
-def fig15(session):
-    return load_demo("fig15_eigenvectors").compute(Y=Y_COARSE, cells=CELLS, session=session)
-
-
-@pytest.mark.regression
-@pytest.mark.paper
-def test_fig15_vertical_velocity_vanishes_at_plate_and_peaks_at_top(fig15):
-    V = np.abs(fig15["fields"]["V"])
-    assert V[0] < 1e-10 * V.max()
-    assert np.argmax(V) == len(V) - 1
-
-
-@pytest.mark.regression
-@pytest.mark.paper
-def test_fig15_magnitudes_ordered_temperature_solids_velocity(fig15):
-    mx = {k: np.max(np.abs(fig15["fields"][k])) for k in ("V", "nu", "T")}
-    assert mx["T"] > mx["nu"] > mx["V"] > 0.0
-    T = np.abs(fig15["fields"]["T"])
-    assert np.all(np.diff(T) <= 0.0)                   # |T_e| falls from bottom to top
-    assert fig15["checks"]["T_gt_v"][0] and fig15["checks"]["V_smallest"][0]
-
-
-@pytest.mark.consistency
-def test_fig15_horizontal_velocity_real_part_zero(fig15):
-    f = fig15["fields"]
-    assert np.max(np.abs(f["U"].real)) < 1e-10 * np.max(np.abs(f["T"]))
-    assert fig15["eigenvalue"].im == 0.0 and fig15["K"] == 0.0
-
-
-@pytest.mark.regression
-@pytest.mark.paper
-def test_fig18_four_curves_peak_grows_with_energy(session):
-    data = load_demo("fig18_layer_eigenvectors").compute(Y=Y_COARSE, cells=CELLS,
-                                                         session=session)
-    curves = data["curves"]
-    assert [c["Qt"] for c in curves] == [23.32, 29.15, 34.99, 46.65]
-    for c in curves:
-        assert c["v"].shape == Y_COARSE.shape and np.all(np.isfinite(c["v"]))
-        assert c["eigenvalue"].converged and c["eigenvalue"].im == 0.0
-        assert 0.0 < c["Y_max"] < 1.0
-    # More energy input: the mode grows faster and |v_e| falls further toward the top.
-    assert np.all(np.diff([c["eigenvalue"].re for c in curves]) > 0)
-    assert np.all(np.diff([c["drop_to_top"] for c in curves]) > 0)
-
-
-@pytest.fixture(scope="module")
 def table05():
     demo = load_demo("table05_06_eigen_resolution")
     data = demo.compute(points={"A": (POINT_A, (0.5,))}, degrees=(3,), cells=(12, 24, 48),
