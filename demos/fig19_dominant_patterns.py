@@ -49,18 +49,17 @@ from fem_granular.studies.verdicts import markdown
 
 # ## Figures
 
-def dominates(p) -> str:
-    """Which set's chief dominates at this Q_t, and by how much over the one drawn."""
-    dom = p["dominant"]
-    if dom.K == p["K"]:
-        return f"{dom.set} dominates"
-    return f"{dom.set} dominates (by {dom.re - p['eigenvalue'].re:.1e})"
+def title(letter, p) -> str:
+    """Which set's chief dominates at this Q_t (by how much over the one drawn), and the
+    chief drawn."""
+    dom, e = p["dominant"], p["eigenvalue"]
+    by = "" if dom.K == p["K"] else f" (by {dom.re - e.re:.1e})"
+    return (f"({letter}) $Q_t$ = {p['Qt']:g}: {dom.set} dominates{by}\n"
+            f"drawn: {p['set']}-C, $K_x$ = {p['K']:.3f}, $\\Omega_r$ = {e.re:.4f}")
 
 
 def plot(data, path, path_profiles):
-    titles = [f"({l}) $Q_t$ = {p['Qt']:g}: {dominates(p)}\n"
-              f"drawn: {p['set']}-C, $K_x$ = {p['K']:.3f}, $\\Omega_r$ = {p['eigenvalue'].re:.4f}"
-              for l, p in zip(vp.LETTERS, data["panels"])]
+    titles = [title(l, p) for l, p in zip(vp.LETTERS, data["panels"])]
     patterns.render_vertical([p["wide"] for p in data["panels"]], path, titles=titles,
                              x_physical=True,
                              heading=f"Figure 19: dominant $v'$ at $M_t$ = {data['Mt']:g}, "
