@@ -98,7 +98,7 @@ FIG15_RULES = {
 
 def fig15_verdicts(data) -> list[Verdict]:
     checks = fig15_checks(data["fields"], data["Y"])
-    return [Verdict(text, text, checks[key][1], bool(checks[key][0]), FIG15_RULES[key], "fig15")
+    return [Verdict(text, "yes", checks[key][1], bool(checks[key][0]), FIG15_RULES[key], "fig15")
             for key, text in paper.FIG15_SAYS.items()]
 
 

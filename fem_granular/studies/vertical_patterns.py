@@ -7,6 +7,7 @@ fields (kind of wave, symmetry, cores along Y, signs).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -67,6 +68,10 @@ def upper_core_phase(pattern, split=0.75):
     return float(abs(np.degrees(np.angle(phi[kh] / phi[kl]))))
 
 
+def _on(figure, verdicts) -> list[Verdict]:
+    return [dataclasses.replace(v, figure=figure) for v in verdicts]
+
+
 def _travelling(p) -> Verdict:
     return Verdict(f"K_x = {p['K']:g}: a travelling wave, not symmetric about "
                    "x/2lambda_x = 0.5", "travelling",
@@ -117,7 +122,7 @@ def fig16_verdicts(data) -> list[Verdict]:
                                                        f"; the strongest from Y = {ye:.2f} "
                                                        f"to {yf:.2f}"),
                        moved, "the strongest interior core higher at the larger K_x"))
-    return out
+    return _on("fig16", out)
 
 
 def fig17_verdicts(data) -> list[Verdict]:
@@ -132,9 +137,9 @@ def fig17_verdicts(data) -> list[Verdict]:
                    "two cores of one sign")]
     for l in "bc":
         v = _travelling(P[l])
-        out.append(Verdict(f"({l}) {v.claim}, the upper core moving above the neighbouring "
-                           "lower centre", v.paper, f"{v.ours}, upper-core phase {_phase(P[l])}",
-                           v.holds, v.rule))
+        # The upper core's move itself is judged on the phases, (a) to (d), below.
+        out.append(Verdict(f"({l}) {v.claim}", v.paper,
+                           f"{v.ours}, upper-core phase {_phase(P[l])}", v.holds, v.rule))
     out.append(Verdict(f"(d) K_x = {d['K']:g}: standing (regime III begins), a dense core and "
                        "a dilute void on top of each other", "standing, opposite signs",
                        f"{d['kind']}, cores {patterns.cores_text(d['cores'])}, upper-core phase "
@@ -155,7 +160,7 @@ def fig17_verdicts(data) -> list[Verdict]:
     out.append(Verdict(f"(f) K_x = {f['K']:g}: the central cluster breaks into two cores "
                        "again", "two cores", f"cores {patterns.cores_text(f['cores'])}",
                        len(f["cores"]) == 2, "two cores along Y"))
-    return out
+    return _on("fig17", out)
 
 
 def fourier_verdict(chk) -> Verdict:
@@ -163,7 +168,7 @@ def fourier_verdict(chk) -> Verdict:
     eigenvalue against the 1D one, within the discretisation errors."""
     return Verdict(f"the 2D periodic eigenproblem at K_x = {chk.K:g} has the 1D leading "
                    "eigenvalue", None, f"|2D - 1D| = {chk.difference[-1]:.1e}", bool(chk.agrees),
-                   "|2D - 1D| <= s-estimate + X-estimate")
+                   "|2D - 1D| <= s-estimate + X-estimate", "fig17")
 
 
 # ---- figure 19: the dominant pattern along M_t = 4.75 -------------------------------------------
@@ -238,7 +243,7 @@ def fig19_verdicts(data) -> list[Verdict]:
                            f"K_x from {first['K']:.3f} to {last['K']:.3f} (wavelength "
                            f"{2 * np.pi / first['K']:.2f} to {2 * np.pi / last['K']:.2f})",
                            last["K"] < first["K"], "K_x of (f) below that of (a)"))
-    return out
+    return _on("fig19", out)
 
 
 # ---- figures 25-26: vertical velocity and temperature at B --------------------------------------
@@ -294,4 +299,4 @@ def fig25_verdicts(data) -> list[Verdict]:
                            f"({'standing' if standing else 'travelling'} wave)", None,
                            f"asymmetry {a:.1e}", (a <= ZERO) == standing,
                            f"asymmetry below {ZERO:g} exactly when the wave stands"))
-    return out
+    return _on("fig25-26", out)
