@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from fem_granular.chiefs import QtLine
 from fem_granular.core import SWEEP_RESOLUTION, Material, paper
-from fem_granular.diagram import make_search, sweep, sweep_mpirun
+from fem_granular.diagram import make_search, run_sweep
 from fem_granular.studies.verdicts import Verdict, shifted
 
 K_GRID = np.round(np.arange(0.0, 4.0 + 1e-9, 0.05), 10)
@@ -311,20 +311,11 @@ FIG12_QT_QUICK = np.round(np.arange(10.0, 150.0 + 1e-9, 10.0), 10)
 
 def fig12_compute(Mt_values=paper.FIG12_MT, Qt_values=FIG12_QT, resolution=None,
                   material=None, cache_dir=None, ranks=1, workdir=None) -> dict:
-    """The diagram rows of figure 12: through `mpirun -n ranks fem-granular diagram` when
-    ranks > 1 and mpirun works (diagram.sweep_mpirun), else the serial diagram.sweep."""
-    resolution = resolution or SWEEP_RESOLUTION
-    material = material or Material()
-    t0 = time.perf_counter()
-    diagram = None
-    if ranks > 1:
-        diagram = sweep_mpirun(Mt_values, Qt_values, material, resolution, cache_dir, ranks,
-                               workdir)
-    parallel = diagram is not None
-    if diagram is None:
-        diagram = sweep(Mt_values, Qt_values, material, resolution, cache_dir=cache_dir,
-                        roots=True, progress=False)
-    return {"diagram": diagram, "parallel": parallel, "runtime_s": time.perf_counter() - t0}
+    """The diagram rows of figure 12 (diagram.run_sweep: mpirun -n ranks where it runs, else
+    serially)."""
+    run = run_sweep(Mt_values, Qt_values, material or Material(), resolution or SWEEP_RESOLUTION,
+                    cache_dir, ranks, workdir)
+    return {"diagram": run.diagram, "parallel": run.parallel, "runtime_s": run.runtime_s}
 
 
 def _bracket(Qt, values, q):

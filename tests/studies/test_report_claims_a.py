@@ -3,7 +3,6 @@ the work-precision study and tables 5-6): each claim function is fed the compute
 its opposite (synthetic numbers, no solver), and must say "yes" for one and "not" for the
 other, with the numbers it was given."""
 
-from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
