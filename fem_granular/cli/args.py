@@ -145,7 +145,7 @@ def spectrum_from(args, three_d=False):
         x = getattr(args, name)
         if x is not None and not MIN_TOLERANCE <= x <= 1.0:
             raise InputError(f"--{name} must lie in [{MIN_TOLERANCE:g}, 1] (a tolerance below "
-                             f"round-off can never be met), got {x:g}")
+                             f"round-off can never be met), got {float(x)!r}")
     spectrum = Spectrum(resolution_from(args, eigen=True), material, three_d=three_d,
                         linearisation=args.linearisation,
                         surface=getattr(args, "surface", "flat"),
@@ -172,6 +172,12 @@ def emit_json(record):
         raise SolverError(f"refusing to print a non-finite result ({exc})") from None
     if rank() == "0":
         print(text)
+
+
+def report_warning(message: str):
+    """One `warning:` line (rank 0 only under mpirun)."""
+    if rank() == "0":
+        print(f"warning: {message.splitlines()[0] if message else 'warning'}", file=sys.stderr)
 
 
 def report_error(message: str):

@@ -3,7 +3,14 @@
 Contracts: bad input prints one line starting with `error:` on stderr and exits with
 status 2; a numerical failure prints one `error:` line naming its cause and exits with 1;
 no traceback, no NaN in any output, no half-written file. FEM_GRANULAR_DEBUG=1 shows the
-traceback of an internal error.
+traceback of an internal error (and PETSc's own error stack).
+
+Streams. While a command runs, what C libraries print to stdout (PETSc's viewers and
+monitors, `-fem_granular_eps_view`, `..._snes_monitor`) goes to stderr, so stdout holds only
+what the command prints: with `--json`, exactly one JSON object. PETSc's error printer is
+silenced for the run: a PETSc failure is the one `error:` line that names it. After a
+successful command, the user's `--petsc-option`s that no PETSc object read are reported as
+one `warning:` line (a misspelt name, or an option of a solver the command did not build).
 """
 
 from __future__ import annotations
@@ -71,6 +78,40 @@ def _petsc_failure(exc) -> str | None:
     return f"PETSc/SLEPc failed: {cause}"
 
 
+def _warn_unused(items):
+    """One `warning:` line naming the user's PETSc options that nothing read."""
+    from fem_granular.cli.args import report_warning
+    from fem_granular.core.options import unused_user_options
+
+    unused = unused_user_options(items)
+    if unused:
+        report_warning(f"PETSc option{'s' if len(unused) > 1 else ''} never used by any "
+                       f"solver of this command (misspelt, or for a solver it did not build): "
+                       + " ".join(unused))
+
+
+def _run(args):
+    from fem_granular.core import petsc_runtime
+    from fem_granular.core.options import apply_user_options, remove_options
+    from fem_granular.core.streams import c_stdout_to_stderr
+
+    applied = apply_user_options(args.petsc_option)
+    silenced = not os.environ.get("FEM_GRANULAR_DEBUG") and petsc_runtime.silence_errors(True)
+    try:
+        with warnings.catch_warnings(), c_stdout_to_stderr():
+            # A floating-point warning means a number went bad: an error, not a remark.
+            warnings.simplefilter("error", RuntimeWarning)
+            warnings.filterwarnings("ignore", category=UserWarning, module="matplotlib")
+            code = args.func(args)
+        if code == 0 and args.petsc_option:
+            _warn_unused(args.petsc_option)
+        return code
+    finally:
+        remove_options(applied)  # main() may run many times in one process (tests)
+        if silenced:
+            petsc_runtime.silence_errors(False)
+
+
 def main(argv=None):
     # PETSc's own signal handler turns a closed pipe (| head) into an MPI_ABORT banner.
     os.environ.setdefault("PETSC_OPTIONS", "-no_signal_handler")
@@ -80,17 +121,7 @@ def main(argv=None):
     try:
         args = build_parser().parse_args(joined_petsc_options(
             sys.argv[1:] if argv is None else list(argv)))
-        from fem_granular.core.options import apply_user_options, remove_options
-
-        applied = apply_user_options(args.petsc_option)
-        try:
-            with warnings.catch_warnings():
-                # A floating-point warning means a number went bad: an error, not a remark.
-                warnings.simplefilter("error", RuntimeWarning)
-                warnings.filterwarnings("ignore", category=UserWarning, module="matplotlib")
-                return args.func(args)
-        finally:
-            remove_options(applied)  # main() may run many times in one process (tests)
+        return _run(args)
     except InputError as exc:
         report_error(str(exc))
         return EXIT_INPUT
@@ -99,6 +130,10 @@ def main(argv=None):
         return EXIT_NUMERICAL
     except BrokenPipeError:
         return 0
+    except OSError as exc:    # a read or write the files module did not wrap
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        report_error(f"{exc.strerror or exc}{where}")
+        return EXIT_NUMERICAL
     except (OverflowError, FloatingPointError, ZeroDivisionError, RuntimeWarning) as exc:
         report_error(f"numerical overflow or invalid value ({exc}): the input lies outside the range "
                 "in which the model can be evaluated in double precision")

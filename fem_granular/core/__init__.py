@@ -8,7 +8,8 @@ dolfinx nor matplotlib, so the command line can parse and refuse arguments at on
 """
 
 from fem_granular.core import argtypes, budget, errors, files, options, provenance
-from fem_granular.core.errors import InputError, NoBaseStateError, RendererMissing, SolverError
+from fem_granular.core.errors import (InputError, InUseError, NoBaseStateError, OutputError,
+                                      RendererMissing, SolverError)
 from fem_granular.core.grids import parse_grid
 from fem_granular.core.parameters import (EMPTYING_TOP_GRADING, SWEEP_RESOLUTION, Material,
                                           Resolution, check_dissipative, check_operating_point,
@@ -17,9 +18,10 @@ from fem_granular.core.parameters import (EMPTYING_TOP_GRADING, SWEEP_RESOLUTION
 __all__ = [
     # modules
     "argtypes", "budget", "compat", "errors", "files", "meshes", "options", "paper",
-    "petsc_build", "plotting", "provenance",
+    "petsc_build", "petsc_runtime", "plotting", "provenance", "streams",
     # errors
-    "InputError", "NoBaseStateError", "RendererMissing", "SolverError",
+    "InUseError", "InputError", "NoBaseStateError", "OutputError", "RendererMissing",
+    "SolverError",
     # value objects and checks
     "EMPTYING_TOP_GRADING", "SWEEP_RESOLUTION", "Material", "Resolution", "check_dissipative",
     "check_operating_point", "parameter", "parse_grid",

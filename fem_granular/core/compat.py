@@ -137,13 +137,26 @@ def NonlinearProblem(F, u, *, petsc_options_prefix: str, J=None, petsc_options=N
     """F(u; v) = 0 solved by PETSc SNES, configured through `petsc_options_prefix`:
     dolfinx's own class where it is SNES-based (0.10 and later); otherwise the same set-up
     (SNES, residual and Jacobian assembled by dolfinx, options applied with setFromOptions)
-    built here. Natural boundary conditions only (the base state has no Dirichlet rows)."""
-    if not _BEFORE_0_10:
-        import dolfinx.fem.petsc
+    built here. Natural boundary conditions only (the base state has no Dirichlet rows).
 
-        return dolfinx.fem.petsc.NonlinearProblem(
-            F, u, petsc_options_prefix=petsc_options_prefix, J=J, petsc_options=petsc_options)
-    return _SNESProblemBefore010(F, u, petsc_options_prefix, J, petsc_options)
+    Both set `petsc_options` under the pushed prefix and then delete them by their bare
+    names, which PETSc does not prefix: the defaults would stay in the database, as if the
+    user had given them, and change every key made of the database's options (caches,
+    checkpoints) after the first solver is built. They are removed here by their full names."""
+    try:
+        if not _BEFORE_0_10:
+            import dolfinx.fem.petsc
+
+            return dolfinx.fem.petsc.NonlinearProblem(
+                F, u, petsc_options_prefix=petsc_options_prefix, J=J,
+                petsc_options=petsc_options)
+        return _SNESProblemBefore010(F, u, petsc_options_prefix, J, petsc_options)
+    finally:
+        from petsc4py import PETSc
+
+        opts = PETSc.Options()
+        for k in petsc_options or {}:
+            opts.delValue(petsc_options_prefix + k)
 
 
 class _SNESProblemBefore010:

@@ -17,3 +17,13 @@ class RendererMissing(SolverError):
 
 class NoBaseStateError(SolverError):
     """The physics admits no steady base state for these parameters."""
+
+
+class OutputError(SolverError):
+    """An output could not be written (a full disk, a vanished directory, an I/O error of
+    HDF5 or ADIOS2): the run's results are lost for that file (exit status 1). The message
+    names the file and the cause."""
+
+
+class InUseError(InputError):
+    """An output directory is locked by another run (exit status 2, before any work)."""

@@ -1,14 +1,58 @@
 """Output files are written whole or not at all: write to a temporary file in the target
-directory, then rename over the target (atomic on POSIX)."""
+directory, then rename over the target (atomic on POSIX).
+
+A write that fails (a full disk, an I/O error; also inside HDF5 or ADIOS2, whose C error
+stacks are captured, not printed) raises OutputError naming the file and the cause, one
+line. An output directory of a long run is held by `locked_directory` for the run, so two
+runs never write into one directory.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
+
+from fem_granular.core.errors import InUseError, OutputError
+
+
+def _cause(exc: BaseException, captured: str = "") -> str:
+    """The reason of a failed write, in words: the errno's text, or what a C library's
+    captured error stack says (HDF5 quotes the system's `error message = '...'`)."""
+    if isinstance(exc, OSError) and exc.errno is not None:
+        return os.strerror(exc.errno)
+    found = re.search(r"error message = '([^']+)'", captured)
+    if found:
+        return found.group(1)
+    found = re.search(r"errno = (\d+)", captured)
+    if found:
+        return os.strerror(int(found.group(1)))
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def _write_failure(path, exc: BaseException, captured: str = "") -> OutputError:
+    return OutputError(f"could not write {path}: {_cause(exc, captured)}")
+
+
+@contextlib.contextmanager
+def _translated(path, captured=None):
+    """OSError (and the RuntimeError a C writer raises) in the body as one OutputError."""
+    try:
+        yield
+    except OutputError:
+        raise
+    except OSError as exc:
+        raise _write_failure(path, exc) from None
+    except RuntimeError as exc:
+        if captured is None:
+            raise
+        raise _write_failure(path, exc, captured.text) from None
 
 
 @contextlib.contextmanager
@@ -16,20 +60,34 @@ def atomic_path(path):
     """Yield a temporary path next to `path`; on success rename it to `path`, on failure
     remove it. For writers that want a file name (matplotlib, pyvista)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+    with _translated(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+        os.close(fd)
     try:
-        yield Path(tmp)
-        # mkstemp creates 0600; results are meant to be shared like any other file.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        with _translated(path):
+            yield Path(tmp)
+            # mkstemp creates 0600; results are meant to be shared like any other file.
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def write_bytes(path, data: bytes) -> Path:
+    """`data` into `path`, whole or not at all (for a checkpoint built in memory first: a
+    writer such as numpy's savez that fails half-way leaves a broken object behind, and its
+    destructor prints a traceback)."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return Path(path)
 
 
 @contextlib.contextmanager
@@ -38,15 +96,22 @@ def atomic_directory(path):
     on success it replaces `path` whole, on failure it is removed."""
     import shutil
 
+    from fem_granular.core.streams import Captured, captured_c_stderr
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
+    with _translated(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
     try:
         tmp = scratch / path.name
-        yield tmp
-        if path.is_dir():
-            shutil.rmtree(path)
-        os.replace(tmp, path)
+        # ADIOS2 prints its own errors: captured, and turned into one line on failure
+        captured = Captured()
+        with _translated(path, captured), captured_c_stderr(captured):
+            yield tmp
+        with _translated(path):
+            if path.is_dir():
+                shutil.rmtree(path)
+            os.replace(tmp, path)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
@@ -61,15 +126,21 @@ def atomic_xdmf(path):
     import shutil
 
     from fem_granular.core.errors import InputError
+    from fem_granular.core.streams import Captured, captured_c_stderr
 
     path = Path(path)
     if path.suffix != ".xdmf":
         raise InputError(f"the XDMF file name must end in .xdmf, got {str(path)!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
     h5 = path.with_suffix(".h5")
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
+    with _translated(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
     try:
-        yield scratch / path.name
+        # HDF5 prints its error stack (40 lines on a full disk) to C's stderr before
+        # dolfinx raises: captured, and the failure reported as one line naming its cause.
+        captured = Captured()
+        with _translated(path, captured), captured_c_stderr(captured):
+            yield scratch / path.name
         with atomic_path(h5) as tmp_h5:
             os.replace(scratch / h5.name, tmp_h5)
         with atomic_path(path) as tmp:
@@ -110,6 +181,9 @@ def check_output(path, suffixes=None, what: str = "--out", directory: bool = Fal
     or is not writable. Creates nothing."""
     from fem_granular.core.errors import InputError
 
+    if str(path).strip() == "":
+        raise InputError(f"{what} must name a {'directory' if directory else 'file'}, got an "
+                         "empty path")
     path = Path(path)
     if suffixes and path.suffix.lower() not in suffixes:
         raise InputError(f"{what} must name a {' or '.join(suffixes)} file, got {str(path)!r}")
@@ -133,3 +207,64 @@ def check_output(path, suffixes=None, what: str = "--out", directory: bool = Fal
         raise InputError(f"{what} {str(path)!r}: {str(parent)!r} is not writable "
                          f"({exc.strerror or exc})") from None
     return path
+
+
+# ---- one run per output directory ---------------------------------------------------------
+LOCK_NAME = ".fem-granular.lock"
+
+
+@contextlib.contextmanager
+def locked_directory(directory, what: str = "--out"):
+    """Hold an exclusive lock on `directory` (created if missing) for the block: flock on
+    LOCK_NAME inside it, which holds the holder's pid. A second run into the same directory
+    raises InUseError at once, naming the other run's pid. The lock goes with the process
+    (the kernel releases a flock when its holder dies, even by kill -9), so a stale lock
+    file never blocks a later run; the file is removed when the block ends."""
+    import fcntl
+
+    directory = Path(directory)
+    with _translated(directory):
+        directory.mkdir(parents=True, exist_ok=True)
+    path = directory / LOCK_NAME
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            raise InUseError(f"{what} {directory}: cannot create its lock file "
+                             f"({os.strerror(exc.errno) if exc.errno else exc})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = _lock_holder(fd)
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                who = f"pid {holder}" if holder else "a process whose pid it does not say"
+                raise InUseError(f"{what} {directory} is in use by another run ({who}): "
+                                 "wait for it, or choose another directory") from None
+            raise InUseError(f"{what} {directory}: cannot lock it "
+                             f"({os.strerror(exc.errno) if exc.errno else exc})") from None
+        # The file may have been removed (by its last holder) between open and flock: then
+        # this lock is on a file nobody else sees; start again on the path's current file.
+        try:
+            same = os.stat(path, follow_symlinks=False).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield directory
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)      # while still locked: no one can hold the removed file
+        os.close(fd)
+
+
+def _lock_holder(fd) -> int | None:
+    try:
+        text = os.pread(fd, 32, 0).decode().strip()
+        return int(text) if text else None
+    except (OSError, ValueError):
+        return None

@@ -68,6 +68,14 @@ SHORTHANDS = {"eps_": ("fem_granular_", "fem_granular_periodic_"), "st_": ("fem_
               "snes_": ("fem_granular_base_",), "ts_": ("fem_granular_evolve_",)}
 
 
+def expand_user_options(items) -> dict[str, list[str]]:
+    """{the user's option name: the database names it goes under} (a shorthand such as
+    `eps_ncv` goes under two prefixes, see SHORTHANDS)."""
+    return {name: [prefix + name for prefix in
+                   next((p for k, p in SHORTHANDS.items() if name.startswith(k)), ("",))]
+            for name in parse_user_options(items)}
+
+
 def apply_user_options(items) -> dict:
     """Insert the user's options into PETSc's database (before any solver is built)."""
     from petsc4py import PETSc
@@ -75,12 +83,21 @@ def apply_user_options(items) -> dict:
     parsed = parse_user_options(items)
     opts = PETSc.Options()
     applied = {}
-    for name, value in parsed.items():
-        prefixes = next((p for k, p in SHORTHANDS.items() if name.startswith(k)), ("",))
-        for prefix in prefixes:
-            opts[prefix + name] = value
-            applied[prefix + name] = value
+    for name, names in expand_user_options(items).items():
+        for full in names:
+            opts[full] = parsed[name]
+            applied[full] = parsed[name]
     return applied
+
+
+def unused_user_options(items) -> list[str]:
+    """The user's options (as given, `-name[=value]`) that no PETSc object read during the
+    command (fem_granular.core.petsc_runtime); [] when PETSc cannot tell."""
+    from fem_granular.core.petsc_runtime import unused_options
+
+    parsed = parse_user_options(items)
+    unused = unused_options(expand_user_options(items)) or []
+    return [f"-{n}" + (f"={parsed[n]}" if parsed[n] else "") for n in unused]
 
 
 def remove_options(names):

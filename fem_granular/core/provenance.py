@@ -17,6 +17,10 @@ from pathlib import Path
 # Options whose name contains one of these only report (to stderr or a viewer); they do not
 # change any computed number, so they stay out of cache and checkpoint keys.
 REPORTING_OPTIONS = ("_view", "monitor", "options_left", "log_view", "help", "_draw")
+# Whole option names that only steer how PETSc reports or handles signals, never a number
+# (the CLI sets -no_signal_handler itself: a key must not depend on whether it ran first).
+PROCESS_OPTIONS = frozenset({"no_signal_handler", "error_output_none", "error_output_stdout",
+                             "malloc_dump", "memory_view", "info"})
 
 
 def package_version() -> str:
@@ -54,4 +58,12 @@ def result_options() -> dict[str, str]:
 
     opts = PETSc.Options().getAll()
     return {k: str(v) for k, v in sorted(opts.items())
-            if not any(r in k for r in REPORTING_OPTIONS)}
+            if k not in PROCESS_OPTIONS and not any(r in k for r in REPORTING_OPTIONS)}
+
+
+def result_key(algorithm: str) -> dict:
+    """Everything besides the inputs that shapes a stored result: the package version with
+    the caller's `algorithm` version, the physics (forms_hash) and the PETSc options
+    (result_options). Caches and checkpoints put it into their keys."""
+    return {"version": f"fem-granular {package_version()} / {algorithm}",
+            "physics": forms_hash(), "petsc": result_options()}

@@ -2,18 +2,27 @@
 input that determines it, validated on reading.
 
 Key. The operating point, the whole Material (every dataclass field, whatever its class),
-the resolution, the K-search settings, the accuracy, the code version (package version and
-ALGORITHM_VERSION) and the *physics*: a hash of the sources of the `forms` package, so any
-edit of a weak form recomputes everything. The inputs are stored in the file too.
+the resolution, the K-search settings (the method, newton or scan, among them), the
+accuracy, the code version (package version and ALGORITHM_VERSION), the *physics* (a hash
+of the sources of the `forms` package, so any edit of a weak form recomputes everything)
+and the PETSc options that can change a number (fem_granular.core.provenance.result_options:
+every option in the database but the reporting ones, so a run with `-st_pc_type jacobi`
+never serves, nor is served, the defaults' entries). The inputs are stored in the file too.
 
 Trust. A file is written atomically (fem_granular.core.files), so a run never leaves half a file;
 but a file can still be damaged afterwards (edited, truncated by a full disk, replaced by a
-directory). On reading, an entry is used only if it is valid JSON (UTF-8, finite numbers)
-whose inputs echo the key and whose content passes its kind's schema: for a point, its own
-M_t and Q_t equal the inputs', every Omega is finite and bounded (|Omega| <= OMEGA_BOUND),
-every K lies in the search range, error estimates and run times are >= 0, the derived keys
-(`dominant`, `kind`) agree with the values. Anything else is a damaged entry: it is removed,
-a one-line note goes to stderr, and the caller recomputes it (and overwrites it atomically).
+directory or a FIFO). Every entry carries `checksum`, the SHA-256 of the canonical JSON
+(sorted keys, no spaces) of the record without it. On reading, an entry is used only if it
+is a regular file (never opened blocking: a FIFO at its path cannot hang the run) holding
+valid JSON (UTF-8, finite numbers) whose checksum matches, whose inputs echo the key and
+whose content passes its kind's schema: for a point, its own M_t and Q_t equal the
+inputs', every Omega is finite and bounded (|Omega| <= OMEGA_BOUND), every K lies in the
+search range, error estimates and run times are >= 0, the derived keys (`dominant`, `kind`)
+agree with the values. Anything else is a damaged entry: it is removed, a one-line note
+goes to stderr, and the caller recomputes it (and overwrites it atomically). The checksum
+detects any edit of an entry that does not also recompute it (a changed digit, a flipped
+sign, a deleted key); an edit that does recompute it passes, if the schema holds: the
+cache protects against accidents, it is not a security boundary.
 Failed points are never cached (a failure may depend on the continuation path).
 
 Timings. Beside the results, `timing/` keeps the measured run time of every point and row of
@@ -26,14 +35,16 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import shutil
+import stat
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from fem_granular.core import files
-from fem_granular.core.provenance import forms_hash
+from fem_granular.core.provenance import forms_hash, result_options
 from fem_granular.diagram.provenance import ACCURACY, code_version
 
 # No eigenvalue of the diagram's range comes near this (|Omega| < 2 over the paper's map).
@@ -50,7 +61,8 @@ def cache_inputs(kind: str, material, resolution, search, **point):
     return {"kind": kind, **{k: _exact(v) for k, v in point.items()},
             "material": {k: repr(float(v)) for k, v in material.as_dict().items()},
             "resolution": resolution.as_dict(), "search": search.as_dict(),
-            "accuracy": ACCURACY, "version": code_version(), "physics": forms_hash()}
+            "accuracy": ACCURACY, "version": code_version(), "physics": forms_hash(),
+            "petsc": result_options()}
 
 
 def _exact(v):
@@ -66,9 +78,45 @@ def _digest(obj) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()[:32]
 
 
+def checksum(record: dict) -> str:
+    """SHA-256 of the canonical JSON of `record` without its `checksum` (sorted keys, no
+    spaces, floats by repr: parsing and dumping again gives the same text)."""
+    body = {k: v for k, v in record.items() if k != "checksum"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 # ---- validation ---------------------------------------------------------------------------------
 class Damaged(Exception):
     """A cache entry that must not be used; the message says why."""
+
+
+def read_regular(path: Path) -> bytes | None:
+    """The bytes of the regular file at `path`, None if nothing is there; Damaged for
+    anything else (a directory, a FIFO, a device, an unreadable file). Opened non-blocking
+    and checked with fstat before reading, so a FIFO never blocks the reader."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        return None
+    except IsADirectoryError:
+        raise Damaged("a directory at its path") from None
+    except OSError as exc:
+        raise Damaged(f"unreadable: {exc.strerror}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise Damaged("a directory at its path")
+        if not stat.S_ISREG(mode):
+            raise Damaged("not a regular file (a FIFO, socket or device at its path)")
+        with os.fdopen(fd, "rb") as fh:
+            fd = None
+            return fh.read()
+    except OSError as exc:
+        raise Damaged(f"unreadable: {exc.strerror}") from None
+    finally:
+        if fd is not None:
+            os.close(fd)
 
 
 def _finite_float(text):
@@ -211,17 +259,15 @@ class Cache:
     def read(self, inputs: dict) -> dict | None:
         """The valid entry of `inputs`, None if there is none; raises Damaged for a file
         that is there but must not be used."""
-        path = self._path(inputs)
-        if path.is_dir():
-            raise Damaged("a directory at its path")
-        try:
-            raw = path.read_bytes()
-        except FileNotFoundError:
+        raw = read_regular(self._path(inputs))
+        if raw is None:
             return None
-        except OSError as exc:
-            raise Damaged(f"unreadable: {exc.strerror}") from None
         record = parse(raw)
         _need(isinstance(record, dict), f"not a JSON object but {type(record).__name__}")
+        _need("checksum" in record, "no checksum")
+        _need(record["checksum"] == checksum(record),
+              "its checksum does not match its content (edited after it was written)")
+        del record["checksum"]
         _need(record.get("inputs") == inputs, "its inputs are not the key's")
         check = CHECKS.get(inputs["kind"])
         if check is not None:
@@ -249,9 +295,12 @@ class Cache:
 
     def store(self, inputs: dict, record: dict):
         path = self._path(inputs)
-        if path.is_dir():
+        if path.is_dir() and not path.is_symlink():
             self._remove(path)
-        files.write_json(path, {**record, "inputs": inputs})
+        entry = {k: v for k, v in record.items() if k != "checksum"}
+        entry["inputs"] = inputs
+        entry["checksum"] = checksum(entry)
+        files.write_json(path, entry)
 
     # Timings (estimates only: a bad file is ignored, never an error).
     def _timing_path(self, resolution, search) -> Path:
@@ -262,7 +311,8 @@ class Cache:
     def load_timing(self, resolution, search) -> dict:
         """{repr(M_t): {"points": {repr(Q_t): seconds}, "roots": seconds}} of earlier runs."""
         try:
-            d = parse(self._timing_path(resolution, search).read_bytes())
+            raw = read_regular(self._timing_path(resolution, search))
+            d = parse(raw) if raw is not None else {}
         except (OSError, Damaged):
             return {}
         if not isinstance(d, dict):

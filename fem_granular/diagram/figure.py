@@ -29,29 +29,67 @@ def check_writable(directory, what="--out"):
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"{what} {directory} is not writable ({exc.strerror or exc})") from None
+    return directory
 
 
-def write_outputs(diagram: Diagram, out, names=OUTPUT_NAMES) -> list[Path]:
+def write_outputs(diagram: Diagram, out, names=OUTPUT_NAMES, notes: list | None = None
+                  ) -> list[Path]:
     """The outputs `names` (of OUTPUT_NAMES: diagram.csv, diagram.json, fig08.png; default
-    all three) in `out`, replaced together; nothing else is written."""
+    all three) in `out`; returns those written. The data files are replaced together; the
+    figure never costs the data: a grid with one M_t or one Q_t is drawn as a line plot
+    (line_figure), a grid without any computed point is not drawn, each with a note appended
+    to `notes`; if drawing fails all the same, the data files are still written, the old
+    figure is removed (it would show other data) and OutputError says so."""
+    from fem_granular.core.errors import OutputError
+    from fem_granular.diagram import line_figure
+
     out = Path(out)
     unknown = set(names) - set(OUTPUT_NAMES)
     if unknown:
         raise ValueError(f"unknown diagram outputs {sorted(unknown)}")
     names = [n for n in OUTPUT_NAMES if n in names]
-    # Everything that can fail (a non-finite number, the plot) happens before any rename.
+    notes = [] if notes is None else notes
+    # Everything that can fail (a non-finite number) happens before any rename.
     text = json.dumps(diagram.as_dict(), indent=1, allow_nan=False) + "\n"
+    written, failure = [], None
     with contextlib.ExitStack() as stack:
         # files.atomic_path renames each temporary file when the stack unwinds, after the
         # body has written them all; an exception removes them all instead.
-        tmps = {n: stack.enter_context(files.atomic_path(out / n)) for n in names}
+        tmps = {n: stack.enter_context(files.atomic_path(out / n))
+                for n in names if n != "fig08.png"}
         if "diagram.csv" in tmps:
             files.write_csv(tmps["diagram.csv"], Diagram.CSV_HEADER, diagram.csv_rows())
         if "diagram.json" in tmps:
             tmps["diagram.json"].write_text(text)
-        if "fig08.png" in tmps:
-            plot_fig08(diagram, tmps["fig08.png"])
-    return [out / n for n in names]
+        written += [out / n for n in tmps]
+        if "fig08.png" in names:
+            try:
+                if not any(r["status"] == "ok" for row in diagram.points for r in row):
+                    notes.append("no point was computed: fig08.png not drawn")
+                    _remove_stale(out / "fig08.png")
+                else:
+                    with files.atomic_path(out / "fig08.png") as tmp:
+                        if line_figure.degenerate(diagram):
+                            notes.append(line_figure.describe(diagram))
+                            line_figure.plot_line(diagram, tmp)
+                        else:
+                            plot_fig08(diagram, tmp)
+                    written.append(out / "fig08.png")
+            except (OutputError, KeyboardInterrupt):
+                raise
+            except Exception as exc:  # noqa: BLE001 (a plotting bug must not lose the data)
+                failure = exc
+                _remove_stale(out / "fig08.png")
+    if failure is not None:
+        raise OutputError(f"drawing fig08.png failed ({type(failure).__name__}: {failure}); "
+                          f"{' and '.join(str(p.name) for p in written) or 'nothing'} "
+                          f"written in {out}, fig08.png removed")
+    return [out / n for n in names if out / n in written]
+
+
+def _remove_stale(path: Path):
+    with contextlib.suppress(FileNotFoundError):
+        path.unlink()
 
 
 def root_lines(diagram: Diagram):

@@ -5,6 +5,7 @@ estimates and the one leading-eigenvalue policy (`Spectrum`), the moving free su
 sensitivities, one eigenvalue followed in K (`Branch`) and the 2D periodic problem."""
 
 from fem_granular.eigen.branch import BRANCH_PREFIX, Branch, BranchError, Point
+from fem_granular.eigen.layer_modes import family, leading_layer_mode
 from fem_granular.eigen.mode import HasOmega, Mode
 from fem_granular.eigen.moving_surface import (SURFACES, MovingSurface, check_surface,
                                                leading_mass_record, mass_balance)
@@ -19,5 +20,5 @@ __all__ = [
     "MATERIAL_FIELDS", "PARAMS", "SURFACES", "Branch", "BranchError", "Eigenvalue",
     "GeneralisedEigenSolver", "HasOmega", "Mode", "MovingSurface", "Point", "ShiftError",
     "Spectrum", "StabilityProblem", "bind_base", "check_surface", "leading_mass_record",
-    "mass_balance", "sensitivity",
+    "family", "leading_layer_mode", "mass_balance", "sensitivity",
 ]

@@ -349,8 +349,15 @@ class GeneralisedEigenSolver:
     def _retire(self, left: bool, reassemble: bool, vectors: bool):
         """An EPS whose solve raised is left inconsistent inside (its DS still holds a
         submatrix), and destroying it raises again, at exit if not before: keep it alive,
-        never destroyed (PETSc frees it with the process); the next solve makes a new one."""
-        _RETIRED.append(self._eps.pop((bool(left), bool(reassemble), bool(vectors or left))))
+        never destroyed (PETSc frees it with the process); the next solve makes a new one.
+        One reference more than Python will ever drop: without it the interpreter's exit
+        frees it, and PETSc's finalize prints 20 lines of error stack after the command's
+        one `error:` line."""
+        import ctypes
+
+        eps = self._eps.pop((bool(left), bool(reassemble), bool(vectors or left)))
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(eps))
+        _RETIRED.append(eps)
 
     def dense(self, full: bool = False):
         """All eigenvalues by a dense QZ of the same matrices (for checks and benchmarks)."""

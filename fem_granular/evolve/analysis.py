@@ -9,6 +9,21 @@ ln N(t) is fitted by a line. A mode of a complex pair gives N(t) = e^(sigma t) g
 periodic; the maxima of ln N - slope t then recur at one phase of g, every half period, so
 a line through those maxima (each refined by a parabola through its three samples) has the
 slope sigma exactly: that is the fit when three or more maxima exist.
+
+Outcome. From explicit criteria on the perturbation norm N(t) (departure from the base
+state) and its ratio r = N(t_end) / N(0), over a run of duration T (OUTCOME_CRITERIA, stated
+in every record):
+
+- `failed`: the integrator or a physical check stopped the run (with its cause).
+- `decayed`: r <= DECAYED_BELOW.
+- `periodic` (with the period): T >= SETTLING_TIME and the bed height over the last
+  TAIL of the run has at least four maxima of equal height (within 2 % of its range).
+- `steady`: T >= SETTLING_TIME and N changes by less than STEADY_CHANGE (relative) over the
+  last TAIL of the run, with the state away from the base state (r >= GROWN_ABOVE); or,
+  for an unperturbed run (N(0) = 0), N stays below BASE_STATE_NORM (`at`: "base state").
+- `growing`: r >= GROWN_ABOVE and N still rising over the last TAIL of the run.
+- `undecided`: none of these (a run too short to settle, or a perturbation that has neither
+  decayed nor grown past the bounds): `reason` says which.
 """
 
 from __future__ import annotations
@@ -53,27 +68,60 @@ def fit_growth(t, norm) -> dict:
             "maxima": len(peaks)}
 
 
+# The outcome's criteria (module docstring); stated in every record as OUTCOME_CRITERIA.
+DECAYED_BELOW = 1e-3       # N(t_end) / N(0) at or below: decayed
+GROWN_ABOVE = 10.0         # N(t_end) / N(0) at or above: grown (growing, or steady away)
+SETTLING_TIME = 10.0       # a steady or periodic state needs a run at least this long
+TAIL = 0.2                 # the fraction of the run, at its end, judged for settling
+STEADY_CHANGE = 1e-3       # relative change of N over the tail below which N is steady
+BASE_STATE_NORM = 1e-9     # an unperturbed run stays at the base state below this norm
+OUTCOME_CRITERIA = {
+    "decayed_below": DECAYED_BELOW, "grown_above": GROWN_ABOVE,
+    "settling_time": SETTLING_TIME, "tail_fraction": TAIL, "steady_change": STEADY_CHANGE,
+    "base_state_norm": BASE_STATE_NORM,
+    "units": "norm ratio N(t_end)/N(0); times in (H/g)^(1/2)",
+}
+
+
 def outcome(t, norm, height, failure: str | None) -> dict:
-    """decayed | steady | periodic (with period) | growing | failed (with cause)."""
+    """failed | decayed | periodic | steady | growing | undecided, by the criteria of the
+    module docstring; with `norm_ratio` (None for an unperturbed run) and `duration`."""
     t, norm, height = (np.asarray(a, float) for a in (t, norm, height))
     if failure:
         return {"outcome": "failed", "cause": failure}
-    n0, n1 = norm[0], norm[-1]
-    tail = t >= t[0] + 0.8 * (t[-1] - t[0])
-    if n0 > 0 and n1 < 1e-3 * n0:
-        return {"outcome": "decayed", "norm_ratio": float(n1 / n0)}
-    if n0 == 0 and n1 < 1e-9:
-        return {"outcome": "steady", "at": "base state", "norm": float(n1)}
-    period = _period(t[tail], height[tail])
-    if period is not None:
-        return {"outcome": "periodic", "period": period}
-    change = float(np.ptp(norm[tail])) / max(n1, 1e-300)
-    if change < 1e-3:
-        return {"outcome": "steady", "at": "a state away from the base state" if n1 > 1e-6
-                else "base state", "norm": float(n1)}
-    if n1 > max(n0, 1e-300) and norm[tail][-1] >= norm[tail][0]:
-        return {"outcome": "growing", "norm_ratio": float(n1 / max(n0, 1e-300))}
-    return {"outcome": "decayed", "norm_ratio": float(n1 / max(n0, 1e-300))}
+    duration = float(t[-1] - t[0])
+    n0, n1 = float(norm[0]), float(norm[-1])
+    ratio = n1 / n0 if n0 > 0 else None
+    facts = {"norm_ratio": ratio, "duration": duration}
+    settled = duration >= SETTLING_TIME
+    tail = t >= t[-1] - TAIL * duration
+    short = (f"the run lasted {duration:.6g} < the settling time {SETTLING_TIME:g}, too short "
+             "to call the state steady or periodic")
+    if ratio is None:
+        if not settled:
+            return {"outcome": "undecided", "reason": short, **facts}
+        if n1 <= BASE_STATE_NORM:
+            return {"outcome": "steady", "at": "base state", "norm": n1, **facts}
+        return {"outcome": "undecided", "reason": f"an unperturbed run left the base state "
+                                                  f"(norm {n1:.3g})", **facts}
+    if ratio <= DECAYED_BELOW:
+        return {"outcome": "decayed", **facts}
+    rising = bool(norm[tail][-1] >= norm[tail][0])
+    if settled:
+        period = _period(t[tail], height[tail])
+        if period is not None:
+            return {"outcome": "periodic", "period": period, **facts}
+        change = float(np.ptp(norm[tail])) / max(n1, 1e-300)
+        if change < STEADY_CHANGE and ratio >= GROWN_ABOVE:
+            return {"outcome": "steady", "at": "a state away from the base state", "norm": n1,
+                    **facts}
+    if ratio >= GROWN_ABOVE and rising:
+        return {"outcome": "growing", **facts}
+    reason = (f"the norm ratio {ratio:.6g} lies between the bounds {DECAYED_BELOW:g} (decayed) "
+              f"and {GROWN_ABOVE:g} (grown)" if DECAYED_BELOW < ratio < GROWN_ABOVE else
+              f"the norm grew by {ratio:.6g} but falls over the end of the run")
+    return {"outcome": "undecided", "reason": reason + ("" if settled else f"; {short}"),
+            **facts}
 
 
 def _period(t, h) -> float | None:

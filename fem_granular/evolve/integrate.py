@@ -30,7 +30,8 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from fem_granular.core import compat
-from fem_granular.core import InputError, SolverError
+from fem_granular.core import InputError, OutputError, SolverError
+from fem_granular.evolve import checkpoint
 from fem_granular.evolve.lagrangian import DensityProbe, LagrangianProblem, check_physical, leading_mode
 from fem_granular.core.options import set_defaults
 from fem_granular.core import Material, Resolution
@@ -75,30 +76,39 @@ class EvolveConfig:
     dt0: float | None = None         # first step (default tol-based)
     fixed_dt: float | None = None    # fixed steps (order measurements), no error control
 
-    def key(self) -> str:
-        """Hash of everything that determines the trajectory (t_end and max_steps may change
-        on resume: they only say where to stop)."""
+    def key_inputs(self) -> dict:
+        """Everything that determines the trajectory (t_end and max_steps may change on
+        resume: they only say where to stop), the code version, the physics and the PETSc
+        options that change numbers included (fem_granular.evolve.checkpoint)."""
+        from fem_granular.core.provenance import result_key
+
         d = dataclasses.asdict(self)
         d.pop("t_end"), d.pop("max_steps")
-        d["material"] = self.material.as_dict()
-        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        d["material"] = {k: repr(float(v)) for k, v in self.material.as_dict().items()}
+        d["resolution"] = self.resolution.as_dict()
+        d = json.loads(json.dumps(d, sort_keys=True, default=str))
+        return {**d, **result_key(checkpoint.EVOLVE_VERSION)}
+
+    def key(self, inputs: dict | None = None) -> str:
+        inputs = self.key_inputs() if inputs is None else inputs
+        return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def check_config(cfg: EvolveConfig):
     from fem_granular.core.budget import check_evolution
 
     if not (math.isfinite(cfg.amplitude) and 0.0 <= cfg.amplitude <= 1.0):
-        raise InputError(f"--amplitude must lie in [0, 1], got {cfg.amplitude:g}")
+        raise InputError(f"--amplitude must lie in [0, 1], got {float(cfg.amplitude)!r}")
     if cfg.perturb not in ("mode", "random", "none"):
         raise InputError(f"--perturb must be mode or random, got {cfg.perturb!r}")
     if not (math.isfinite(cfg.tol) and 1e-12 <= cfg.tol <= 1e-1):
-        raise InputError(f"--tol must lie in [1e-12, 0.1], got {cfg.tol:g}")
+        raise InputError(f"--tol must lie in [1e-12, 0.1], got {float(cfg.tol)!r}")
     if cfg.t_end is not None and not (math.isfinite(cfg.t_end) and cfg.t_end > 0):
-        raise InputError(f"--t-end must be a positive number, got {cfg.t_end:g}")
+        raise InputError(f"--t-end must be a positive number, got {float(cfg.t_end)!r}")
     for name in ("dt0", "fixed_dt"):
         x = getattr(cfg, name)
         if x is not None and not (math.isfinite(x) and x > 0):
-            raise InputError(f"{name} must be a positive number, got {x:g}")
+            raise InputError(f"{name} must be a positive number, got {float(x)!r}")
     check_evolution(cfg.max_steps, cfg.resolution.cells * cfg.resolution.degree, FRAMES,
                     PROFILE_POINTS)
 
@@ -131,6 +141,10 @@ class Integrator:
         defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol)
         if fixed_dt is not None:
             defaults["ts_adapt_type"] = "none"
+        # petsc4py before 3.20 has no TS.getAdapt: the adaptor setFromOptions chose is the
+        # user's option if given, else the default
+        self.adapt_type = PETSc.Options().getString(TS_PREFIX + "ts_adapt_type",
+                                                    defaults["ts_adapt_type"])
         set_defaults(self.ts, TS_PREFIX, defaults)
         self.ts.setExactFinalTime(PETSc.TS.ExactFinalTime.MATCHSTEP)
         self.ts.setMaxSteps(10**9)
@@ -177,6 +191,24 @@ class Integrator:
         if t == "arkimex":
             t += " " + self.ts.getARKIMEXType()
         return t
+
+    def settings(self) -> dict:
+        """What the TS and its SNES actually use, read back after setFromOptions (the
+        user's options for TS_PREFIX included), not the defaults asked for."""
+        rtol, atol = self.ts.getTolerances()
+        snes_rtol, snes_atol, _, snes_max_it = self.ts.getSNES().getTolerances()
+        return {"type": self.kind(), "rtol": _scalar(rtol), "atol": _scalar(atol),
+                "adapt": (self.ts.getAdapt().getType() if hasattr(self.ts, "getAdapt")
+                          else self.adapt_type),
+                "snes": {"type": self.ts.getSNES().getType(), "rtol": float(snes_rtol),
+                         "atol": float(snes_atol), "max_it": int(snes_max_it)}}
+
+
+def _scalar(tol):
+    """A TS tolerance: a number, or (vector tolerances) the largest entry."""
+    if isinstance(tol, PETSc.Vec):
+        return float(np.max(np.abs(tol.array_r)))
+    return float(tol)
 
 
 @dataclasses.dataclass
@@ -243,8 +275,9 @@ class Setup:
 
     problem: LagrangianProblem
     mode: object                  # lagrangian.LeadingMode
-    flat: object                  # spectrum.Eigenvalue (or None)
+    flat: object                  # spectrum.Eigenvalue (or None): the leading vertical mode
     setup_s: float
+    flat_shear: list = dataclasses.field(default_factory=list)   # the flat lid's U-shear modes
 
 
 def prepare(cfg: EvolveConfig, flat: bool = True) -> Setup:
@@ -258,43 +291,38 @@ def prepare(cfg: EvolveConfig, flat: bool = True) -> Setup:
                                    cfg.material)
         coarse.base(cfg.Mt, cfg.Qt, cfg.material)
     mode = leading_mode(fine, coarse)
-    leading_flat = None
+    leading_flat, shear = None, []
     if flat:
-        from fem_granular.eigen import Spectrum
+        from fem_granular.eigen import Spectrum, leading_layer_mode
 
         spectrum = Spectrum(cfg.resolution, cfg.material)
         spectrum.set_point(cfg.Mt, cfg.Qt, cfg.material)
-        leading_flat = spectrum.leading(0.0)
-    return Setup(fine, mode, leading_flat, time.perf_counter() - t0)
+        # the vertical mode, as the moving surface's (LeadingMode) is: at K_x = 0 a U-shear
+        # mode may lead the flat lid's spectrum, and it is no mode of the 1D evolution
+        leading_flat, shear = leading_layer_mode(spectrum)
+    return Setup(fine, mode, leading_flat, time.perf_counter() - t0, shear)
 
 
 class Interrupted(Exception):
     """Raised by `integrate` after `stop_after` steps (tests of resuming)."""
 
 
-def _save_checkpoint(path: Path, run: Run, key: str):
-    from fem_granular.core.files import atomic_path
+def _load_checkpoint(path: Path, cfg: EvolveConfig, inputs: dict, n_dofs: int) -> Run:
+    d = checkpoint.read(path, cfg.key(inputs), inputs, n_dofs, PROFILE_POINTS, len(HISTORY))
+    n = PROFILE_POINTS
+    frames = [(f[0], *(f[1 + i * n:1 + (i + 1) * n] for i in range(4))) for f in d["frames"]]
+    e0, work, inp, nxt = (float(v) for v in d["scalars"])
+    return Run(t=float(d["t"]), x=d["x"].astype(PETSc.ScalarType), dt=float(d["dt"]),
+               step=int(d["step"]), history=[list(r) for r in d["history"]], frames=frames,
+               energy0=e0, work=work, input_total=inp, next_frame=nxt)
 
-    frames = np.array([np.concatenate([[f[0]], *f[1:]]) for f in run.frames])
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, key=key, t=run.t, x=run.x, dt=run.dt, step=run.step,
-                     history=np.array(run.history, dtype=float), frames=frames,
-                     scalars=np.array([run.energy0, run.work, run.input_total, run.next_frame]))
 
-
-def _load_checkpoint(path: Path, key: str) -> Run:
-    with np.load(path, allow_pickle=False) as d:
-        if str(d["key"]) != key:
-            raise InputError(f"{path} belongs to a run with other parameters (operating point, "
-                             "material, resolution, amplitude, perturbation or tolerance): "
-                             "resume with the same ones, or start without --resume")
-        n = PROFILE_POINTS
-        frames = [(f[0], *(f[1 + i * n:1 + (i + 1) * n] for i in range(4))) for f in d["frames"]]
-        e0, work, inp, nxt = (float(v) for v in d["scalars"])
-        return Run(t=float(d["t"]), x=d["x"].astype(PETSc.ScalarType), dt=float(d["dt"]),
-                   step=int(d["step"]), history=[list(r) for r in d["history"]], frames=frames,
-                   energy0=e0, work=work, input_total=inp, next_frame=nxt)
+def check_resume(out: Path, cfg: EvolveConfig):
+    """Refuse (InputError) before any work a --resume whose checkpoint is damaged or belongs
+    to another run."""
+    inputs = cfg.key_inputs()
+    checkpoint.read(Path(out) / "checkpoint.npz", cfg.key(inputs), inputs, None,
+                    PROFILE_POINTS, len(HISTORY))
 
 
 def _row(problem, sc, t, step, dt, run: Run):
@@ -315,11 +343,12 @@ def integrate(setup: Setup, cfg: EvolveConfig, out: Path | None, resume: bool = 
     atol = cfg.tol * max(cfg.amplitude, 1e-6)
     integ = Integrator(problem, atol=atol, rtol=cfg.tol, fixed_dt=cfg.fixed_dt)
     s_prof = np.linspace(0.0, 1.0, PROFILE_POINTS)
-    key = cfg.key()
+    inputs = cfg.key_inputs()
+    key = cfg.key(inputs)
     ckpt = None if out is None else Path(out) / "checkpoint.npz"
     t0 = time.perf_counter()
     if resume and ckpt is not None and ckpt.exists():
-        run = _load_checkpoint(ckpt, key)
+        run = _load_checkpoint(ckpt, cfg, inputs, problem.u.x.array.size)
     else:
         x0 = initial_state(problem, cfg, setup.mode)
         sc = problem.scalars(x0)
@@ -342,7 +371,7 @@ def integrate(setup: Setup, cfg: EvolveConfig, out: Path | None, resume: bool = 
                     run.frames.append((run.t, *problem.profiles(run.x, s_prof)))
                     run.next_frame = run.t + t_end / FRAMES
                 if ckpt is not None:
-                    _save_checkpoint(ckpt, run, key)
+                    checkpoint.save(ckpt, run, key, inputs)
                 if stop_after is not None and steps_here >= stop_after:
                     raise Interrupted(run.t)
             t_prev = run.t
@@ -363,6 +392,8 @@ def integrate(setup: Setup, cfg: EvolveConfig, out: Path | None, resume: bool = 
             sc_prev = sc
             if progress is not None:
                 progress.update(h)
+    except OutputError:
+        raise            # a file that cannot be written is not an outcome of the physics
     except SolverError as exc:
         failure = str(exc)
     except PETSc.Error as exc:
@@ -371,4 +402,5 @@ def integrate(setup: Setup, cfg: EvolveConfig, out: Path | None, resume: bool = 
     if not run.frames or run.frames[-1][0] < run.t:
         run.frames.append((run.t, *problem.profiles(run.x, s_prof)))
     return {"run": run, "t_end": t_end, "failure": failure, "integrator": integ.kind(),
-            "evaluations": integ.evaluations, "runtime_s": time.perf_counter() - t0}
+            "settings": integ.settings(), "evaluations": integ.evaluations,
+            "runtime_s": time.perf_counter() - t0}

@@ -16,7 +16,7 @@ import numpy as np
 
 from fem_granular.evolve import output as out_files
 from fem_granular.evolve.integrate import HISTORY, EvolveConfig, default_t_end, integrate, prepare
-from fem_granular.evolve.analysis import fit_growth, outcome
+from fem_granular.evolve.analysis import OUTCOME_CRITERIA, fit_growth, outcome
 
 
 def _col(history, name):
@@ -93,19 +93,27 @@ def evolve(cfg: EvolveConfig, out: Path, resume: bool = False, progress=None,
         "Mt": cfg.Mt, "Qt": cfg.Qt, "surface": "moving",
         "eigenvalue_moving_surface": {"re": omega.real, "im": omega.imag,
                                       "error_estimate": _finite(setup.mode.error_estimate)},
+        # the leading vertical (v' != 0) K_x = 0 mode of the flat lid, as the moving one is;
+        # the U-shear modes, which do not move the bed, apart (fem_granular.eigen.layer_modes)
         "eigenvalue_flat_surface": None if flat is None else
-        {"re": flat.re, "im": flat.im, "error_estimate": _finite(flat.error_estimate)},
+        {"re": flat.re, "im": flat.im, "error_estimate": _finite(flat.error_estimate),
+         "mode": "vertical"},
+        "shear_modes_flat_surface": [
+            {"re": e.re, "im": e.im, "error_estimate": _finite(e.error_estimate),
+             "converged": e.converged, "mode": "U-shear"} for e in setup.flat_shear],
         "growth_rate_fit": fit["rate"],
         "fit_window": fit["window"], "fit_method": fit["method"],
         **result,
+        "outcome_criteria": OUTCOME_CRITERIA,
         "final_state": final,
         "base_state": {k: base_sc[k] for k in ("height", "v_plate", "T_plate", "v_top",
                                                 "T_top")},
         "mass_drift": mass_drift(setup.problem, [run.history_x0, run.x]),
         "energy_residual_max": float(np.max(np.abs(resid))),
         "steps": int(run.step), "t_end": res["t_end"],
-        "integrator": {"type": res["integrator"], "rtol": cfg.tol,
-                       "atol": cfg.tol * max(cfg.amplitude, 1e-6),
+        # as the TS used them (read back: the user's options win over --tol)
+        "integrator": {**res["settings"],
+                       "requested": {"rtol": cfg.tol, "atol": cfg.tol * max(cfg.amplitude, 1e-6)},
                        "residual_evaluations": res["evaluations"],
                        "fixed_dt": cfg.fixed_dt},
         "files": files, "warnings": warnings,

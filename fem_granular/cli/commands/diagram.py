@@ -135,11 +135,11 @@ def cmd_neutral(args):
     import numpy as np
 
     if args.Mt <= 0:
-        raise InputError(f"--Mt must be positive, got {args.Mt:g}")
+        raise InputError(f"--Mt must be positive, got {float(args.Mt)!r}")
     lo, hi = qt_range(args.Qt_range)
     if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 1000:
         raise InputError(f"--Qt-step must be positive and give at most 1000 steps, got "
-                         f"{args.Qt_step:g}")
+                         f"{float(args.Qt_step)!r}")
     if not 0 < args.xtol < args.Qt_step:
         raise InputError("--xtol must lie between 0 and --Qt-step")
     material = material_from(args)
@@ -188,6 +188,22 @@ def cmd_neutral(args):
 
 @_only_rank0_reports
 def cmd_diagram(args):
+    import contextlib
+
+    from mpi4py import MPI
+
+    from fem_granular.core.files import locked_directory
+
+    with contextlib.ExitStack() as held:
+        # Rank 0 checks the outputs and holds the lock on --out for the whole run: a second
+        # run into the same directory is refused at once (exit 2, naming this run's pid).
+        def lock(out):
+            held.enter_context(locked_directory(out, "--out"))
+
+        return _diagram(args, lock)
+
+
+def _diagram(args, lock):
     from pathlib import Path
 
     from mpi4py import MPI
@@ -207,23 +223,24 @@ def cmd_diagram(args):
     top = top_from(args, stability=True)
     resolution = resolution_from(args, eigen=True)
     search = search_from(args)
+    if args.xtol is not None and not 0 < args.xtol <= 1.0:
+        raise InputError(f"--xtol must lie in (0, 1], got {float(args.xtol)!r}")
+    # Unwritable outputs fail now, before any computation (exit 2). Rank 0 checks (and
+    # creates the directories) and locks --out; every rank raises, so none waits in the sweep.
     out = Path(args.out)
     cache = None if args.no_cache else Path(args.cache) if args.cache else out / "cache"
-    # Unwritable outputs fail now, before any computation (exit 2). Rank 0 checks (and
-    # creates the directories); every rank raises, so none waits in the sweep.
     problem = None
     if MPI.COMM_WORLD.Get_rank() == 0:
         try:
-            check_writable(out, "--out")
+            check_writable(args.out, "--out")       # the text: an empty --out is refused
             if cache is not None:
                 check_writable(cache, "--cache")
+            lock(out)
         except InputError as exc:
             problem = str(exc)
     problem = MPI.COMM_WORLD.bcast(problem, root=0)
     if problem:
         raise InputError(problem)
-    if args.xtol is not None and not 0 < args.xtol <= 1.0:
-        raise InputError(f"--xtol must lie in (0, 1], got {args.xtol:g}")
     roots_xtol = {} if args.xtol is None else {"xtol": args.xtol}
     diagram = sweep(Mt, Qt, material, resolution, search, cache_dir=cache,
                     roots=not args.no_roots, progress=not args.no_progress,
@@ -236,7 +253,8 @@ def cmd_diagram(args):
                                 surface=args.surface, **scale).as_dict()
     if MPI.COMM_WORLD.Get_rank() != 0:
         return 0
-    paths = write_outputs(diagram, out, files)
+    figure_notes = []
+    paths = write_outputs(diagram, out, files, notes=figure_notes)
     st = diagram.stats
     summary = {"out": str(out), "files": [str(p) for p in paths], "points": len(Mt) * len(Qt),
                "Mt": [float(x) for x in Mt], "Qt": [float(x) for x in Qt],
@@ -245,8 +263,12 @@ def cmd_diagram(args):
                           for f in diagram.failures()],
                "stats": st,
                "curves": {k: len(v) for k, v in diagram.as_dict()["curves"].items()}}
+    if figure_notes:
+        summary["notes"] = figure_notes
     if args.surface != "flat":
         summary["surface"] = args.surface
+    for note in figure_notes:
+        print(f"note: {note}", file=sys.stderr)
     if args.json:
         emit_json(summary)
     else:

@@ -41,8 +41,8 @@ def register(sub):
 def cmd_evolve(args):
     from pathlib import Path
 
-    from fem_granular.evolve import EvolveConfig, check_config
-    from fem_granular.core.files import check_output
+    from fem_granular.core.files import check_output, locked_directory
+    from fem_granular.evolve import EvolveConfig, check_config, check_resume
 
     if args.surface != "moving":
         raise InputError("--surface flat: the evolution needs the moving surface (a lid held "
@@ -52,47 +52,67 @@ def cmd_evolve(args):
                          "balance at the surface only (forms/lagrangian.py)")
     resolution = resolution_from(args, eigen=True)
     material = material_from(args)
-    out = check_output(Path(args.out), what="--out", directory=True)
+    out = check_output(args.out, what="--out", directory=True)
     if args.Mt <= 0 or args.Qt <= 0:
         raise InputError("--Mt and --Qt must be positive")
     cfg = EvolveConfig(Mt=args.Mt, Qt=args.Qt, material=material, resolution=resolution,
                        amplitude=args.amplitude, t_end=args.t_end, perturb=args.perturb,
                        seed=args.seed, tol=args.tol, max_steps=args.max_steps)
     check_config(cfg)
-    if args.resume and not (out / "checkpoint.npz").exists():
-        raise InputError(f"--resume: {out / 'checkpoint.npz'} does not exist")
+    # One run per directory, held to the last file (result.json): a second run into the
+    # same --out is refused at once, not left to mix its files with this one's.
+    with locked_directory(out, "--out"):
+        if args.resume:
+            if not (out / "checkpoint.npz").exists():
+                raise InputError(f"--resume: {out / 'checkpoint.npz'} does not exist")
+            check_resume(out, cfg)      # damaged, or another run's: refused before any work
+        return _run(args, cfg, out)
+
+
+def _run(args, cfg, out):
+    import sys
+
     from tqdm import tqdm
 
+    from fem_granular.core.files import write_json
     from fem_granular.evolve import evolve
 
-    with tqdm(total=args.t_end, unit="t", file=__import__("sys").stderr, disable=None,
+    with tqdm(total=args.t_end, unit="t", file=sys.stderr, disable=None,
               bar_format="{l_bar}{bar}| t = {n:.4g}/{total:.4g} [{elapsed}<{remaining}]") as bar:
         record = evolve(cfg, out, resume=args.resume, progress=bar, images=args.images)
-    from fem_granular.core.files import write_json
-
     write_json(out / "result.json", record)
     if args.json:
         emit_json(record)
     else:
-        o = record
-        m, f = o["eigenvalue_moving_surface"], o["eigenvalue_flat_surface"]
-        print(f"evolution at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {o['outcome']}"
-              + (f" ({o['cause']})" if o["outcome"] == "failed" else "")
-              + (f", period {o['period']:.6g}" if o["outcome"] == "periodic" else ""))
-        print(f"  leading K_x = 0 eigenvalue: moving surface {m['re']:.8g} {m['im']:+.8g}i, "
-              f"flat surface {f['re']:.8g} {f['im']:+.8g}i")
-        if o["growth_rate_fit"] is not None:
-            print(f"  fitted rate {o['growth_rate_fit']:.8g} over t in "
-                  f"[{o['fit_window'][0]:.4g}, {o['fit_window'][1]:.4g}]")
-        print(f"  {o['steps']} steps to t = {o['final_state']['t']:.6g} "
-              f"({o['integrator']['type']}), {o['runtime_s']:.1f} s; energy residual "
-              f"{o['energy_residual_max']:.1e}, mass drift {o['mass_drift']:.1e}")
-        print(f"  files in {out}")
-        for w in o["warnings"]:
-            print(f"  warning: {w}")
+        _summary(args, record, out)
     if record["outcome"] == "failed":
         # A numerical failure is an error, not an answer; the run up to it stays in the files.
         report_error(f"the evolution failed at t = {record['final_state']['t']:.6g}: "
-                f"{record['cause']} (the history up to there is in {out})")
+                     f"{record['cause']} (the history up to there is in {out})")
         return EXIT_NUMERICAL
     return 0
+
+
+def _summary(args, o, out):
+    m, f = o["eigenvalue_moving_surface"], o["eigenvalue_flat_surface"]
+    print(f"evolution at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: {o['outcome']}"
+          + (f" ({o['cause']})" if o["outcome"] == "failed" else "")
+          + (f" ({o['reason']})" if o["outcome"] == "undecided" else "")
+          + (f", period {o['period']:.6g}" if o["outcome"] == "periodic" else "")
+          + (f", norm ratio {o['norm_ratio']:.6g}" if o.get("norm_ratio") is not None else ""))
+    print(f"  leading vertical K_x = 0 eigenvalue: moving surface {m['re']:.8g} {m['im']:+.8g}i, "
+          f"flat surface {f['re']:.8g} {f['im']:+.8g}i")
+    if o["shear_modes_flat_surface"]:
+        s = o["shear_modes_flat_surface"][0]
+        print(f"  leading U-shear mode (flat surface; no vertical motion): {s['re']:.8g} "
+              f"{s['im']:+.8g}i")
+    if o["growth_rate_fit"] is not None:
+        print(f"  fitted rate {o['growth_rate_fit']:.8g} over t in "
+              f"[{o['fit_window'][0]:.4g}, {o['fit_window'][1]:.4g}]")
+    i = o["integrator"]
+    print(f"  {o['steps']} steps to t = {o['final_state']['t']:.6g} ({i['type']}, rtol "
+          f"{i['rtol']:.3g}, atol {i['atol']:.3g}), {o['runtime_s']:.1f} s; energy residual "
+          f"{o['energy_residual_max']:.1e}, mass drift {o['mass_drift']:.1e}")
+    print(f"  files in {out}")
+    for w in o["warnings"]:
+        print(f"  warning: {w}")
