@@ -81,7 +81,7 @@ def unit_list(text: str) -> list[float]:
     for item in text.split(","):
         x = finite_float(item.strip())
         if not 0.0 <= x <= 1.0:
-            raise argparse.ArgumentTypeError(f"height {x:g} is outside [0, 1]")
+            raise argparse.ArgumentTypeError(f"height {float(x)!r} is outside [0, 1]")
         out.append(x)
     if not out:
         raise argparse.ArgumentTypeError("empty list")

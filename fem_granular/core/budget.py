@@ -44,13 +44,13 @@ def check_eigen_solves(n: float, what: str):
 
 def check_wavenumber(K: float, name: str = "K"):
     if not (math.isfinite(K) and 0.0 <= K <= MAX_WAVENUMBER):
-        raise InputError(f"{name} = {K:g} is outside [0, {MAX_WAVENUMBER:g}] (a wavelength "
+        raise InputError(f"{name} = {float(K)!r} is outside [0, {MAX_WAVENUMBER:g}] (a wavelength "
                          "below 0.006 H is beyond the continuum model)")
 
 
 def check_target(target: float):
     if not (math.isfinite(target) and abs(target) <= MAX_TARGET):
-        raise InputError(f"--target = {target:g} is outside [-{MAX_TARGET:g}, {MAX_TARGET:g}]")
+        raise InputError(f"--target = {float(target)!r} is outside [-{MAX_TARGET:g}, {MAX_TARGET:g}]")
 
 
 def check_mesh_2d(nx: int, ny: int, what: str):

@@ -208,7 +208,7 @@ def check_operating_point(Mt: float, Qt: float) -> None:
                 or not math.isfinite(x):
             raise InputError(f"{name} must be a finite number, got {x!r}")
         if x <= 0:
-            raise InputError(f"{name} must be positive, got {float(x):g}")
+            raise InputError(f"{name} must be positive, got {float(x)!r}")
 
 
 def check_dissipative(material: Material) -> None:

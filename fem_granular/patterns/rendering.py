@@ -246,7 +246,7 @@ def directions_panel(ax, surface: SurfacePattern) -> None:
         else:
             ax.text(1.06 * K * c, 1.06 * K * s, label, color=color, fontsize=8, va="bottom",
                     ha="left" if c > 0.3 else "right" if c < -0.3 else "center")
-    lim = 1.55 * K
+    lim = 1.55 * K if K > 0 else 1.0      # K = 0 (the layer mode): no extent of its own
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")

@@ -371,9 +371,15 @@ def _victim(out):
 
 
 def _edit(out, change):
+    """Edit an entry and sign it again (its checksum recomputed, as by someone who knows
+    the format): the schema must still catch what is wrong. An edit that is not signed
+    again is caught by the checksum (tests/diagram/test_cache_keys.py)."""
+    from fem_granular.diagram.cache import checksum
+
     victim = _victim(out)
     rec = json.loads(victim.read_text())
     change(rec)
+    rec["checksum"] = checksum(rec)
     victim.write_text(json.dumps(rec))
     return victim
 
@@ -440,7 +446,8 @@ def test_nan_in_entry_is_recomputed_and_outputs_stay_whole(small_cache, capsys):
     victim = _victim(small_cache)
     rec = json.loads(victim.read_text())
     rec["K0"]["im"] = float("nan")
-    victim.write_text(json.dumps(rec))            # Python writes NaN
+    victim.write_text(json.dumps(rec))            # Python writes NaN (the checksum cannot
+    # even be computed: the parser refuses the number first)
     assert "NaN" in victim.read_text()
     _rerun(small_cache, capsys)
     d = json.loads((small_cache / "diagram.json").read_text())
@@ -459,10 +466,9 @@ def test_directory_at_entry_path_is_recomputed(small_cache, capsys):
 
 @pytest.mark.contract
 def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
-    """A failure while writing (here the plot) leaves the previous CSV, JSON and PNG, never
-    a new CSV beside an old JSON."""
-    import fem_granular.diagram as diagram_module
-
+    """A failure while drawing never costs the data (issue 27): the new CSV and JSON are
+    written together, the old figure (of other data) is removed, and one `error:` line
+    says so (exit 1); no temporary file is left behind."""
     names = ("diagram.csv", "diagram.json", "fig08.png")
     before = {n: (small_cache / n).read_bytes() for n in names}
 
@@ -470,14 +476,20 @@ def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
         raise RuntimeError("plot failed")
 
     import fem_granular.diagram.figure as figure_module
+    import fem_granular.diagram.line_figure as line_module
 
-    monkeypatch.setattr(diagram_module, "plot_fig08", broken)
-    monkeypatch.setattr(figure_module, "plot_fig08", broken)   # where write_outputs looks it up
+    monkeypatch.setattr(figure_module, "plot_fig08", broken)    # where write_outputs looks
+    monkeypatch.setattr(line_module, "plot_line", broken)       # (this grid has one M_t)
     # A different grid: every output would change.
     code = main([*SMALL[:4], "20,35,50", *SMALL[5:], "--out", str(small_cache)])
     _, err = capsys.readouterr()
-    assert code == 1 and "plot failed" in err
-    assert {n: (small_cache / n).read_bytes() for n in names} == before
+    errors = [line for line in err.splitlines() if line.startswith("error:")]
+    assert code == 1 and len(errors) == 1 and "plot failed" in errors[0]
+    assert "diagram.csv and diagram.json written" in errors[0]
+    for n in ("diagram.csv", "diagram.json"):
+        assert (small_cache / n).read_bytes() != before[n]
+    assert json.loads((small_cache / "diagram.json").read_text())["Qt"] == [20.0, 35.0, 50.0]
+    assert not (small_cache / "fig08.png").exists()
     assert not list(small_cache.glob(".*"))       # no temporary file left behind
 
 

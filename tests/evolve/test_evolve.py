@@ -151,7 +151,7 @@ def test_cli_json_files_and_resume(tmp_path):
     for key in ("re", "im"):
         assert math.isfinite(rec["eigenvalue_moving_surface"][key])
         assert math.isfinite(rec["eigenvalue_flat_surface"][key])
-    assert rec["outcome"] in ("decayed", "steady", "periodic", "growing", "failed")
+    assert rec["outcome"] in ("decayed", "steady", "periodic", "growing", "undecided", "failed")
     for name in ("history.csv", "evolution.xdmf", "evolution.h5", "space_time.png",
                  "growth.png", "checkpoint.npz", "result.json"):
         assert (tmp_path / "a" / name).exists(), name

@@ -145,7 +145,7 @@ def cmd_surface(args):
     # The container holds between a tenth and a hundred wavelengths: below, the image shows
     # no pattern at all; above, the pattern is finer than a pixel.
     if not 0.1 <= args.radius <= 100.0:
-        raise InputError(f"--radius must lie in [0.1, 100] wavelengths, got {args.radius:g}")
+        raise InputError(f"--radius must lie in [0.1, 100] wavelengths, got {float(args.radius)!r}")
     _check_outputs(args, ("out",))
     grid = k_grid(args.scan) if args.K is None else None
     t0 = time.perf_counter()
@@ -160,9 +160,20 @@ def cmd_surface(args):
         K, source = dom.K, f"dominant ({dom.set}, {dom.kind}) on the scan {args.scan}"
     else:
         K, source = args.K, "given"
+    shear = []
     if K == 0.0:
-        note = "the layer mode (K = 0) has no horizontal structure: the surface is uniform"
-    e = _leading_with_vector(spectrum, K, args)
+        # At K = 0 the leading eigenvalue may be a U-shear mode (U alone, v' = 0), which
+        # does not move the surface: the layer mode is the leading vertical one.
+        from fem_granular.eigen import leading_layer_mode
+
+        e, shear = leading_layer_mode(spectrum, nev=args.nev, target=args.target)
+        note = ("the layer mode (K = 0, the leading vertical mode: v' != 0) has no horizontal "
+                "structure: the surface is uniform")
+        if shear and shear[0].re > e.re:
+            note += (f"; a U-shear mode (U alone, v' = 0) lies above it at "
+                     f"Omega = {shear[0].re:.6g} and is not drawn")
+    else:
+        e = _leading_with_vector(spectrum, K, args)
     radius = args.radius * 2 * math.pi / K if K > 0 else None
     surf = patterns.surface_pattern(e.mode, K, args.pattern, radius=radius,
                                     error_estimate=e.error_estimate)
@@ -176,6 +187,9 @@ def cmd_surface(args):
               "surface_amplitude": {"re": surf.amplitude.real, "im": surf.amplitude.imag},
               "drawn": surf.drawn, "eigenvalue": _eigen_record(e), "note": note, "png": str(args.out),
               "runtime_s": time.perf_counter() - t0}
+    if K == 0.0:
+        record["mode"] = "vertical"
+        record["shear_modes"] = [{**_eigen_record(m), "mode": "U-shear"} for m in shear]
     if surf.eta is not None:
         record["eta"] = {"re": surf.eta.real, "im": surf.eta.imag}
     if args.json:

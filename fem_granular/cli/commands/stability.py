@@ -108,7 +108,7 @@ def cmd_dispersion(args):
     from fem_granular.chiefs import dispersion, k_grid
 
     Ks = k_grid(args.K)
-    if args.png:
+    if args.png is not None:     # an empty --png is refused, not ignored
         from fem_granular.core.files import check_output
 
         check_output(args.png, (".png",), what="--png")
