@@ -15,6 +15,7 @@ never an internal error.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import math
@@ -31,7 +32,24 @@ EVOLVE_VERSION = "evolve-2"
 FIELDS = ("key", "inputs", "t", "x", "dt", "step", "history", "frames", "scalars")
 
 
-def save(path: Path, run, key: str, inputs: dict):
+@dataclasses.dataclass
+class Run:
+    """Everything a run has produced so far (what a checkpoint holds)."""
+
+    t: float
+    x: np.ndarray
+    dt: float
+    step: int
+    history: list
+    frames: list          # (t, Y, V, v, T) arrays on PROFILE_POINTS mass coordinates
+    energy0: float
+    work: float           # time integral of the power so far
+    input_total: float
+    next_frame: float
+    history_x0: np.ndarray | None = None     # the initial state (not checkpointed: rebuilt)
+
+
+def save(path: Path, run: Run, key: str, inputs: dict):
     frames = np.array([np.concatenate([[f[0]], *f[1:]]) for f in run.frames])
     buf = io.BytesIO()
     np.savez(buf, key=key, inputs=json.dumps(inputs, sort_keys=True), t=run.t, x=run.x,
@@ -97,6 +115,20 @@ def read(path: Path, key: str, inputs: dict, n_dofs: int | None, profile_points:
                          "--resume")
     _check(path, arrays, n_dofs, profile_points, columns)
     return arrays
+
+
+def load(path: Path, key: str, inputs: dict, n_dofs: int, profile_points: int,
+         columns: int) -> Run:
+    """The Run stored at `path` (checked as `read` does)."""
+    from petsc4py import PETSc
+
+    d = read(path, key, inputs, n_dofs, profile_points, columns)
+    n = profile_points
+    frames = [(f[0], *(f[1 + i * n:1 + (i + 1) * n] for i in range(4))) for f in d["frames"]]
+    e0, work, inp, nxt = (float(v) for v in d["scalars"])
+    return Run(t=float(d["t"]), x=d["x"].astype(PETSc.ScalarType), dt=float(d["dt"]),
+               step=int(d["step"]), history=[list(r) for r in d["history"]], frames=frames,
+               energy0=e0, work=work, input_total=inp, next_frame=nxt)
 
 
 def _check(path, a, n_dofs, profile_points, columns):

@@ -32,6 +32,7 @@ from petsc4py import PETSc
 from fem_granular.core import compat
 from fem_granular.core import InputError, OutputError, SolverError
 from fem_granular.evolve import checkpoint
+from fem_granular.evolve.checkpoint import Run
 from fem_granular.evolve.lagrangian import DensityProbe, LagrangianProblem, check_physical, leading_mode
 from fem_granular.core.options import set_defaults
 from fem_granular.core import Material, Resolution
@@ -211,23 +212,6 @@ def _scalar(tol):
     return float(tol)
 
 
-@dataclasses.dataclass
-class Run:
-    """Everything a run has produced so far (what a checkpoint holds)."""
-
-    t: float
-    x: np.ndarray
-    dt: float
-    step: int
-    history: list
-    frames: list          # (t, Y, V, v, T) arrays on PROFILE_POINTS mass coordinates
-    energy0: float
-    work: float           # time integral of the power so far
-    input_total: float
-    next_frame: float
-    history_x0: np.ndarray | None = None     # the initial state (not checkpointed: rebuilt)
-
-
 def initial_state(problem: LagrangianProblem, cfg: EvolveConfig, mode) -> np.ndarray:
     """Base state (zero departures) plus the perturbation, scaled to `amplitude` in the norm
     of LagrangianProblem.scalars (L2 over s of the logit-v and log-T* departures)."""
@@ -307,16 +291,6 @@ class Interrupted(Exception):
     """Raised by `integrate` after `stop_after` steps (tests of resuming)."""
 
 
-def _load_checkpoint(path: Path, cfg: EvolveConfig, inputs: dict, n_dofs: int) -> Run:
-    d = checkpoint.read(path, cfg.key(inputs), inputs, n_dofs, PROFILE_POINTS, len(HISTORY))
-    n = PROFILE_POINTS
-    frames = [(f[0], *(f[1 + i * n:1 + (i + 1) * n] for i in range(4))) for f in d["frames"]]
-    e0, work, inp, nxt = (float(v) for v in d["scalars"])
-    return Run(t=float(d["t"]), x=d["x"].astype(PETSc.ScalarType), dt=float(d["dt"]),
-               step=int(d["step"]), history=[list(r) for r in d["history"]], frames=frames,
-               energy0=e0, work=work, input_total=inp, next_frame=nxt)
-
-
 def check_resume(out: Path, cfg: EvolveConfig):
     """Refuse (InputError) before any work a --resume whose checkpoint is damaged or belongs
     to another run."""
@@ -348,7 +322,8 @@ def integrate(setup: Setup, cfg: EvolveConfig, out: Path | None, resume: bool = 
     ckpt = None if out is None else Path(out) / "checkpoint.npz"
     t0 = time.perf_counter()
     if resume and ckpt is not None and ckpt.exists():
-        run = _load_checkpoint(ckpt, cfg, inputs, problem.u.x.array.size)
+        run = checkpoint.load(ckpt, cfg.key(inputs), inputs, problem.u.x.array.size,
+                              PROFILE_POINTS, len(HISTORY))
     else:
         x0 = initial_state(problem, cfg, setup.mode)
         sc = problem.scalars(x0)
