@@ -27,8 +27,10 @@ and broadcasts the blocks, so every rank agrees on them.
 MPI. mpi4py's COMM_WORLD only splits rows, reports progress to rank 0 (tqdm on stderr) and
 gathers the results; every solver lives on COMM_SELF. Run as `mpirun -n 2 fem-granular
 diagram ...`; `sweep_mpirun` does that from a serial caller (e.g. `fem-granular reproduce`),
-forwarding the whole Material (every field, its class too) as JSON. An exception on one rank
-is carried through the gather and raised on every rank, so no rank is left waiting.
+forwarding the whole Material (every field, its class too) as JSON and the PETSc options
+that shape results (core.provenance.result_options: the children compute and key their cache
+entries with this process's options). An exception on one rank is carried through the
+gather and raised on every rank, so no rank is left waiting.
 """
 
 from __future__ import annotations
@@ -305,6 +307,11 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
             "--grading", repr(resolution.grading), "--out", str(workdir), "--no-progress",
             "--material-json", material.to_json()]
     argv += ["--cache", str(cache_dir)] if cache_dir is not None else ["--no-cache"]
+    # The PETSc options that shape results go with the Material: the children compute, and
+    # key their cache entries, with the options this process has.
+    from fem_granular.core.provenance import result_options
+
+    argv += [f"--petsc-option=-{k}" + (f"={v}" if v else "") for k, v in result_options().items()]
     if not roots:
         argv.append("--no-roots")
     argv += ["--files", "json"] + ([] if curves else ["--no-curves"])
