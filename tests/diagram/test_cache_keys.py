@@ -248,3 +248,24 @@ def test_degenerate_grids_give_data_and_a_figure(capsys, tmp_path, Mt, Qt, note)
     check_png(out / "fig08.png")
     assert len(json.loads((out / "diagram.json").read_text())["points"]) == \
         len(summary["Mt"]) * len(summary["Qt"])
+
+
+def test_sweep_mpirun_forwards_the_result_options(tmp_path):
+    """A serial caller's PETSc options reach its mpirun children (they compute and key their
+    entries with them), so `reproduce --petsc-option=...` means the same in every scene."""
+    from fem_granular.diagram import sweep_mpirun
+
+    if shutil.which("mpirun") is None:
+        pytest.skip("mpirun not installed")
+    opts = PETSc.Options()
+    opts["fem_granular_eps_tol"] = "1e-11"
+    try:
+        d = sweep_mpirun([3.0], [20.0, 25.0], resolution=COARSE, workdir=tmp_path / "w",
+                         cache_dir=tmp_path / "cache", roots=False)
+    finally:
+        opts.delValue("fem_granular_eps_tol")
+    assert d is not None
+    entries = sorted((tmp_path / "cache" / "point").glob("*.json"))
+    assert len(entries) == 2
+    for path in entries:
+        assert json.loads(path.read_text())["inputs"]["petsc"] == {"fem_granular_eps_tol": "1e-11"}
