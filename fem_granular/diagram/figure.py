@@ -1,8 +1,10 @@
-"""The diagram's outputs: DIR/diagram.csv, DIR/diagram.json and DIR/fig08.png, replaced
-together (all are written to temporary names in DIR first, then renamed: a failure at any
-stage leaves the previous set untouched, never a new CSV beside an old JSON; a caller may ask
-for fewer), and the figure itself (paper fig 8): the contours of Omega_r of both chiefs and,
-when the diagram carries them (fem_granular.diagram.curves), the root-found curves."""
+"""The diagram's outputs: DIR/diagram.csv, DIR/diagram.json and DIR/fig08.png (a caller may
+ask for fewer). The data files are replaced together (written to temporary names in DIR
+first, then renamed: never a new CSV beside an old JSON); the figure never costs them: a
+degenerate grid is drawn as a line plot (line_figure), and if drawing fails the data files
+are written all the same and the old figure removed. And the figure itself (paper fig 8):
+the contours of Omega_r of both chiefs and, when the diagram carries them
+(fem_granular.diagram.curves), the root-found curves."""
 
 from __future__ import annotations
 
