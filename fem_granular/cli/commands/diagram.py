@@ -190,7 +190,6 @@ def cmd_neutral(args):
 def cmd_diagram(args):
     import contextlib
 
-    from mpi4py import MPI
 
     from fem_granular.core.files import locked_directory
 
