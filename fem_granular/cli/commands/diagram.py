@@ -190,7 +190,6 @@ def cmd_neutral(args):
 def cmd_diagram(args):
     import contextlib
 
-
     from fem_granular.core.files import locked_directory
 
     with contextlib.ExitStack() as held:

@@ -39,7 +39,6 @@ def register(sub):
 
 
 def cmd_evolve(args):
-
     from fem_granular.core.files import check_output, locked_directory
     from fem_granular.evolve import EvolveConfig, check_config, check_resume
 
