@@ -103,21 +103,25 @@ def _root(value, q0, f0, q1, f1, xtol):
 
 
 def neutral_curve(search: ChiefSearch, Mt_values, Qt_guess: float,
-                  material: Material | None = None, xtol: float = 1e-3) -> dict:
+                  material: Material | None = None, xtol: float = 1e-3,
+                  derivatives: bool = False) -> dict:
     """Neutral contour over Mt_values: per M_t the zeros of the L and of the S chief
     (followed from the previous M_t's), the neutral Q_t (the lower of the two: both grow
     with Q_t) with its set, and the dividing points where the two zeros coincide (L and S
-    equal at Omega_r = 0), located by brentq along M_t."""
+    equal at Omega_r = 0), located by brentq along M_t. With `derivatives` every row's zeros
+    carry dQ_tc/dp and the chief's dOmega_r/dp (follow_zero's; the dividing points' search
+    does without)."""
     rows = []
     guess = {"L": float(Qt_guess), "S": float(Qt_guess)}
     K_hint = None
 
-    def zeros(Mt):
+    def zeros(Mt, derivatives=False):
         nonlocal K_hint
         out = {}
         for which in ("L", "S"):
             z = follow_zero(search, which, Mt, guess[which], material,
-                            K_hint=K_hint if which == "S" else None, xtol=xtol)
+                            K_hint=K_hint if which == "S" else None, xtol=xtol,
+                            derivatives=derivatives)
             out[which] = z
             if z is not None:
                 guess[which] = z.Qt
@@ -126,7 +130,7 @@ def neutral_curve(search: ChiefSearch, Mt_values, Qt_guess: float,
         return out
 
     for Mt in Mt_values:
-        z = zeros(float(Mt))
+        z = zeros(float(Mt), derivatives)
         found = [c for c in z.values() if c is not None]
         low = min(found, key=lambda c: c.Qt) if found else None
         rows.append({"Mt": float(Mt), "L": z["L"], "S": z["S"],

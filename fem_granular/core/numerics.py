@@ -44,17 +44,13 @@ def central_difference(f, x: float, h: float, extrapolate: bool = True):
     return (4.0 * d2 - d1) / 3.0
 
 
-def best_of(fn, repeats: int = 3):
-    """(last result, fastest wall time in seconds) of `repeats` calls of fn(): the usual
-    estimate of a computation's own cost, least disturbed by the rest of the machine."""
-    if repeats < 1:
-        raise ValueError(f"repeats must be at least 1, got {repeats!r}")
-    best, result = math.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        result = fn()
-        best = min(best, time.perf_counter() - t0)
-    return result, best
+def best_of(fn, repeats: int = 3, clock=time.perf_counter, before=None):
+    """(last result, fastest time in seconds) of `repeats` calls of fn(): the usual
+    estimate of a computation's own cost, least disturbed by the rest of the machine.
+    `clock`: wall time by default (time.process_time: this process's CPU time); `before`:
+    called untimed before each call (e.g. to move a solver to another state)."""
+    result, times = timings(fn, repeats, clock, before)
+    return result, min(times)
 
 
 class Stopwatch:
@@ -68,3 +64,19 @@ class Stopwatch:
     def __exit__(self, *exc):
         self.seconds = time.perf_counter() - self._t0
         return False
+
+
+def timings(fn, repeats: int = 3, clock=time.perf_counter, before=None):
+    """(last result, [time of each call]) of `repeats` calls of fn(), each timed by `clock`,
+    `before()` called untimed ahead of each: best_of's measurement, with the spread kept
+    (the slowest repeat against the fastest says how noisy the machine was)."""
+    if repeats < 1:
+        raise ValueError(f"repeats must be at least 1, got {repeats!r}")
+    result, times = None, []
+    for _ in range(repeats):
+        if before is not None:
+            before()
+        t0 = clock()
+        result = fn()
+        times.append(clock() - t0)
+    return result, times

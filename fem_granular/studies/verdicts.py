@@ -89,3 +89,16 @@ def _plain(x):
     if isinstance(x, complex):
         return {"re": x.real, "im": x.imag}
     return x
+
+
+def table(header, rows, digits: int = 4) -> str:
+    """Data (not claims) as one Markdown table: `header` cells, then `rows` of cells; a
+    string is printed as given (the caller formats a column that needs its own format),
+    any other value through `fmt`. Pipes inside cells are escaped."""
+    def cell(x):
+        return (x if isinstance(x, str) else fmt(x, digits)).replace("|", "\\|")
+
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |",
+             "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
+    return "\n".join(lines)
