@@ -30,10 +30,9 @@
 # relative, one Richardson extrapolation) and their relative difference.
 #
 # Run: `.venv/bin/python demos/fig_sensitivity.py [--out results/] [--quick]` (about 30 s,
-# up to 70 s when other work shares the two cores; `--quick` about 20 s). Part of
-# `fem-granular reproduce`. The study: fem_granular.studies.sensitivity_map. Resolution:
-# (a) the diagram's (P4 on 16 cells, grading 3; zeros to 1e-6 in $Q_t$); (b) the default
-# of `eig` (P3 on 48 cells).
+# up to 70 s on a shared machine; `--quick` 20 s). The study: fem_granular.studies.
+# sensitivity_map. Resolution: (a) the diagram's (P4 on 16 cells, grading 3; zeros to 1e-6 in
+# $Q_t$); (b) the default of `eig` (P3 on 48 cells).
 
 # +
 from pathlib import Path

@@ -21,11 +21,9 @@
 # Run: `.venv/bin/python demos/table03_04_base_resolution.py [--out results/]` (about 3 s).
 # Part of `fem-granular reproduce`.
 #
-# The study is fem_granular.studies.resolution (`base_tables`, `base_verdicts`): run time of
-# a resolution is a cold solve (default initial guess, fresh solver built untimed), the
-# fastest of a few; convergence rates are least-squares slopes of log(error) against
-# log(cells) over the errors at least ten times the reference's own change on halving its
-# cells. Expected: $O(h^{p+1})$ for the profiles in the max norm, $O(h^{2p})$ for $H$.
+# The study: fem_granular.studies.resolution (`base_tables`, `base_verdicts`). Convergence
+# rates are measured, not assumed; expected: $O(h^{p+1})$ for the profiles in the max norm,
+# $O(h^{2p})$ for $H$.
 
 # +
 from pathlib import Path
@@ -47,7 +45,7 @@ WITHHELD = "withheld"
 def quantities(value):
     """(name, Y, value) of one column of the table: H (1e-2 m), then v0 and T0* per height."""
     t = value["table"]
-    return ([("H_1e-2m", "", 100 * t["H"])] + [("v", y, v) for y, v in zip(paper.TABLE3_Y, t["v"])]
+    return ([("H_1e-2m", "", t["H"])] + [("v", y, v) for y, v in zip(paper.TABLE3_Y, t["v"])]
             + [("T", y, T) for y, T in zip(paper.TABLE3_Y, t["T"])])
 
 
@@ -114,9 +112,9 @@ def point_section(name, pt) -> list[str]:
     values = [[label[q], str(y), f"{val:.6g}", f"{p:.6g}" if tab else WITHHELD, vs_paper(val, p)]
               for (q, y, val), p in zip(quantities(ref["value"]), col)]
     runs = [[f"P{r['degree']}" + (" (finest)" if r.get("is_reference") else ""), r["cells"],
-             f"{100 * r['value']['table']['H']:.7f}"]
+             f"{r['value']['table']['H']:.7f}"]
             + (["0"] * 3 if r.get("is_reference") else [f"{r[k]:.1e}" for k in ("H", "v", "T")])
-            + [vs_paper(100 * r["value"]["table"]["H"], col[0]), f"{1e3 * r['time_s']:.1f}"]
+            + [vs_paper(r["value"]["table"]["H"], col[0]), f"{1e3 * r['time_s']:.1f}"]
             for r in pt["rows"]]
     head = f"### Point {name}: (M_t, Q_t) = ({pt['Mt']:g}, {pt['Qt']:g}), paper table "
     lines = [head + {"A": "3", "B": "4"}[name] + ("" if tab else " (withheld from our copy)"), "",
@@ -128,7 +126,7 @@ def point_section(name, pt) -> list[str]:
              f"{pt['floors']['profile']:.0e} (profiles): ten times the reference's own change on "
              f"half its cells, and at least {study.ROUNDOFF:g} (round-off)."]
     if tab:
-        H_ref = 100 * ref["value"]["table"]["H"]
+        H_ref = ref["value"]["table"]["H"]
         v_ref, T_ref = ref["value"]["table"]["v"], ref["value"]["table"]["T"]
         rows = [[n, f"{H:.5f}", f"{(H - H_ref) / H_ref:+.3%}",
                  f"{np.max(np.abs(np.array(v) / v_ref - 1)):.3%}",

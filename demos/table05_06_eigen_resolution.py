@@ -20,13 +20,11 @@
 # Run: `.venv/bin/python demos/table05_06_eigen_resolution.py [--out results/]` (about
 # 5 s). Part of `fem-granular reproduce`.
 #
-# The study is fem_granular.studies.resolution (`eigen_tables`, `eigen_verdicts`): each
-# resolution is one StabilityProblem; its run time is the fastest CPU time of three warm
-# solves after a warm-up. Errors are $|\Omega - \Omega_\mathrm{finest}|$ with $|\Omega_i|$
-# (the conjugate pair's sign is arbitrary), of the eigenvalue of largest real part SLEPc
-# returns, with no convergence filter: a coarse mesh that picks a wrong mode shows a large
-# error. The paper gives no run times, so its table enters the figure as two lines: its own
-# last change $|\Omega(300) - \Omega(250)|$ and its $n = 300$ value's distance from ours.
+# The study: fem_granular.studies.resolution (`eigen_tables`, `eigen_verdicts`). Errors are
+# $|\Omega - \Omega_\mathrm{finest}|$ with $|\Omega_i|$, of the eigenvalue of largest real
+# part with no convergence filter (a coarse mesh that picks a wrong mode shows a large
+# error). The paper gives no run times: its table enters the figure as two lines, its own
+# last change and its $n = 300$ value's distance from ours.
 
 # +
 from pathlib import Path

@@ -55,15 +55,16 @@ def error_table(runs, reference, measure, half=None):
     return rows, None if half is None else measure(half, reference)
 
 
-def base_sample(state, Y) -> dict:
+def base_sample(state, Y, H=None) -> dict:
+    """H (H/d_p unless given: a study compares H in the unit it prints), v, T* at Y."""
     v, T = state.profiles(Y)
-    return {"H": state.H, "v": v, "T": T}
+    return {"H": state.H_over_dp if H is None else H, "v": v, "T": T}
 
 
 def base_errors(s, ref) -> dict:
     """Relative errors: of H (signed and not), the largest of v and of T* over the heights."""
-    ev = float(np.max(np.abs(s["v"] / ref["v"] - 1)))
-    eT = float(np.max(np.abs(s["T"] / ref["T"] - 1)))
+    ev = float(np.max(np.abs(s["v"] - ref["v"]) / ref["v"]))
+    eT = float(np.max(np.abs(s["T"] - ref["T"]) / ref["T"]))
     dH = (s["H"] - ref["H"]) / ref["H"]
     return {"H_signed": dH, "H": abs(dH), "v": ev, "T": eT, "profile": max(ev, eT)}
 
@@ -169,8 +170,9 @@ def base_tables(points=BASE_POINTS, degrees=(1, 2, 3), cells=(10, 20, 40, 80, 16
         def run(p, n, k):
             res = Resolution(n, p, GRADING)
             t = cold_solve(res, material, Mt, Qt, k)
-            return res, t, {**base_sample(t.result, Y_error),
-                            "table": base_sample(t.result, np.asarray(Y_table))}
+            H = 100 * t.result.H                    # table 3 prints H in 1e-2 m
+            return res, t, {**base_sample(t.result, Y_error, H),
+                            "table": base_sample(t.result, np.asarray(Y_table), H)}
         ref, half = run(*reference, repeats), run(reference[0], reference[1] // 2, 1)
         runs = [run(p, n, repeats) for p in degrees for n in tuple(cells) + extra_cells.get(p, ())]
         rows, floor = error_table(runs + [ref], ref[2], base_errors, half[2])
@@ -210,7 +212,7 @@ def paper_base_verdicts(table, ref) -> list[Verdict]:
     """Table 3 (n = 100) against our finest, as MODEL.md states it; and whether the paper's
     grid error explains the difference in H (its H extrapolated from n = 70 and 100)."""
     H, v, T = table[100]
-    H_ref = 100 * ref["table"]["H"]                    # table 3 prints H in 1e-2 m
+    H_ref = ref["table"]["H"]                          # in 1e-2 m, as table 3
     diffs = {"H": 100 * (H - H_ref) / H_ref,
              "v": 100 * np.max(np.abs(np.array(v) / ref["table"]["v"] - 1)),
              "T": 100 * np.max(np.abs(np.array(T) / ref["table"]["T"] - 1))}
@@ -397,6 +399,7 @@ def paper_distances(data):
     """The paper's finite differences against our converged values at A: H of table 3
     (relative), Omega at K_x = 0.5 of table 5 (absolute)."""
     H_ref, ref = data["base"]["A"]["H_ref"], data["eigen"]["A"]["ref"]
+    H_ref *= Material().d_p                            # table 3's H is in 1e-2 m
     base = {n: abs(row[0] * 1e-2 - H_ref) / H_ref for n, row in paper.TABLE3.items()}
     eig = {n: abs(complex(re, im) - ref) for n, _, re, im in paper.TABLE5[0.5]}
     return base, eig

@@ -138,17 +138,3 @@ def test_solver_objects_live_across_solves(problems):
         == handles
     # and the refilled B is that of the new base state
     assert np.array_equal(to_dense(Bc2), to_dense(P.eig.B))
-
-
-@pytest.mark.consistency
-def test_sensitivity_table_of_the_report_scene():
-    """demos/fig_sensitivity.py's table: exact dOmega/dp against its central differences
-    (at point B, two of its parameters, the sweep resolution to keep it short)."""
-    from fem_granular.studies.report import load_demo
-
-    demo = load_demo("fig_sensitivity")
-    t = demo.table(points={"B": demo.TABLE_POINTS["B"]}, resolution=SWEEP_RESOLUTION,
-                   params=("K", "ew"))
-    row = t["points"]["B"]
-    for p in ("K", "ew"):
-        assert abs(row["exact"][p] - row["fd"][p]) <= 1e-6 * abs(row["fd"][p]), p

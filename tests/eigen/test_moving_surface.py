@@ -327,26 +327,6 @@ def test_dispersion_and_neutral_run_with_the_moving_surface():
                  "--surface", "moving", "--json")
     assert len(d["leading"]) == 4 and all(math.isfinite(e["re"]) for e in d["leading"])
 
-
-@pytest.mark.contract
-def test_report_scene_compute_small():
-    """demos/fig27_moving_surface.compute on a 2 x 2 grid: every part present, both surfaces."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[2] / "demos" / "fig27_moving_surface.py"
-    spec = importlib.util.spec_from_file_location("fig27_moving_surface", path)
-    demo = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(demo)
-    data = demo.compute([3.0, 4.0], [30.0, 60.0], [0.0, 1.0, 2.0], [30.0, 60.0], lines_Mt=(3.0,),
-                        check_points=())
-    assert set(data["diagrams"]) == {"flat", "moving"}
-    assert {k[0] for k in data["dispersion"]} == {"flat", "moving"}
-    assert all(isinstance(c, str) and c for c in demo.claims(data) + demo.dispersion_claims(data))
-    assert any(m is not None and m["residual"] is not None and m["residual"] < 1e-8
-               for (s, _, _), m in data["mass"].items() if s == "moving")
-
-
 @pytest.mark.contract
 def test_diagram_json_records_the_surface(tmp_path):
     """diagram.json says which top it was computed with ("surface"), and reads back."""

@@ -66,29 +66,6 @@ def test_fig06_returns_differences_and_height_matching_makes_beds_identical(sess
     assert matched["dv"] < 1e-7 and matched["dT_rel"] < 1e-6
     assert 0.0 < data["matched"]["Qt"] < data["sink"]["Qt"]
 
-
-@pytest.fixture(scope="module")
-def resolution_study():
-    demo = load_demo("table03_04_base_resolution")
-    return demo.compute(points={"A": (3.0, 19.83)}, degrees=(1, 2), cells=(10, 20, 40),
-                        extra_cells={}, reference=(3, 80), repeats=1)
-
-
-@pytest.mark.consistency
-def test_table_convergence_orders_of_H(resolution_study):
-    rates = resolution_study["points"]["A"]["rates"]
-    assert 1.8 < rates[1]["H"] < 2.3, rates
-    assert 3.5 < rates[2]["H"] < 4.6, rates
-    assert rates[1]["profile"] > 1.3 and rates[2]["profile"] > 2.3, rates
-
-
-@pytest.mark.regression
-@pytest.mark.paper
-def test_table_point_A_height_matches_paper(resolution_study):
-    H_cm = resolution_study["points"]["A"]["reference"]["H_cm"]
-    assert H_cm * 1e-2 == pytest.approx(PAPER_H_A, rel=3e-3)
-
-
 @pytest.mark.contract
 def test_scene_writes_its_files(tmp_path, session):
     text = load_demo("fig03_04_profiles").scene(tmp_path, session, quick=True)

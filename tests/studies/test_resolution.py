@@ -72,9 +72,9 @@ def test_table5_verdicts_follow_the_paper_sequence():
 @pytest.mark.contract
 def test_table3_verdicts_follow_the_difference_from_ours():
     H, v, T = paper.TABLE3[100]
-    close = {"table": {"H": H * 1e-2 * (1 - 1e-3), "v": np.array(v) * (1 + 1e-3),
+    close = {"table": {"H": H * (1 - 1e-3), "v": np.array(v) * (1 + 1e-3),
                        "T": np.array(T) * (1 + 1e-3)}}
-    far = {"table": {"H": H * 1e-2 * 0.99, "v": np.array(v) * 1.01, "T": np.array(T) * 1.05}}
+    far = {"table": {"H": H * 0.99, "v": np.array(v) * 1.01, "T": np.array(T) * 1.05}}
     assert all(v.holds for v in study.paper_base_verdicts(paper.TABLE3, close)[:3])
     assert not any(v.holds for v in study.paper_base_verdicts(paper.TABLE3, far)[:3])
 
@@ -99,7 +99,7 @@ def test_base_convergence_orders(base_small):
 @pytest.mark.paper
 def test_base_point_A_height_matches_table3(base_small):
     H = base_small["points"]["A"]["reference"]["value"]["table"]["H"]
-    assert H == pytest.approx(paper.TABLE3[100][0] * 1e-2, rel=3e-3)
+    assert H == pytest.approx(paper.TABLE3[100][0], rel=3e-3)          # both in 1e-2 m
 
 
 @pytest.fixture(scope="module")
