@@ -142,7 +142,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"{B['omega'].real:+.6f} {B['omega'].imag:+.6f}i). Central differences: step "
         f"{study.FD_STEP:g} relative, Richardson-extrapolated.", "", derivatives_table(t), "",
         "Claims:", "", markdown(study.verdicts(data)), "",
-        f"Scene total {data['runtime_s']:.1f} s."]
+        f"Study total {data['runtime_s']:.1f} s."]
     return "\n".join(lines)
 
 

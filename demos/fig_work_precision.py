@@ -62,7 +62,8 @@ def plot(data, path):
             if point == "A" and key in ("H", "error"):
                 n, e, t, ls = ((100, paper_base[100], 3, ":") if key == "H"
                                else (300, paper_eig[300], 5, "-."))
-                ax.axhline(e, color="C3", lw=1.0, ls=ls, label=f"paper's finest, n = {n} (table {t})")
+                ax.axhline(e, color="C3", lw=1.0, ls=ls,
+                           label=f"paper's finest, n = {n} (table {t})")
             errs = [r[key] for r in d["rows"] if r[key] > 0]
             ax.set_ylim(min(min(errs), d["floor"][key]) / 5, max(errs) * 8)
             # Plain millisecond labels at 1, 2, 5 per decade (log labels collide on a short axis).
@@ -115,8 +116,8 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
     for point in ("A", "B"):
         b, e = at_default(data, "base", point), at_default(data, "eigen", point)
         if b and e:
-            lines.append(f"- Point {point}, CLI default (P{DEFAULT.degree}, {DEFAULT.cells} cells): "
-                         f"H to {b['H']:.1e}, profiles to {b['profile']:.1e} in "
+            lines.append(f"- Point {point}, CLI default (P{DEFAULT.degree}, {DEFAULT.cells} "
+                         f"cells): H to {b['H']:.1e}, profiles to {b['profile']:.1e} in "
                          f"{1e3 * b['time_s']:.1f} ms; leading eigenvalue to {e['error']:.1e} "
                          f"(absolute) in {1e3 * e['time_s']:.1f} ms.")
     paper_base, paper_eig = study.paper_distances(data)

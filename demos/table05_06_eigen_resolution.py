@@ -82,7 +82,8 @@ def panel(ax, name, K, sK, data):
         last = sK["paper"][-1]
         ax.axhline(abs(last["omega"] - sK["paper"][-2]["omega"]), color="C3", ls=":",
                    label="paper's table 5, last change |n=300 - n=250|")
-        ax.axhline(last["error"], color="C3", ls="-.", label="paper's table 5, n=300 minus our finest")
+        ax.axhline(last["error"], color="C3", ls="-.",
+                   label="paper's table 5, n=300 minus our finest")
         hi = max(hi, last["error"])
     else:
         ax.text(0.97, 0.97, "paper's table 6: withheld", transform=ax.transAxes, ha="right",

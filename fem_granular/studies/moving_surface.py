@@ -244,11 +244,11 @@ def verdicts(data) -> list[Verdict]:
                    "surface", figure="8")]
     for Mt in sorted({m for _, m in data["lines"]}):
         lf, lm = data["lines"]["flat", Mt], data["lines"]["moving", Mt]
-        a, b = (lf.crossings[0] if lf.crossings else None), (lm.crossings[0] if lm.crossings else None)
+        a, b = (line.crossings[0] if line.crossings else None for line in (lf, lm))
         ours = f"flat {crossings_text(lf)}; moving {crossings_text(lm)}"
         if a and b:
-            ours += (f"; the first moves by {b.Qt - a.Qt:+.2f} ({100 * (b.Qt - a.Qt) / a.Qt:+.1f} %), "
-                     f"set {a.set} -> {b.set}, K_x {a.K:.3f} -> {b.K:.3f}")
+            ours += (f"; the first moves by {b.Qt - a.Qt:+.2f} "
+                     f"({100 * (b.Qt - a.Qt) / a.Qt:+.1f} %), set {a.set} -> {b.set}, K_x {a.K:.3f} -> {b.K:.3f}")
         out.append(Verdict(claim=f"Along M_t = {Mt:g} the moving surface delays the onset",
                            ours=ours, holds=None if not (a and b) else bool(b.Qt > a.Qt),
                            rule="first neutral Q_t larger with the moving surface", figure="8"))

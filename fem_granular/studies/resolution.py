@@ -412,8 +412,9 @@ WP_PANELS = (("base", "H", "H_signed", "H"), ("base", "profile", None, "profiles
 def work_precision_verdicts(data) -> list[Verdict]:
     out = []
     paper_base, paper_eig = paper_distances(data)
-    for kind, key, target, what in (("base", "H", paper_base[100], "H of table 3, n = 100"),
-                                    ("eigen", "error", paper_eig[300], "Omega of table 5, n = 300")):
+    for kind, key, target, what in (
+            ("base", "H", paper_base[100], "H of table 3, n = 100"),
+            ("eigen", "error", paper_eig[300], "Omega of table 5, n = 300")):
         good = [r for r in data[kind]["A"]["rows"] if r[key] <= target]
         best = min(good, key=lambda r: r["time_s"]) if good else None
         out.append(Verdict(

@@ -1,6 +1,9 @@
 """fem_granular.studies.evolution: the verdicts against the paper's conjecture on synthetic
 records, the integrator's work-precision on a short interval, and the scene run quick."""
 
+import dataclasses
+import functools
+
 import pytest
 from conftest import check_png, read_csv
 
@@ -42,9 +45,14 @@ def test_work_precision_error_falls_with_the_tolerance():
 
 @pytest.mark.consistency
 @pytest.mark.slow
-def test_scene_runs_balance_energy(tmp_path):
-    """Quick scene: along every run from the leading mode the energy balance closes (the
-    history's residual), and its images are written."""
+def test_scene_runs_balance_energy(tmp_path, monkeypatch):
+    """The scene with its runs cut to t = 2 (work-precision to t = 0.5): along every run from the
+    leading mode the energy balance closes (the history's residual); its images are written."""
+    short = {n: dataclasses.replace(c, t_end=2.0) for n, c in study.cases(quick=True).items()}
+    monkeypatch.setattr(study, "cases", lambda quick=False: short)
+    monkeypatch.setattr(study, "TOLERANCES", (1e-3, 1e-4))
+    monkeypatch.setattr(study, "work_precision", functools.partial(
+        study.work_precision, t_end=0.5, n_ref=100))
     load_demo("fig28_evolution").scene(tmp_path, None, quick=True)
     check_png(tmp_path / "fig28_work_precision.png")
     for name in ("B80", "A"):

@@ -50,7 +50,8 @@ def _synthetic(moving_dominant):
             "lines": {(s, 3.0): NS(crossings=line[s]) for s in study.SURFACES},
             "chiefs": {(s, n): NS(dominant=ones[s]) for s in study.SURFACES for n in "AB"},
             "dispersion": {(s, n): disp for s in study.SURFACES for n in "AB"},
-            "mass": {("moving", "A", 0.0): {"residual": 1e-14}, ("flat", "A", 0.0): {"residual": 1.0}},
+            "mass": {("moving", "A", 0.0): {"residual": 1e-14},
+                     ("flat", "A", 0.0): {"residual": 1.0}},
             "checks": {"resolution": [{"Mt": 3.0, "Qt": 19.83, "max_diff": 2e-6,
                                        "same_structure": True}], "search": []}}
 

@@ -8,10 +8,12 @@ from conftest import POINT_A, POINT_B, check_png, read_csv
 
 from fem_granular.base import BaseStateSolver
 from fem_granular.core import Resolution, paper
+from fem_granular.core.numerics import best_of, timings
 from fem_granular.eigen import StabilityProblem
 from fem_granular.studies import Session
 from fem_granular.studies import resolution as study
 from fem_granular.studies.report import load_demo
+from fem_granular.studies.verdicts import table
 
 
 # ---- the harness ----------------------------------------------------------------------------
@@ -22,6 +24,22 @@ def test_time_solve_calls_before_untimed_and_keeps_the_spread():
                          before=lambda: calls.append("before"), warm_up=True)
     assert calls == ["solve"] + ["before", "solve"] * 3
     assert t.result == 7 and 0 <= t.fastest <= t.slowest
+
+
+@pytest.mark.contract
+def test_best_of_and_timings_take_a_clock_and_an_untimed_before():
+    ticks = iter(range(100))
+    calls = []
+    result, times = timings(lambda: calls.append("fn") or 42, 3, clock=lambda: next(ticks),
+                            before=lambda: calls.append("before"))
+    assert result == 42 and times == [1, 1, 1] and calls == ["before", "fn"] * 3
+    assert best_of(lambda: 7, 2, clock=iter([0, 5, 10, 12]).__next__) == (7, 2)
+
+
+@pytest.mark.contract
+def test_data_tables_print_strings_as_given_and_numbers_through_fmt():
+    text = table(["a", "b|c"], [["x|y", 0.123456789], [None, 3]])
+    assert text.split("\n") == ["| a | b\\|c |", "|---|---|", "| x\\|y | 0.1235 |", "| - | 3 |"]
 
 
 def _row(cells, err, signed):
@@ -63,9 +81,11 @@ def test_table5_verdicts_follow_the_paper_sequence():
     away = _paper([0.00161, 0.00234, 0.00252, 0.00260, 0.00263, 0.00265], ref)
     h = 1.0 / np.array([50, 100, 150, 200, 250, 300])
     toward = _paper(0.00129 + 0.2 * h ** 2, ref)       # second order onto our value
-    moves, accounts, within = study.paper_eigen_verdicts("A", 0.0, {"paper": away, "reference": ref})
+    moves, accounts, within = study.paper_eigen_verdicts("A", 0.0,
+                                                         {"paper": away, "reference": ref})
     assert (moves.holds, accounts.holds, within.holds) == (False, False, False)
-    moves, accounts, within = study.paper_eigen_verdicts("A", 0.0, {"paper": toward, "reference": ref})
+    moves, accounts, within = study.paper_eigen_verdicts("A", 0.0,
+                                                         {"paper": toward, "reference": ref})
     assert (moves.holds, accounts.holds, within.holds) == (True, True, True)
 
 
@@ -147,7 +167,8 @@ def test_table03_scene_reference_is_a_direct_solve(tmp_path):
     load_demo("table03_04_base_resolution").scene(tmp_path, Session(), quick=True)
     check_png(tmp_path / "table03_convergence.png")
     rows = read_csv(tmp_path / "table03_base_A.csv", numeric=False)
-    ref = next(r for r in rows if r["method"] == "FEM P3 (reference)" and r["quantity"] == "H_1e-2m")
+    ref = next(r for r in rows
+               if r["method"] == "FEM P3 (reference)" and r["quantity"] == "H_1e-2m")
     H = BaseStateSolver(Resolution(320, 3)).solve(*POINT_A).H
     assert float(ref["value"]) == pytest.approx(100 * H, rel=1e-10)
     assert read_csv(tmp_path / "table04_base_B.csv", numeric=False)
