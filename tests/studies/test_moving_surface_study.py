@@ -1,6 +1,7 @@
-"""fem_granular.studies.moving_surface (figure 27): the verdicts' logic on synthetic data, the
-comparison on a 2 x 2 grid (mass conserved by the moving surface), and the scene on that grid
-(its CSV's chiefs are what a chief search finds at those points)."""
+"""fem_granular.studies.moving_surface (figure 27): the verdicts' logic on synthetic data,
+the comparison on a 2 x 2 grid (mass conserved by the moving surface), and the scene on that
+grid (its CSV's chiefs are what a chief search finds at those points). Named apart from
+tests/eigen/test_moving_surface.py: pytest takes test files of one basename for one module."""
 
 from types import SimpleNamespace as NS
 
