@@ -4,6 +4,7 @@ reference), the maxima along a branch (`extrema`), dispersion relations, and the
 points and lines along Q_t and M_t (`neutral`, `neutral_curve`, `follow_zero`)."""
 
 from fem_granular.chiefs.contour import follow_zero, neutral_curve
+from fem_granular.chiefs.convergence import UnconvergedChiefs, unconverged_events
 from fem_granular.chiefs.crossings import (CHIEF_PARAMS, CRITICAL_PARAMS, Crossing, ModeChange,
                                            NeutralResult, QtLine, Vanished, crossing_at, neutral,
                                            onset_derivatives)
@@ -16,7 +17,7 @@ from fem_granular.chiefs.search import ChiefSearch
 __all__ = [
     "CHIEF_PARAMS", "CRITICAL_PARAMS", "DELTA", "METHODS", "Chief", "ChiefSearch", "Chiefs",
     "Crossing", "Dispersion", "KSearch", "L_is_chief", "ModeChange", "NeutralResult", "QtLine",
-    "Vanished", "brent_max", "crossing_at", "dispersion", "dominant", "find_chiefs",
-    "follow_zero", "interior_maxima", "k_grid", "maximum_brackets", "neutral", "neutral_curve",
-    "onset_derivatives",
+    "UnconvergedChiefs", "Vanished", "brent_max", "crossing_at", "dispersion", "dominant",
+    "find_chiefs", "follow_zero", "interior_maxima", "k_grid", "maximum_brackets", "neutral",
+    "neutral_curve", "onset_derivatives", "unconverged_events",
 ]

@@ -37,6 +37,7 @@ import dataclasses
 import numpy as np
 from scipy.optimize import brentq
 
+from fem_granular.chiefs.convergence import UnconvergedChiefs, unconverged_events
 from fem_granular.chiefs.definitions import Chief, Chiefs
 from fem_granular.chiefs.search import ChiefSearch
 from fem_granular.core import InputError, SolverError
@@ -63,10 +64,12 @@ class Crossing:
     # Re dOmega/dp of the chief for p in CHIEF_PARAMS, dQt's ingredients (newton search; not
     # in as_dict, so `neutral --json` reports dQt alone)
     dOmega_r: dict | None = None
+    # the chief at the root meets the search's accuracy (Chief.converged)
+    converged: bool = True
 
     def as_dict(self) -> dict:
         out = {"Qt": self.Qt, "set": self.set, "K": self.K, "residual": self.residual,
-               "error_estimate": self.error_estimate}
+               "error_estimate": self.error_estimate, "converged": self.converged}
         if self.dQt is not None:
             out["dQt"] = dict(self.dQt)
         return out
@@ -80,10 +83,14 @@ class ModeChange:
     kind: str               # "crossing" (Omega_L = Omega_S) or "merge" (a chief is born/vanishes)
     re: float | None        # Omega_r of the dominant there
     K_S: float | None       # K of the S chief at the switch (near 0 at a merge)
+    # the largest error estimate of the chiefs at the switch, and whether all are converged
+    error_estimate: float = 0.0
+    converged: bool = True
 
     def as_dict(self) -> dict:
         return {"Qt": self.Qt, "from": self.from_set, "to": self.to_set, "kind": self.kind,
-                "re": self.re, "K_S": self.K_S}
+                "re": self.re, "K_S": self.K_S, "error_estimate": self.error_estimate,
+                "converged": self.converged}
 
 
 class QtLine:
@@ -218,9 +225,13 @@ class QtLine:
             root, kind = self._bisect_dominance(a, b, xtol)
             c = self.at(root)
             dom = c.dominant
+            present = [x for x in (c.L, c.S) if x is not None]
             out.append(ModeChange(Qt=float(root), from_set=da.set, to_set=db.set, kind=kind,
                                   re=dom.re if dom else None,
-                                  K_S=c.S.K if c.S else None))
+                                  K_S=c.S.K if c.S else None,
+                                  error_estimate=max((x.error_estimate for x in present),
+                                                     default=0.0),
+                                  converged=all(x.converged for x in present)))
         return out
 
     def existence_changes(self, Qt_values, which: str, xtol: float = 1e-3) -> list[dict]:
@@ -360,7 +371,8 @@ def crossing_at(search: ChiefSearch, c: Chiefs, chief: Chief, Qt: float,
     neutral_contour.follow_zero build theirs here."""
     dQt, dr = onset_derivatives(search, c, chief.set) if derivatives else (None, None)
     return Crossing(Qt=float(Qt), set=chief.set, K=chief.K, residual=abs(chief.re),
-                    error_estimate=chief.error_estimate, dQt=dQt, dOmega_r=dr)
+                    error_estimate=chief.error_estimate, dQt=dQt, dOmega_r=dr,
+                    converged=chief.converged)
 
 
 class Vanished(Exception):
@@ -384,9 +396,32 @@ class NeutralResult:
                 "set_crossings": {k: [c.as_dict() for c in v] for k, v in self.set_crossings.items()},
                 "scan": [{"Qt": c.Qt, "L": c.L.re if c.L else None,
                           "S": c.S.re if c.S else None, "K_S": c.S.K if c.S else None,
-                          "dominant": c.dominant.set if c.dominant else None}
+                          "dominant": c.dominant.set if c.dominant else None,
+                          "verdict": c.dominant.verdict if c.dominant else None}
                          for c in self.scan],
-                "eigen_solves": self.solves, "notes": self.notes}
+                "eigen_solves": self.solves, "notes": self.notes,
+                "unconverged": self.unconverged()}
+
+    def unconverged(self) -> list[str]:
+        """`unconverged_events` of this line (crossings of every set, mode changes)."""
+        every = self.crossings + [c for cs in self.set_crossings.values() for c in cs]
+        seen, unique = set(), []
+        for c in every:                 # a dominant crossing is also its set's
+            if (c.Qt, c.set) not in seen:
+                seen.add((c.Qt, c.set))
+                unique.append(c)
+        return unconverged_events(self.scan, unique, self.mode_changes)
+
+    def check_converged(self, resolution, accuracy: str):
+        """Raise UnconvergedChiefs (one line: how many, the first, the resolution to raise)
+        if the result rests on a chief that is not converged (`unconverged`)."""
+        bad = self.unconverged()
+        if bad:
+            raise UnconvergedChiefs(
+                f"{len(bad)} chief(s) deciding the result at M_t = {self.Mt:g} miss the "
+                f"accuracy {accuracy} on P{resolution.degree} with {resolution.cells} cells, "
+                f"first {bad[0]}: raise --cells (or --degree); no crossing or mode change is "
+                "reported from unconverged eigenvalues")
 
 
 def neutral(search: ChiefSearch, Mt: float, Qt_values, material: Material | None = None,

@@ -12,7 +12,10 @@ Its real part has local maxima in K_x, the *chief* eigenvalues:
   (delta, first step), where a maximum about to merge into K = 0 hides) and located by
   bounded Brent iteration. A maximum is accepted only if Brent ends inside its bracket
   above both ends (`interior_maxima`). The *S chief* is the largest of them; if there is
-  none, the S chief does not exist (None, never a number).
+  none, the S chief does not exist (None, never a number). A grid whose values fall (or
+  rise) through a shallow minimum and maximum inside one step shows no bracket: where the
+  grid's slopes have an extremum that a model of them cannot tell from zero, the scan
+  method samples between the grid points first (`resolve_turns`).
 - the *dominant* eigenvalue is the chief of largest real part (`dominant`).
 
 A chief with Omega_i = 0 is a standing wave, otherwise travelling with phase velocity
@@ -37,6 +40,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from fem_granular.core import InputError
+from fem_granular.eigen import verdict
 
 DELTA = 0.02    # curvature test at K = 0: L chief iff Omega_r(DELTA) < Omega_r(0)
 METHODS = ("newton", "scan")
@@ -86,6 +90,67 @@ def maximum_brackets(grid, values, L_chief: bool | None, delta: float = DELTA,
     return brackets
 
 
+# A slope extremum of the grid (below) is refined when its parabola's vertex lies within
+# TURN_SAFETY times the parabola's own correction of zero: a secant slope is the mean of
+# Omega_r' over its step, which misses Omega_r' at its extremum by about
+# |d3 Omega_r / dK3| h^2 / 24, so a vertex that close to zero may hide a sign change.
+TURN_SAFETY = 4.0
+TURN_DEPTH = 6          # halvings of the scan step at most (a turn narrower is not resolved)
+
+
+def turn_candidates(grid, values) -> list[int]:
+    """The steps i (grid[i] to grid[i + 1]) around which Omega_r' may change sign twice
+    unseen: the grid's secant slopes have a local maximum below zero (a shallow minimum and
+    maximum in falling values) or a local minimum above zero (a maximum and minimum in
+    rising ones), and the parabola through that slope and its neighbours' (at the steps'
+    midpoints) has its vertex beyond zero or within TURN_SAFETY times its correction of it."""
+    K = np.asarray(grid, dtype=float)
+    v = np.asarray(values, dtype=float)
+    h = np.diff(K)
+    s = np.diff(v) / h
+    m = 0.5 * (K[:-1] + K[1:])
+    out = []
+    for i in range(1, len(s) - 1):
+        peak = s[i] > s[i - 1] and s[i] >= s[i + 1] and s[i] < 0
+        trough = s[i] < s[i - 1] and s[i] <= s[i + 1] and s[i] > 0
+        if not (peak or trough):
+            continue
+        # parabola s(x) ~ s_i + b (x - m_i) + c (x - m_i)^2 through the three slopes
+        d0 = (s[i] - s[i - 1]) / (m[i] - m[i - 1])
+        d1 = (s[i + 1] - s[i]) / (m[i + 1] - m[i])
+        c = (d1 - d0) / (m[i + 1] - m[i - 1])
+        if c == 0.0:
+            continue
+        b = d0 + c * (m[i] - m[i - 1])
+        vertex = s[i] - b * b / (4.0 * c)
+        width = float(np.max(h[i - 1:i + 2]))
+        margin = TURN_SAFETY * abs(c) * width * width / 12.0
+        # a vertex beyond zero predicts the sign change; within the margin it may hide one
+        if (peak and vertex >= -margin) or (trough and vertex <= margin):
+            out.append(i)
+    return out
+
+
+def resolve_turns(re, grid, values, min_step: float):
+    """(grid, values) with points inserted, by halving, in the steps around every
+    `turn_candidates` step and its neighbours, until none is left wider than `min_step`:
+    a maximum the coarse grid straddles then shows as a grid point above both neighbours.
+    re: Omega_r as a function of K (each new point is one evaluation)."""
+    grid, values = [float(K) for K in grid], [float(v) for v in values]
+    while True:
+        new = set()
+        for i in turn_candidates(grid, values):
+            for j in (i - 1, i, i + 1):
+                if grid[j + 1] - grid[j] > min_step * (1 + 1e-9):
+                    new.add(0.5 * (grid[j] + grid[j + 1]))
+        if not new:
+            return grid, values
+        for K in sorted(new):
+            k = int(np.searchsorted(grid, K))
+            grid.insert(k, K)
+            values.insert(k, float(re(K)))
+
+
 def dominant(chiefs):
     """The chief of largest real part (None if there is none)."""
     found = [c for c in chiefs if c is not None]
@@ -120,6 +185,12 @@ class Chief:
         return "standing" if self.im == 0.0 else "travelling"
 
     @property
+    def verdict(self) -> str:
+        """"stable", "neutral" (|Omega_r| within the error estimate) or "unstable": the one
+        rule of fem_granular.eigen.spectrum.verdict."""
+        return verdict(self.omega, self.error_estimate)
+
+    @property
     def phase_velocity(self) -> float | None:
         return None if self.K == 0.0 else abs(self.im) / self.K
 
@@ -131,7 +202,7 @@ class Chief:
         """The stored record; `waves` adds phase velocity and wavelength (dispersion)."""
         out = {"set": self.set, "K": self.K, "re": self.re, "im": self.im,
                "error_estimate": self.error_estimate, "converged": self.converged,
-               "kind": self.kind}
+               "kind": self.kind, "verdict": self.verdict}
         if waves:
             out.update(phase_velocity=self.phase_velocity, wavelength=self.wavelength)
         return out
@@ -212,7 +283,13 @@ class Chiefs:
         return {"Mt": self.Mt, "Qt": self.Qt, "H_over_dp": self.H_over_dp,
                 "K0": self.K0.as_dict(), "L_is_chief": self.L_is_chief,
                 "S": self.S.as_dict() if self.S else None,
-                "dominant": dom.set if dom else None, "notes": list(self.notes)}
+                "dominant": dom.set if dom else None,
+                "verdict": dom.verdict if dom else None, "notes": list(self.notes)}
+
+    def unconverged(self) -> list[str]:
+        """The chiefs of this point ("L" if it is one, "S" if it exists) whose error
+        estimate misses the search's accuracy."""
+        return [c.set for c in (self.L, self.S) if c is not None and not c.converged]
 
     @classmethod
     def from_dict(cls, d: dict) -> "Chiefs":

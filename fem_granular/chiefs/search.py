@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem_granular.chiefs.definitions import (Chief, Chiefs, KSearch, L_is_chief, brent_max,
-                                             interior_maxima)
+from fem_granular.chiefs.definitions import (TURN_DEPTH, Chief, Chiefs, KSearch, L_is_chief,
+                                             brent_max, interior_maxima, maximum_brackets,
+                                             resolve_turns)
 from fem_granular.chiefs.newton import NewtonChiefs
 from fem_granular.core import SolverError
 from fem_granular.core import Material
@@ -119,13 +120,22 @@ class ChiefSearch:
         return grid, values
 
     def _scan_max(self, re, L_chief, K_hint, notes) -> float | None:
-        """The K of the S chief (largest interior maximum), or None."""
+        """The K of the S chief (largest interior maximum), or None. The K_step grid is
+        refined locally where its slopes may hide a turn (`resolve_turns`)."""
         cfg = self.search
         self.scans += 1
         grid, values = self.scan_grid(re, notes)
+        coarse = maximum_brackets(grid, values, L_chief, cfg.delta)
+        grid, values = resolve_turns(re, grid, values, cfg.K_step / 2**TURN_DEPTH)
         found = interior_maxima(re, grid, values, cfg.xtol, L_chief, cfg.delta,
                                 hint=K_hint, hint_width=cfg.K_step)
-        return max(found, key=re) if found else None
+        if not found:
+            return None
+        K_S = max(found, key=re)
+        if not any(a < K_S < b for a, b in coarse):
+            notes.append(f"S chief at K = {K_S:.6g} between the scan's grid points (grid "
+                         "refined locally)")
+        return K_S
 
     def curve(self, Mt: float, Qt: float, Ks, material: Material | None = None) -> dict:
         """The leading eigenvalue (fine-mesh variant) on the grid Ks, with its error estimate

@@ -312,8 +312,14 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
         argv += ["--surface", surface]
     if top != "force-balance":
         argv += ["--top", top]      # the child refuses it as sweep does (exit 2)
-    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
     path = Path(workdir) / "diagram.json"
-    if proc.returncode != 0 or not path.exists():
+    path.unlink(missing_ok=True)        # the child's, of this run, or none
+    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
+    if proc.returncode not in (0, 1) or not path.exists():
         return None
-    return Diagram.from_dict(json.loads(path.read_text()), material=material)
+    diagram = Diagram.from_dict(json.loads(path.read_text()), material=material)
+    # Exit 1 after writing: failed points (None: the caller's serial sweep tries them), or
+    # chiefs that miss the accuracy, flagged in the data as `sweep` returns them.
+    if proc.returncode == 1 and diagram.failures():
+        return None
+    return diagram

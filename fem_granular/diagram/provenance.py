@@ -9,7 +9,7 @@ from fem_granular.core.provenance import package_version
 # every chief is compared with it (flag `converged`).
 ACCURACY = 1e-4
 # Bump when a change alters any cached number (search algorithm, record layout).
-ALGORITHM_VERSION = "chiefs-4"
+ALGORITHM_VERSION = "chiefs-5"     # 5: true residuals, verdicts, converged roots, refined scan
 # Bump when a change alters a located curve point (enters the curves' cache key).
 CURVE_VERSION = 5
 

@@ -139,6 +139,29 @@ class Diagram:
     def failures(self) -> list[dict]:
         return [r for row in self.points for r in row if r["status"] != "ok"]
 
+    def unconverged(self) -> list[dict]:
+        """[{"Mt", "Qt", "chiefs"}] of every point whose chiefs (L where it is one, S where
+        it exists) miss the accuracy (Chiefs.unconverged), then of every root of the rows'
+        (a crossing's chief, a mode change's chiefs) that does ("chiefs": the root's kind)."""
+        out = []
+        for i, row in enumerate(self.points):
+            for j, r in enumerate(row):
+                c = self.chiefs(i, j)
+                bad = c.unconverged() if c is not None else []
+                if bad:
+                    out.append({"Mt": float(r["Mt"]), "Qt": float(r["Qt"]), "chiefs": bad})
+        for row in self.rows or []:
+            if not row:
+                continue
+            roots = [("crossing", c) for c in row.get("crossings", [])]
+            roots += [(f"{w} crossing", c) for w, cs in row.get("set_crossings", {}).items()
+                      for c in cs]
+            roots += [("mode change", m) for m in row.get("mode_changes", [])]
+            for kind, c in roots:
+                if c.get("converged", True) is False:
+                    out.append({"Mt": float(row["Mt"]), "Qt": float(c["Qt"]), "chiefs": [kind]})
+        return out
+
     def as_dict(self) -> dict:
         return {"Mt": [float(x) for x in self.Mt], "Qt": [float(x) for x in self.Qt],
                 "material": self.material.as_dict(), "resolution": self.resolution.as_dict(),
@@ -168,7 +191,7 @@ class Diagram:
 
     CSV_HEADER = ["Mt", "Qt", "status", "H_over_dp", "K0_re", "K0_im", "K0_error",
                   "L_is_chief", "S_K", "S_re", "S_im", "S_error", "S_kind", "dominant",
-                  "dominant_re"]
+                  "dominant_re", "verdict", "converged"]
 
     def csv_rows(self):
         for row in self.points:
@@ -179,8 +202,10 @@ class Diagram:
                 S, K0 = r["S"], r["K0"]
                 dom = r["dominant"]
                 dom_re = (K0["re"] if dom == "L" else S["re"]) if dom else ""
+                chiefs = Chiefs.from_dict(r)
+                verdict = chiefs.dominant.verdict if chiefs.dominant else ""
                 yield [r["Mt"], r["Qt"], "ok", r["H_over_dp"], K0["re"], K0["im"],
                        K0["error_estimate"], int(r["L_is_chief"]),
                        S["K"] if S else "", S["re"] if S else "", S["im"] if S else "",
                        S["error_estimate"] if S else "", S["kind"] if S else "",
-                       dom or "", dom_re]
+                       dom or "", dom_re, verdict, int(not chiefs.unconverged())]

@@ -10,14 +10,16 @@ from fem_granular.eigen.moving_surface import (SURFACES, MovingSurface, check_su
                                                leading_mass_record, mass_balance)
 from fem_granular.eigen.problem import DEFAULT_TARGET, StabilityProblem, bind_base
 from fem_granular.eigen.sensitivities import MATERIAL_FIELDS, PARAMS, sensitivity
+from fem_granular.eigen.residual import TRUE_RESIDUAL_BOUND, UnverifiedEigenpairs, true_residual
 from fem_granular.eigen.solver import EPS_PREFIX, GeneralisedEigenSolver
-from fem_granular.eigen.spectrum import (DEFAULT_ATOL, DEFAULT_RTOL, Eigenvalue, ShiftError,
-                                         Spectrum)
+from fem_granular.eigen.spectrum import (DEFAULT_ATOL, DEFAULT_RTOL, SOLVER_FLOOR, VERDICTS,
+                                         Eigenvalue, ShiftError, Spectrum, verdict)
 
 __all__ = [
     "BRANCH_PREFIX", "DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_TARGET", "EPS_PREFIX",
-    "MATERIAL_FIELDS", "PARAMS", "SURFACES", "Branch", "BranchError", "Eigenvalue",
-    "GeneralisedEigenSolver", "HasOmega", "Mode", "MovingSurface", "Point", "ShiftError",
-    "Spectrum", "StabilityProblem", "bind_base", "check_surface", "leading_mass_record",
-    "mass_balance", "sensitivity",
+    "MATERIAL_FIELDS", "PARAMS", "SOLVER_FLOOR", "SURFACES", "TRUE_RESIDUAL_BOUND", "VERDICTS",
+    "Branch", "BranchError", "Eigenvalue", "GeneralisedEigenSolver", "HasOmega", "Mode",
+    "MovingSurface", "Point", "ShiftError", "Spectrum", "StabilityProblem",
+    "UnverifiedEigenpairs", "bind_base", "check_surface", "leading_mass_record",
+    "mass_balance", "sensitivity", "true_residual", "verdict",
 ]

@@ -34,6 +34,7 @@ from petsc4py import PETSc
 
 from fem_granular.core import SolverError
 from fem_granular.core.options import set_defaults
+from fem_granular.eigen.residual import TRUE_RESIDUAL_BOUND, verified
 
 BRANCH_PREFIX = "fem_granular_branch_"
 
@@ -97,6 +98,8 @@ class Point:
     d2: complex            # d2Omega/dK2
     dq: np.ndarray         # dq/dK (dq_k = 0 for the normalisation q_k = 1)
     d2q: np.ndarray = dataclasses.field(default=None, repr=False, compare=False)  # d2q/dK2
+    # ||A(K) q - Omega B q|| / (||A(K)||_F ||q||): the rule of fem_granular.eigen.solver
+    true_residual: float = float("nan")
 
 
 class Branch:
@@ -223,6 +226,16 @@ class Branch:
             last = size
         else:
             raise BranchError(f"eigenpair correction at K = {K:g} did not converge in {maxit} steps")
+        # The same check as every SLEPc pair's (solver.true_residual), against A(K) and B
+        # themselves: the updates' size says nothing if the factorisation is not exact (a
+        # PETSc option under BRANCH_PREFIX may replace the LU).
+        r = AK @ q
+        r -= omega * (B @ q)
+        checked = float(np.linalg.norm(r) / (np.linalg.norm(AK_values) * np.linalg.norm(q)))
+        if not verified(checked):
+            raise BranchError(f"the corrected eigenpair at K = {K:g} does not satisfy "
+                              f"A q = Omega B q (true residual {checked:.1e}, above "
+                              f"{TRUE_RESIDUAL_BOUND:g})")
         Ap = self._combined(1, self._values[1] + (2 * K) * self._values[2])
         Apq = Ap @ q
         s1 = lu.solve(Apq, 0.0, scale=-1.0)
@@ -246,7 +259,7 @@ class Branch:
         if refine:
             s2 += lu.solve(rhs2 - bordered(s2), 0.0)
         point = Point(K=float(K), omega=omega, q=q, d1=_flushed(complex(d1)), d2=_flushed(complex(s2[n])),
-                      dq=dq, d2q=_flush(s2[:n]))
+                      dq=dq, d2q=_flush(s2[:n]), true_residual=checked)
         # the factorisation, and whether it was made at the converged pair (`left`)
         self._last = (point, lu, not refine)
         return point

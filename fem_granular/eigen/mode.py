@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from dolfinx import fem
 
@@ -38,6 +39,8 @@ class Mode(HasOmega):
     # and of `left` (a_ext^H B_ext q_ext = 1 then)
     eta: complex | None = None
     left_eta: complex | None = None
+    # ||A x - Omega B x|| / (||A||_F ||x||) against the assembled pencil (fem_granular.eigen.solver)
+    true_residual: float = math.nan
 
     def fields(self, Y) -> dict:
         """Complex eigenvector fields (U, V, [W], nu, T) at heights Y."""

@@ -35,6 +35,7 @@ from forms.frames import PlaneFrame
 from fem_granular.base import (BaseState, BaseStateSolver, quadrature_degree, solids_fraction,
                                temperature)
 from fem_granular.core import compat
+from fem_granular.eigen.residual import check_pairs, transformation_cause, verified
 from fem_granular.eigen.solver import make_eps, subspace_size
 from fem_granular.core import InputError, SolverError
 from fem_granular.core.meshes import PLATE, TOP, graded_nodes
@@ -171,17 +172,52 @@ class PeriodicPlaneProblem:
         # directions): a generous subspace resolves the multiplicities.
         eps.setDimensions(nev, subspace_size(PERIODIC_PREFIX, nev, max(3 * nev, 40)))
         eps.solve()
+        norm_A = A.norm(PETSc.NormType.FROBENIUS)
         out = []
         for i in range(eps.getConverged()):
             # Real SLEPc returns (kr, ki); a complex eigenvalue comes with its conjugate.
-            omega = complex(eps.getEigenvalue(i))
+            vr, vi = A.createVecRight(), A.createVecRight()
+            omega = complex(eps.getEigenpair(i, vr, vi))
             if math.isfinite(omega.real) and math.isfinite(omega.imag):
-                out.append(omega)
+                out.append((omega, real_pair_residual(A, B, omega, vr, vi, norm_A)))
         if not out:
             raise SolverError(f"SLEPc found no eigenvalue of the periodic 2D problem near "
                               f"target {target:g} (reason {eps.getConvergedReason()})")
-        out.sort(key=lambda w: (-w.real, -w.imag))
-        eps.destroy()
-        A.destroy()
-        B.destroy()
-        return out[:nev]
+        out.sort(key=lambda t: (-t[0].real, -t[0].imag))
+        out = out[:nev]
+        # the rule of every eigenpair (fem_granular.eigen.residual): a verified prefix
+        try:
+            check_pairs([r for _, r in out], lambda: transformation_cause(eps, PERIODIC_PREFIX))
+        finally:
+            eps.destroy()
+            A.destroy()
+            B.destroy()
+        return [w for w, r in out if verified(r)]
+
+
+def real_pair_residual(A, B, omega: complex, xr, xi, norm_A: float) -> float:
+    """The true residual ||A x - Omega B x|| / (||A||_F ||x||) of a pair of the real
+    problem, x = xr + i xi (SLEPc's real and imaginary parts): the real and imaginary parts
+    of the residual are A xr - Re(Omega) B xr + Im(Omega) B xi and A xi - Re(Omega) B xi -
+    Im(Omega) B xr. The smaller of the values for x and its conjugate (a conjugate pair's
+    member may come with either sign of xi; both belong to the real operator)."""
+    Axr, Axi, Bxr, Bxi = (A.createVecLeft() for _ in range(4))
+    A.mult(xr, Axr)
+    A.mult(xi, Axi)
+    B.mult(xr, Bxr)
+    B.mult(xi, Bxi)
+    size = norm_A * math.hypot(xr.norm(), xi.norm())
+    if not size > 0:
+        return math.inf
+    kr, ki = omega.real, omega.imag
+    best = math.inf
+    for sign in (1.0, -1.0):
+        re = Axr.copy()
+        re.axpy(-kr, Bxr)
+        re.axpy(sign * ki, Bxi)
+        im = Axi.copy()
+        im.axpy(-kr, Bxi)
+        im.axpy(-sign * ki, Bxr)
+        best = min(best, math.hypot(re.norm(), im.norm()) / size)
+    return float(best)
+

@@ -192,8 +192,10 @@ class StabilityProblem:
         self.K.value, self.Kz.value = K, Kz
         vectors = vectors or left
         modes = []
-        for omega, residual, vec, *lvec in self.eig.solve(nev, target, vectors, left, full):
-            mode = Mode(omega=_clean(omega), residual=residual, state=self.state, problem=self)
+        for pair in self.eig.solve(nev, target, vectors, left, full):
+            omega, residual, vec, *lvec = pair
+            mode = Mode(omega=_clean(omega), residual=residual, state=self.state, problem=self,
+                        true_residual=pair.true_residual)
             if vectors:
                 fn = fem.Function(self.space)
                 fn.x.array[:] = vec.array[:fn.x.array.size]    # without eta (moving surface)

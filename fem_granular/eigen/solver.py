@@ -17,6 +17,19 @@ those values change. The constant term carries A's Dirichlet diagonal 1, the oth
 
 Left eigenvectors. `solve(..., left=True)` runs the two-sided Krylov-Schur of SLEPc and
 also returns, for each eigenvalue, a left eigenvector a with a^H A = Omega a^H B.
+
+The true residual. SLEPc's own error (EPS.computeError) belongs to the problem it solves,
+the spectrally transformed one: an inexact transformation (a PETSc option that puts an
+iterative solver or a preconditioner such as Jacobi where the LU factorisation was) makes
+it report converged pairs of a different operator. So every pair returned is checked
+against the assembled pencil itself, the unshifted A(K) and B (A_ext and B_ext with the
+moving surface): ||A x - Omega B x|| / (||A||_F ||x||) (`true_residual`), whatever the
+transformation and the options. A pair is *verified* when that is at most
+TRUE_RESIDUAL_BOUND. `solve` returns the pairs largest real part first as a verified
+prefix, possibly followed by unverified ones (flagged, never used as eigenvalues by
+fem_granular.eigen.spectrum); if the first pair fails, or a failed one lies above a
+verified one (the order itself is then not to be trusted), it raises UnverifiedEigenpairs
+naming the likely cause.
 """
 
 from __future__ import annotations
@@ -29,6 +42,7 @@ from slepc4py import SLEPc
 from fem_granular.core import compat
 from fem_granular.core import SolverError
 from fem_granular.core.options import set_defaults
+from fem_granular.eigen.residual import EigenPair, check_pairs, transformation_cause, true_residual
 
 EPS_PREFIX = "fem_granular_"
 # A is not symmetric and B is singular (Dirichlet rows): generalised non-Hermitian.
@@ -230,6 +244,8 @@ class GeneralisedEigenSolver:
         # (A, B) -> (A_ext, B_ext): the moving surface's bordering (fem_granular.eigen.moving_surface)
         self.border = None
         self._added = {}             # per EPS (as _solver's key): the shift of its eigenvalues
+        self._true = None            # the assembled, unshifted pair of the last `pencil`
+        self._work = None            # Vecs of the true residuals (`_work_vectors`)
 
     @property
     def eps(self):
@@ -259,7 +275,9 @@ class GeneralisedEigenSolver:
         SLEPc solves and how its eigenvalues relate to those of (A, B)."""
         if self.border is not None:
             A, B = self.border(self.A, self.B)
+            self._true = (A, B)
             return A, B, target, 0.0
+        self._true = (self.A, self.B)
         if reassemble:
             return self.A, self.B, target, 0.0
         B, same = self._mass.of(self.B, self.A)
@@ -291,9 +309,10 @@ class GeneralisedEigenSolver:
 
     def solve(self, nev: int, target: float, vectors: bool = False, left: bool = False,
               reassemble: bool = False):
-        """[(omega, relative residual, PETSc Vec or None)], largest real part first; with
-        `left`, [(omega, residual, right Vec, left Vec)] from a two-sided solve.
-        `reassemble`: the reference path (full assembly, see the class docstring)."""
+        """[EigenPair (omega, relative residual, PETSc Vec or None)], largest real part
+        first; with `left`, (omega, residual, right Vec, left Vec) from a two-sided solve.
+        Each carries its true residual; a verified prefix, else UnverifiedEigenpairs (the
+        module docstring). `reassemble`: the reference path (see the class docstring)."""
         self.assemble(reassemble)
         A, B, sigma, added = self.pencil(target, reassemble)
         eps = self._solver(left, reassemble, vectors)
@@ -324,18 +343,31 @@ class GeneralisedEigenSolver:
             raise SolverError(f"SLEPc found no eigenvalue near target {target:g} "
                               f"(converged reason {eps.getConvergedReason()})")
         found = order_by_real_part(found)
+        true_A, true_B = self._true
+        norm_A = true_A.norm(PETSc.NormType.FROBENIUS)
+        x, *work = self._work_vectors(true_A)
         out = []
         for omega, i in found[:nev]:     # residuals and vectors only for the pairs returned
-            vr = A.createVecRight() if vectors or left else None
-            if vr is not None:
-                eps.getEigenvector(i, vr)
-            item = (omega, self._residual(eps, i, omega, added), vr)
+            # the eigenvector even for eigenvalues alone: the true residual needs it
+            vr = A.createVecRight() if vectors or left else x
+            eps.getEigenvector(i, vr)
+            checked = true_residual(true_A, true_B, omega, vr, norm_A, work)
+            item = (omega, self._residual(eps, i, omega, added),
+                    vr if vectors or left else None)
             if left:
                 vl = A.createVecLeft()
                 eps.getLeftEigenvector(i, vl)
                 item = item + (vl,)
-            out.append(item)
+            out.append(EigenPair(item, checked))
+        check_pairs([p.true_residual for p in out], lambda: transformation_cause(eps, self.prefix))
         return out
+
+    def _work_vectors(self, A):
+        """(x, r, Bx): Vecs of A's layout for the true residuals, kept while its size is."""
+        size = A.getSizes()
+        if getattr(self, "_work", None) is None or self._work[0] != size:
+            self._work = (size, A.createVecRight(), A.createVecLeft(), A.createVecLeft())
+        return self._work[1:]
 
     @staticmethod
     def _residual(eps, i, omega, added) -> float:

@@ -26,11 +26,21 @@ dispersion, chiefs, neutral, diagram, patterns, the session and every demo call 
    twice the cells, up to MAX_REFINEMENTS times. Whatever still lies unconverged above
    the leading eigenvalue then (spurious or unresolved) is counted in `unconverged_above`.
 
+Every step counts only *verified* pairs (fem_granular.eigen.solver: the true residual
+||A x - Omega B x|| / (||A||_F ||x||) against the assembled pencil at most
+TRUE_RESIDUAL_BOUND): an unverified pair is never converged and never leading, in every
+variant; the solver raises when the pair of largest real part is not verified.
+
 Two explicit variants of the same rule (`variant=`) drop steps 2-3 and keep step 1:
 "this_mesh" (the largest real part on this mesh, converged or not, with its error
 estimate: comparisons that need this very mesh, e.g. periodic_check) and "fine" (the
 fine mesh alone, no coarse solve, error estimate NaN: the fast variant for the K scans
 and Brent iterations of the chief search, whose chiefs are then re-solved on both meshes).
+
+THE STABILITY VERDICT (`verdict`, the only definition: eig, dispersion, neutral, diagram,
+pattern and surface call it): a leading Omega_r with |Omega_r| at most its error estimate
+plus the solver's round-off floor (SOLVER_FLOOR max(1, |Omega|)) is "neutral", since its sign
+is not determined; otherwise "unstable" (Omega_r > 0) or "stable".
 """
 
 from __future__ import annotations
@@ -45,6 +55,8 @@ from fem_granular.core import InputError, SolverError
 from fem_granular.core import Material, Resolution
 from fem_granular.eigen.mode import HasOmega, Mode
 from fem_granular.eigen.problem import DEFAULT_TARGET, StabilityProblem
+from fem_granular.eigen.residual import TRUE_RESIDUAL_BOUND, verified
+from fem_granular.eigen.solver import order_by_real_part
 
 DEFAULT_ATOL = 1e-5
 DEFAULT_RTOL = 1e-4
@@ -57,6 +69,22 @@ COARSE_EXTRA = 1
 SAFE_MARGIN = 0.5      # every computed eigenvalue must lie this far left of the target
 MAX_RETARGETS = 6      # target moves right at most this often (steps 1, 2, 4, ... )
 VARIANTS = ("resolved", "this_mesh", "fine")
+# The solver's own error in Omega, relative to max(1, |Omega|): SLEPc's tolerance is 1e-12
+# relative to the transformed problem, and the fast and the reference path agree to about
+# that; ten times it is the floor below which no eigenvalue's sign is determined.
+SOLVER_FLOOR = 1e-11
+VERDICTS = ("stable", "neutral", "unstable")
+
+
+def verdict(omega, error_estimate: float = math.nan) -> str:
+    """THE stability verdict of a leading (or chief) eigenvalue `omega` with its error
+    estimate (NaN: none, the floor alone): "neutral" if |Omega_r| <= error estimate +
+    SOLVER_FLOOR max(1, |Omega|), else "unstable" (Omega_r > 0) or "stable"."""
+    omega = complex(omega)
+    err = float(error_estimate) if math.isfinite(error_estimate) else 0.0
+    if abs(omega.real) <= err + SOLVER_FLOOR * max(1.0, abs(omega)):
+        return "neutral"
+    return "unstable" if omega.real > 0 else "stable"
 
 
 def check_request(K, Kz, nev, target):
@@ -109,11 +137,22 @@ class Eigenvalue(HasOmega):
     cells: int = 0                 # mesh of the fine solve
     unconverged_above: int = 0     # set by Spectrum.leading
     target: float = math.nan       # shift-and-invert target of the solve (Spectrum.leading)
+    # ||A x - Omega B x|| / (||A||_F ||x||) against the assembled pencil (solver.true_residual)
+    true_residual: float = math.nan
+
+    @property
+    def verified(self) -> bool:
+        """The pair satisfies the assembled pencil (true residual within the bound)."""
+        return verified(self.true_residual)
+
+    @property
+    def verdict(self) -> str:
+        return verdict(self.omega, self.error_estimate)
 
     def as_dict(self) -> dict:
         return {"re": self.re, "im": self.im, "error_estimate": self.error_estimate,
                 "drift": self.drift, "converged": self.converged, "residual": self.residual,
-                "cells": self.cells}
+                "cells": self.cells, "true_residual": self.true_residual}
 
 
 class Spectrum:
@@ -184,19 +223,22 @@ class Spectrum:
         """The coarse mesh's eigenvalues for the error estimates of `nev` fine ones
         (nev + COARSE_EXTRA of them, so that the last fine one finds its counterpart when a
         conjugate pair straddles the end of the list)."""
-        return np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + COARSE_EXTRA, target)])
+        return np.array([m.omega for m in _solve(self.coarse, K, Kz, nev + COARSE_EXTRA, target)
+                         if verified(m.true_residual)])
 
     def estimated(self, m: Mode, coarse, target: float) -> Eigenvalue:
         """The fine mode m as an Eigenvalue with its error estimate: the drift to the
         nearest of the coarse eigenvalues `coarse`, over 2^degree - 1 (Richardson)."""
         drift = float(np.min(np.abs(np.asarray(coarse, dtype=complex) - m.omega)))
         est = drift / (2.0**self.degree - 1.0)
-        ok = est <= self.atol + self.rtol * abs(m.omega)
+        # converged: within the accuracy, and an eigenpair of the assembled pencil at all
+        ok = est <= self.atol + self.rtol * abs(m.omega) and verified(m.true_residual)
         if 0.0 < abs(m.omega.imag) <= est:
             # An imaginary part below the discretisation error cannot be told from zero.
             m.omega = complex(m.omega.real, 0.0)
         return Eigenvalue(omega=m.omega, drift=drift, error_estimate=est, converged=bool(ok),
-                          residual=m.residual, mode=m, cells=self.cells, target=target)
+                          residual=m.residual, mode=m, cells=self.cells, target=target,
+                          true_residual=m.true_residual)
 
     def refined(self) -> "Spectrum":
         """The same problem on twice the cells (built once), at the same operating point."""
@@ -219,10 +261,16 @@ class Spectrum:
         if variant not in VARIANTS:
             raise InputError(f"variant must be one of {VARIANTS}, got {variant!r}")
         vals, target = self._safe(K, Kz, nev, target, vectors, vals, variant)
+        checked = [e for e in vals if e.verified]
+        if not checked:
+            # (the solver raises first; kept for values passed in by the caller)
+            raise SolverError(f"no eigenpair among the {len(vals)} computed at K = {K:g} "
+                              f"satisfies A x = Omega B x (true residual above "
+                              f"{TRUE_RESIDUAL_BOUND:g}): a PETSc option may have made the "
+                              "spectral transformation inexact")
         if variant != "resolved":
-            from fem_granular.eigen.solver import order_by_real_part    # largest real part; Im >= 0 of a pair
-
-            return order_by_real_part([(e.omega, e) for e in vals])[0][1]
+            # largest real part (Im >= 0 of a pair) among the verified pairs
+            return order_by_real_part([(e.omega, e) for e in checked])[0][1]
         good = [e for e in vals if e.converged]
         above = [e for e in vals if not e.converged and (not good or e.re > good[0].re)]
         if above and self.refinements_left > 0:
@@ -263,5 +311,5 @@ class Spectrum:
             raise SolverError("no operating point set: call set_point(Mt, Qt) first")
         return [Eigenvalue(omega=m.omega, drift=math.nan, error_estimate=math.nan,
                            converged=False, residual=m.residual, mode=m, cells=self.cells,
-                           target=target)
+                           target=target, true_residual=m.true_residual)
                 for m in _solve(self.fine, K, Kz, nev, target, vectors)]

@@ -154,7 +154,7 @@ def test_out_of_range_flags_are_refused_quickly(capsys, tmp_path, monkeypatch, c
 
 
 # ---- cache files (issue 11): no damaged entry can change or block a diagram -----------------
-DIAGRAM = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "8", "--no-roots",
+DIAGRAM = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "12", "--no-roots",
            "--no-progress", "--json"]
 _CACHE = {}
 

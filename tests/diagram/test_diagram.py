@@ -19,15 +19,18 @@ from fem_granular.diagram import Cache, cache_inputs, sweep
 from fem_granular.chiefs import KSearch
 from fem_granular.core import Material, Resolution
 
-COARSE = Resolution(cells=8, degree=4, grading=3.0)
+COARSE = Resolution(cells=12, degree=4, grading=3.0)     # as GRID_ARGS and SMALL
 MT, QT = [3.0, 4.75], [20.0, 35.0, 50.0]
-GRID_ARGS = ["--Mt", "3,4.75", "--Qt", "20,35,50", "--cells", "8"]
+# 12 cells: the coarsest mesh whose chiefs on this grid meet the diagram's accuracy (on 8
+# the command writes its data, then exits 1: docs/reliability.md)
+GRID_ARGS = ["--Mt", "3,4.75", "--Qt", "20,35,50", "--cells", "12"]
 CLI = str(Path(sys.executable).parent / "fem-granular")
 MPI_ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 # Serial and parallel runs differ only in where each row's base-state continuation starts;
 # Newton converges to increments of 1e-10 either way. Measured differences: 1e-13 in
-# Omega_r, 5e-10 in K_S. Asserted: 1e-12 in Omega, 5e-9 in K (were 1e-8 and 1e-5).
-OMEGA_TOL, K_TOL = 1e-12, 5e-9
+# Omega_r on 8 cells, 2.6e-12 on 12 (a resumed sweep's continuation), 5e-10 in K_S.
+# Asserted: 1e-11 in Omega, 5e-9 in K (were 1e-8 and 1e-5).
+OMEGA_TOL, K_TOL = 1e-11, 5e-9
 
 
 def _files(cache_dir):
@@ -147,7 +150,7 @@ def test_killed_sweep_resumes(tmp_path):
     Six rows, so that the sweep cannot end between two looks at the cache."""
     out = tmp_path / "killed"
     total = 6 * 27
-    argv = [CLI, "diagram", "--Mt", "3:4.25:0.25", "--Qt", "10:140:5", "--cells", "8", "--out",
+    argv = [CLI, "diagram", "--Mt", "3:4.25:0.25", "--Qt", "10:140:5", "--cells", "16", "--out",
             str(out), "--no-progress", "--no-roots", "--json"]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 60
@@ -347,7 +350,7 @@ def test_rows_balanced_by_cost(small_cache):
 
 
 # ---- cache trust (issue 11 item 3) --------------------------------------------------------------
-SMALL = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "8", "--no-roots", "--no-progress",
+SMALL = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "12", "--no-roots", "--no-progress",
          "--json"]
 
 

@@ -18,7 +18,8 @@ from fem_granular.core import Resolution
 COARSE = Resolution(cells=8, degree=4, grading=3.0)
 # Around B: S-C crosses zero on both rows, L-C on the upper one, L-C vanishes at (4.5, 75).
 MT, QT = [4.5, 4.75], [45.0, 55.0, 75.0]
-GRID_ARGS = ["--Mt", "4.5,4.75", "--Qt", "45,55,75", "--cells", "8"]
+# 16 cells: on fewer the chiefs of this grid miss the diagram's accuracy (exit 1)
+GRID_ARGS = ["--Mt", "4.5,4.75", "--Qt", "45,55,75", "--cells", "16"]
 
 
 @pytest.fixture(scope="module")

@@ -256,7 +256,8 @@ def test_eig_json_keys_flat_and_moving():
     assert set(flat["leading"]) >= {"re", "im", "error_estimate", "mass_flux_defect"}
     assert "eta" not in flat["leading"]
     assert set(flat["eigenvalues"][0]) == {"re", "im", "error_estimate", "drift", "converged",
-                                           "residual", "cells"}
+                                           "residual", "cells", "true_residual"}
+    assert flat["leading"]["verdict"] in ("stable", "neutral", "unstable")
     moving = cli_json(*args, "--K", 0.5, "--surface", "moving")
     assert moving["solver"]["surface"] == "moving"
     lead = moving["leading"]
@@ -349,7 +350,8 @@ def test_report_scene_compute_small():
 
 @pytest.mark.contract
 def test_diagram_json_records_the_surface(tmp_path):
-    """diagram.json says which top it was computed with ("surface"), and reads back."""
+    """diagram.json says which top it was computed with ("surface"), and reads back. (16
+    cells: on 8 the chiefs at (3, 30) miss the diagram's accuracy, and the command exits 1.)"""
     import json
 
     from fem_granular.cli.main import main
@@ -357,7 +359,7 @@ def test_diagram_json_records_the_surface(tmp_path):
 
     for surface in ("flat", "moving"):
         out = tmp_path / surface
-        assert main(["diagram", "--Mt", "3.0", "--Qt", "20,30", "--cells", "8", "--no-cache",
+        assert main(["diagram", "--Mt", "3.0", "--Qt", "20,30", "--cells", "16", "--no-cache",
                      "--no-curves", "--no-roots", "--no-progress", "--files", "json",
                      "--surface", surface, "--out", str(out)]) == 0
         d = json.loads((out / "diagram.json").read_text())

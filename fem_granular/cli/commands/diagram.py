@@ -154,8 +154,12 @@ def cmd_neutral(args):
     if Qts[-1] < hi - 1e-9:
         Qts.append(hi)
     t0 = time.perf_counter()
-    result = neutral(make_search(resolution, material, search, surface=args.surface), args.Mt,
-                     Qts, material, xtol=args.xtol)
+    chief_search = make_search(resolution, material, search, surface=args.surface)
+    result = neutral(chief_search, args.Mt, Qts, material, xtol=args.xtol)
+    # the rule of `eig`: nothing is reported from chiefs that miss the accuracy
+    spectrum = chief_search.spectrum
+    accuracy = f"{spectrum.atol:g}" + (f" + {spectrum.rtol:g} |Omega|" if spectrum.rtol else "")
+    result.check_converged(resolution, accuracy)
     record = {**result.as_dict(), "Qt_range": [lo, hi], "Qt_step": args.Qt_step,
               "parameters": material.as_dict(), "resolution": resolution.as_dict(),
               "search": search.as_dict(), "runtime_s": time.perf_counter() - t0}
@@ -243,6 +247,7 @@ def cmd_diagram(args):
                "max_error_estimate": diagram.max_error_estimate(),
                "failed": [{"Mt": f["Mt"], "Qt": f["Qt"], "error": f["error"]}
                           for f in diagram.failures()],
+               "unconverged": diagram.unconverged(),
                "stats": st,
                "curves": {k: len(v) for k, v in diagram.as_dict()["curves"].items()}}
     if args.surface != "flat":
@@ -261,4 +266,18 @@ def cmd_diagram(args):
         raise SolverError(f"{len(summary['failed'])} point(s) failed (their rows are in the "
                           f"outputs, empty); first at (M_t, Q_t) = ({f['Mt']:g}, {f['Qt']:g}): "
                           f"{f['error']}")
+    if summary["unconverged"]:
+        raise SolverError(unconverged_message(summary["unconverged"], resolution))
     return 0
+
+
+def unconverged_message(found, resolution, shown: int = 4) -> str:
+    """One line: how many points or roots of a diagram have chiefs that miss the accuracy,
+    the first few of them, and the resolution to raise (the data are written, flagged)."""
+    from fem_granular.diagram import ACCURACY
+
+    where = ", ".join(f"({u['Mt']:g}, {u['Qt']:g}) {'+'.join(u['chiefs'])}" for u in found[:shown])
+    more = f" and {len(found) - shown} more" if len(found) > shown else ""
+    return (f"{len(found)} point(s) or root(s) have chiefs that miss the accuracy {ACCURACY:g} "
+            f"on P{resolution.degree} with {resolution.cells} cells (written with converged "
+            f"false): (M_t, Q_t) = {where}{more}: raise --cells (or --degree)")

@@ -66,7 +66,8 @@ def _check_outputs(args, names):
 
 
 def _eigen_record(e):
-    return {"re": e.re, "im": e.im, "error_estimate": e.error_estimate, "converged": e.converged}
+    return {"re": e.re, "im": e.im, "error_estimate": e.error_estimate, "converged": e.converged,
+            "true_residual": e.true_residual, "verdict": e.verdict}
 
 
 def _leading_with_vector(spectrum, K, args):
@@ -117,7 +118,8 @@ def cmd_pattern(args):
         emit_json(record)
     else:
         print(f"{pat.label} pattern at M_t = {args.Mt:g}, Q_t = {args.Qt:g}, K_x = {args.K:g}: "
-              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, {pat.kind})")
+              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, {pat.kind}, "
+              f"{e.verdict})")
         print(f"  asymmetry about x/2lambda = 0.5: {record['asymmetry']:.1e}; cores along Y: "
               + ", ".join(f"Y = {y:.3f} ({'+' if v > 0 else '-'})" for y, v in cores))
         print(f"  wrote {args.out}" + "".join(f" and {f}" for f in (args.xdmf, args.vtx) if f))
@@ -182,7 +184,8 @@ def cmd_surface(args):
         emit_json(record)
     else:
         print(f"{args.pattern} at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: K = {K:.6g} ({source}), "
-              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e})")
+              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, "
+              f"{e.verdict})")
         if note:
             print(f"  note: {note}")
         print(f"  wrote {args.out} (" + ("the moving surface's height eta" if surf.drawn == "eta"

@@ -68,7 +68,8 @@ def cmd_eig(args):
               "eigenvalues": [e.as_dict() for e in vals],
               "leading": ({"re": lead.re, "im": lead.im, "error_estimate": lead.error_estimate,
                            "cells": lead.cells, "unconverged_above": lead.unconverged_above,
-                           "target": lead.target}
+                           "target": lead.target, "true_residual": lead.true_residual,
+                           "verdict": lead.verdict}
                           if lead else None),
               "runtime_s": time.perf_counter() - t1,
               "solver": {"cells": args.cells, "degree": args.degree,
@@ -92,13 +93,14 @@ def cmd_eig(args):
         print(f"eigenvalues at M_t = {args.Mt:g}, Q_t = {args.Qt:g}, K = {args.K:g}"
               + (f", K_z = {args.Kz:g}" if args.Kz else "")
               + f" ({args.cells} cells, degree {args.degree}):")
-        print("        Re Omega        Im Omega   error est.  converged")
+        print("        Re Omega        Im Omega   error est.  converged  true residual")
         for e in vals:
-            print(f"  {e.re:14.8f}  {e.im:14.8f}   {e.error_estimate:9.1e}  {'yes' if e.converged else 'NO'}")
+            print(f"  {e.re:14.8f}  {e.im:14.8f}   {e.error_estimate:9.1e}  "
+                  f"{'yes' if e.converged else 'NO ':9s}  {e.true_residual:9.1e}")
         if lead:
             where = "" if lead.cells == args.cells else f", resolved on {lead.cells} cells"
-            print(f"  leading: {lead.re:.8f} {lead.im:+.8f}i "
-                  f"({'unstable' if lead.re > 0 else 'stable'}{where})")
+            # the one verdict (fem_granular.eigen.spectrum.verdict): neutral within the error
+            print(f"  leading: {lead.re:.8f} {lead.im:+.8f}i ({lead.verdict}{where})")
         for name, d in record.get("sensitivity", {}).items():
             print(f"  dOmega/d{name}: {d['re']:.8g} {d['im']:+.8g}i")
     return 0
@@ -131,7 +133,8 @@ def cmd_dispersion(args):
         for c in result.chiefs:
             print(f"  chief ({c.set}, {c.kind}) at K = {c.K:.6f}: Omega = {c.re:.8f} {c.im:+.8f}i")
         if dom:
-            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.re:.8f}")
+            print(f"  dominant: set {dom.set} at K = {dom.K:.6f}, Omega_r = {dom.re:.8f} "
+                  f"({dom.verdict})")
         for note in result.notes:
             print(f"  note: {note}")
     return 0
