@@ -31,3 +31,28 @@ def unconverged_events(scan, crossings, mode_changes) -> list[str]:
             found.append((m.Qt, f"the chiefs at the {m.from_set} -> {m.to_set} change at "
                                 f"Q_t = {m.Qt:.6g} (error estimate {m.error_estimate:.2g})"))
     return [text for _, text in sorted(found, key=lambda t: t[0])]
+
+
+def unconverged(line) -> list[str]:
+    """`unconverged_events` of a NeutralResult `line` (its crossings of every set, each once,
+    and its mode changes)."""
+    every = line.crossings + [c for cs in line.set_crossings.values() for c in cs]
+    seen, unique = set(), []
+    for c in every:                 # a dominant crossing is also its set's
+        if (c.Qt, c.set) not in seen:
+            seen.add((c.Qt, c.set))
+            unique.append(c)
+    return unconverged_events(line.scan, unique, line.mode_changes)
+
+
+def check_converged(line, resolution, accuracy: str):
+    """Raise UnconvergedChiefs (one line: how many, the first, the resolution to raise) if
+    the result of the NeutralResult `line` rests on a chief that is not converged."""
+    bad = unconverged(line)
+    if bad:
+        raise UnconvergedChiefs(
+            f"{len(bad)} chief(s) deciding the result at M_t = {line.Mt:g} miss the "
+            f"accuracy {accuracy} on P{resolution.degree} with {resolution.cells} cells, "
+            f"first {bad[0]}: raise --cells (or --degree); no crossing or mode change is "
+            "reported from unconverged eigenvalues")
+

@@ -37,7 +37,7 @@ import dataclasses
 import numpy as np
 from scipy.optimize import brentq
 
-from fem_granular.chiefs.convergence import UnconvergedChiefs, unconverged_events
+from fem_granular.chiefs.convergence import check_converged, unconverged
 from fem_granular.chiefs.definitions import Chief, Chiefs
 from fem_granular.chiefs.search import ChiefSearch
 from fem_granular.core import InputError, SolverError
@@ -403,25 +403,12 @@ class NeutralResult:
                 "unconverged": self.unconverged()}
 
     def unconverged(self) -> list[str]:
-        """`unconverged_events` of this line (crossings of every set, mode changes)."""
-        every = self.crossings + [c for cs in self.set_crossings.values() for c in cs]
-        seen, unique = set(), []
-        for c in every:                 # a dominant crossing is also its set's
-            if (c.Qt, c.set) not in seen:
-                seen.add((c.Qt, c.set))
-                unique.append(c)
-        return unconverged_events(self.scan, unique, self.mode_changes)
+        """Where this line's result rests on an unconverged chief (`convergence.unconverged`)."""
+        return unconverged(self)
 
     def check_converged(self, resolution, accuracy: str):
-        """Raise UnconvergedChiefs (one line: how many, the first, the resolution to raise)
-        if the result rests on a chief that is not converged (`unconverged`)."""
-        bad = self.unconverged()
-        if bad:
-            raise UnconvergedChiefs(
-                f"{len(bad)} chief(s) deciding the result at M_t = {self.Mt:g} miss the "
-                f"accuracy {accuracy} on P{resolution.degree} with {resolution.cells} cells, "
-                f"first {bad[0]}: raise --cells (or --degree); no crossing or mode change is "
-                "reported from unconverged eigenvalues")
+        """Raise UnconvergedChiefs if it does (`convergence.check_converged`)."""
+        check_converged(self, resolution, accuracy)
 
 
 def neutral(search: ChiefSearch, Mt: float, Qt_values, material: Material | None = None,

@@ -18,18 +18,11 @@ those values change. The constant term carries A's Dirichlet diagonal 1, the oth
 Left eigenvectors. `solve(..., left=True)` runs the two-sided Krylov-Schur of SLEPc and
 also returns, for each eigenvalue, a left eigenvector a with a^H A = Omega a^H B.
 
-The true residual. SLEPc's own error (EPS.computeError) belongs to the problem it solves,
-the spectrally transformed one: an inexact transformation (a PETSc option that puts an
-iterative solver or a preconditioner such as Jacobi where the LU factorisation was) makes
-it report converged pairs of a different operator. So every pair returned is checked
-against the assembled pencil itself, the unshifted A(K) and B (A_ext and B_ext with the
-moving surface): ||A x - Omega B x|| / (||A||_F ||x||) (`true_residual`), whatever the
-transformation and the options. A pair is *verified* when that is at most
-TRUE_RESIDUAL_BOUND. `solve` returns the pairs largest real part first as a verified
-prefix, possibly followed by unverified ones (flagged, never used as eigenvalues by
-fem_granular.eigen.spectrum); if the first pair fails, or a failed one lies above a
-verified one (the order itself is then not to be trusted), it raises UnverifiedEigenpairs
-naming the likely cause.
+The true residual. SLEPc's own error belongs to the spectrally transformed problem, and an
+inexact transformation (a PETSc option in place of the LU) fools it: every pair returned is
+checked against the assembled, unshifted pencil (fem_granular.eigen.residual), and `solve`
+returns a verified prefix (largest real part first), possibly followed by unverified pairs,
+or raises UnverifiedEigenpairs naming the likely cause.
 """
 
 from __future__ import annotations
