@@ -260,7 +260,7 @@ def point_section(pt, conv, coarse_cells) -> list[str]:
     else:
         lines.append(f"Ours: dominant eigenvalue at K_x = {dom.K:.4f}, set {dom.set}, "
                      f"{dom.kind}, Omega = {dom.re:+.6f}"
-                     f"{' (unstable)' if dom.re > 0 else ' (stable)'}.")
+                     f" ({dom.verdict}).")
     if dom is not None:
         lines.append(verdict(pt))
     if d.notes:
