@@ -233,7 +233,9 @@ def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
     """At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.0-1.2 (an
     exceptional point: the leading Omega_r has a kink there) and the larger rises to a
     maximum between the scan's grid points 1.0 and 1.5, whose values fall monotonically:
-    the scan method sees no S chief. The newton search's scan (no neighbour) follows the
+    the scan method's grid shows no bracket. Where its slopes reveal the turn (M_t = 5.3125)
+    its local refinement (chiefs.definitions.resolve_turns) now finds the maximum, the
+    newton one; next to the narrower kinks it still sees none. The newton search's scan (no neighbour) follows the
     branch around the grid slope's peak, at M_t = 5.42 up to the branch's end between 1.0
     and 1.25 (the move to 1.0 fails there), and finds Omega_r' turning from + to -: the
     maximum, which full solves either side of it confirm. At M_t = 5.48565 the pair is
@@ -243,9 +245,11 @@ def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
     from fem_granular.core import Material
 
     newton, scan = _searches(Material())
-    assert scan.at(Mt, 10.0, Material()).S is None
+    found = scan.at(Mt, 10.0, Material()).S
     S = newton.at(Mt, 10.0, Material()).S
     assert S is not None and K_range[0] < S.K < K_range[1]
+    # a maximum the scan finds is the same one (measured 4e-7 in K, 4e-13 in Omega_r)
+    assert found is None or (abs(found.K - S.K) < 20 * SCAN_XTOL and abs(found.re - S.re) < 1e-8)
     P, cfg = newton.spectrum.fine, newton.search
     w = [P.solve(S.K + h, nev=cfg.nev, target=cfg.target)[0].omega.real for h in (-dK, 0, dK)]
     assert w[1] > w[0] and w[1] > w[2]
