@@ -101,7 +101,7 @@ def verdicts(data) -> list[Verdict]:
         where = f"point {name} ({pt['Mt']:g}, {pt['Qt']:g})"
         if dom is not None and name in ("A", "B"):
             ours = (f"set {dom.set}, {dom.kind}, K_x = {dom.K:.4f}, Omega = {dom.re:+.6f} "
-                    + ("(unstable)" if dom.re > 0 else "(stable)"))
+                    f"({dom.verdict})")
             if name == "A":
                 out.append(Verdict(f"{where}: dominant eigenvalue", "set L at K_x = 0 (layer "
                                    "mode)", ours, dom.set == "L" and dom.K == 0.0,
