@@ -9,6 +9,7 @@ route's eigenvalue at the box's K_x (fem_granular.eigen.fourier_point) and integ
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import subprocess
@@ -16,7 +17,7 @@ import sys
 from pathlib import Path
 
 from fem_granular.cli.args import EXIT_NUMERICAL, emit_json, material_from, report_error, resolution_from
-from fem_granular.core import InputError
+from fem_granular.core import InputError, SolverError
 
 REAL = "real"
 
@@ -64,11 +65,15 @@ def cmd_evolve2d(args) -> int:
     from mpi4py import MPI
 
     from fem_granular.core.budget import check_layer
-    from fem_granular.core.files import check_output, write_json
-    from fem_granular.eigen.fourier_point import fourier_spectrum
-    from fem_granular.evolve.layer2d_record import evolve_layer
+    from fem_granular.core.files import check_output, locked_directory
     from fem_granular.evolve.layer2d_run import LayerConfig, check_config
 
+    if args.surface != "moving":
+        raise InputError("--surface flat: the (X, Y) layer's surface moves with it (a lid held "
+                         "at Y = 1 lets mass through it and has no time-dependent problem)")
+    if getattr(args, "top", "force-balance") != "force-balance":
+        raise InputError(f"--top {args.top}: the (X, Y) layer is written for the paper's force "
+                         "balance at the surface only")
     length, K_box = box_from(args)
     resolution = resolution_from(args, eigen=True)
     material = material_from(args)
@@ -81,12 +86,43 @@ def cmd_evolve2d(args) -> int:
                       seed=args.seed, t_end=t_end, tol=args.tol, max_steps=args.max_steps)
     check_config(cfg)                    # before any solve: bad input is one error line
     comm = MPI.COMM_WORLD
-    fourier = None
+    if args.resume and not (out / "checkpoint.npz").exists():
+        raise InputError(f"--resume: {out / 'checkpoint.npz'} does not exist")
+    # One run per directory (rank 0 holds the lock; the other ranks learn whether it did).
+    lock = locked_directory(out, "--out") if comm.rank == 0 else contextlib.nullcontext()
+    failure = None
+    try:
+        if comm.rank == 0:
+            lock.__enter__()
+    except InputError as exc:
+        failure = str(exc)
+    failure = comm.bcast(failure, root=0)
+    if failure:
+        raise InputError(failure)
+    try:
+        return _run(args, cfg, out, K_box, resolution, material, comm)
+    finally:
+        if comm.rank == 0:
+            lock.__exit__(None, None, None)
+
+
+def _run(args, cfg, out, K_box, resolution, material, comm) -> int:
+    from fem_granular.core.files import write_json
+    from fem_granular.eigen.fourier_point import fourier_spectrum
+    from fem_granular.evolve.layer2d_record import evolve_layer
+
+    t_end = cfg.t_end
+    fourier, failure = None, None
     if comm.rank == 0:
-        f = fourier_spectrum(args.Mt, args.Qt, K_box, resolution, material)
-        fourier = {"re": f["leading"][0], "im": f["leading"][1], "error_estimate": f["leading"][2],
-                   "K": K_box, "cells": f["cells"]}
-    fourier = comm.bcast(fourier, root=0)
+        try:
+            f = fourier_spectrum(args.Mt, args.Qt, K_box, resolution, material)
+            fourier = {"re": f["leading"][0], "im": f["leading"][1],
+                       "error_estimate": f["leading"][2], "K": K_box, "cells": f["cells"]}
+        except SolverError as exc:
+            failure = str(exc)
+    fourier, failure = comm.bcast((fourier, failure), root=0)
+    if failure:
+        raise SolverError(failure)
     from tqdm import tqdm
 
     with tqdm(total=t_end, unit="t", file=sys.stderr, disable=None if comm.rank == 0 else True,
@@ -106,7 +142,7 @@ def cmd_evolve2d(args) -> int:
     elif comm.rank == 0:
         _summary(record, out)
     if record["outcome"] == "failed":
-        report_error(f"the evolution failed at t = {record.get('t_final', float('nan')):.6g}: "
+        report_error(f"the evolution failed at t = {record['t_final']:.6g}: "
                      f"{record['cause']} (the history up to there is in {out})")
         return EXIT_NUMERICAL
     return 0

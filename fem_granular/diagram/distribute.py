@@ -27,8 +27,10 @@ and broadcasts the blocks, so every rank agrees on them.
 MPI. mpi4py's COMM_WORLD only splits rows, reports progress to rank 0 (tqdm on stderr) and
 gathers the results; every solver lives on COMM_SELF. Run as `mpirun -n 2 fem-granular
 diagram ...`; `sweep_mpirun` does that from a serial caller (e.g. `fem-granular reproduce`),
-forwarding the whole Material (every field, its class too) as JSON. An exception on one rank
-is carried through the gather and raised on every rank, so no rank is left waiting.
+forwarding the whole Material (every field, its class too) as JSON and the PETSc options
+that shape results (core.provenance.result_options: the children compute and key their cache
+entries with this process's options). An exception on one rank is carried through the
+gather and raised on every rank, so no rank is left waiting.
 """
 
 from __future__ import annotations
@@ -305,6 +307,11 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
             "--grading", repr(resolution.grading), "--out", str(workdir), "--no-progress",
             "--material-json", material.to_json()]
     argv += ["--cache", str(cache_dir)] if cache_dir is not None else ["--no-cache"]
+    # The PETSc options that shape results go with the Material: the children compute, and
+    # key their cache entries, with the options this process has.
+    from fem_granular.core.provenance import result_options
+
+    argv += [f"--petsc-option=-{k}" + (f"={v}" if v else "") for k, v in result_options().items()]
     if not roots:
         argv.append("--no-roots")
     argv += ["--files", "json"] + ([] if curves else ["--no-curves"])
@@ -312,8 +319,14 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
         argv += ["--surface", surface]
     if top != "force-balance":
         argv += ["--top", top]      # the child refuses it as sweep does (exit 2)
-    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
     path = Path(workdir) / "diagram.json"
-    if proc.returncode != 0 or not path.exists():
+    path.unlink(missing_ok=True)        # the child's, of this run, or none
+    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
+    if proc.returncode not in (0, 1) or not path.exists():
         return None
-    return Diagram.from_dict(json.loads(path.read_text()), material=material)
+    diagram = Diagram.from_dict(json.loads(path.read_text()), material=material)
+    # Exit 1 after writing: failed points (None: the caller's serial sweep tries them), or
+    # chiefs that miss the accuracy, flagged in the data as `sweep` returns them.
+    if proc.returncode == 1 and diagram.failures():
+        return None
+    return diagram

@@ -85,7 +85,7 @@ def evolve_layer(cfg: LayerConfig, out: Path | None, resume: bool = False, progr
         "dominant_wavenumber": n_dom * 2 * math.pi / cfg.length if n_dom else 0.0,
         "mass_drift": float(np.max(np.abs(mass / mass[0] - 1.0))),
         "energy_residual_max": float(np.max(np.abs(_col(H, "energy_residual")))),
-        "steps": int(run.step), "t_end": cfg.t_end, "dofs": problem.dofs, "ranks": comm.size,
+        "steps": int(run.step), "t_end": cfg.t_end, "t_final": run.t, "dofs": problem.dofs, "ranks": comm.size,
         "integrator": {**res["integrator"], "residual_evaluations": res["evaluations"],
                        "fixed_dt": cfg.fixed_dt},
         "files": files, "warnings": [],

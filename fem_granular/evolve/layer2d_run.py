@@ -22,14 +22,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from fem_granular.core import InputError, Material, Resolution, SolverError
 from fem_granular.core.options import set_defaults
 from fem_granular.core.provenance import forms_hash, package_version, result_options
 from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, TS_PREFIX
-from fem_granular.evolve.layer2d import FIELDS, LayerProblem
+from fem_granular.evolve.layer2d import LayerProblem
 from fem_granular.evolve.layer2d_sample import BoxSampler
 
 MODES = 3          # X-harmonics whose amplitudes the history records

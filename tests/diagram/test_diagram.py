@@ -19,15 +19,18 @@ from fem_granular.diagram import Cache, cache_inputs, sweep
 from fem_granular.chiefs import KSearch
 from fem_granular.core import Material, Resolution
 
-COARSE = Resolution(cells=8, degree=4, grading=3.0)
+COARSE = Resolution(cells=12, degree=4, grading=3.0)     # as GRID_ARGS and SMALL
 MT, QT = [3.0, 4.75], [20.0, 35.0, 50.0]
-GRID_ARGS = ["--Mt", "3,4.75", "--Qt", "20,35,50", "--cells", "8"]
+# 12 cells: the coarsest mesh whose chiefs on this grid meet the diagram's accuracy (on 8
+# the command writes its data, then exits 1: docs/reliability.md)
+GRID_ARGS = ["--Mt", "3,4.75", "--Qt", "20,35,50", "--cells", "12"]
 CLI = str(Path(sys.executable).parent / "fem-granular")
 MPI_ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 # Serial and parallel runs differ only in where each row's base-state continuation starts;
 # Newton converges to increments of 1e-10 either way. Measured differences: 1e-13 in
-# Omega_r, 5e-10 in K_S. Asserted: 1e-12 in Omega, 5e-9 in K (were 1e-8 and 1e-5).
-OMEGA_TOL, K_TOL = 1e-12, 5e-9
+# Omega_r on 8 cells, 2.6e-12 on 12 (a resumed sweep's continuation), 5e-10 in K_S.
+# Asserted: 1e-11 in Omega, 5e-9 in K (were 1e-8 and 1e-5).
+OMEGA_TOL, K_TOL = 1e-11, 5e-9
 
 
 def _files(cache_dir):
@@ -147,7 +150,7 @@ def test_killed_sweep_resumes(tmp_path):
     Six rows, so that the sweep cannot end between two looks at the cache."""
     out = tmp_path / "killed"
     total = 6 * 27
-    argv = [CLI, "diagram", "--Mt", "3:4.25:0.25", "--Qt", "10:140:5", "--cells", "8", "--out",
+    argv = [CLI, "diagram", "--Mt", "3:4.25:0.25", "--Qt", "10:140:5", "--cells", "16", "--out",
             str(out), "--no-progress", "--no-roots", "--json"]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 60
@@ -347,7 +350,7 @@ def test_rows_balanced_by_cost(small_cache):
 
 
 # ---- cache trust (issue 11 item 3) --------------------------------------------------------------
-SMALL = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "8", "--no-roots", "--no-progress",
+SMALL = ["diagram", "--Mt", "3", "--Qt", "20,35", "--cells", "12", "--no-roots", "--no-progress",
          "--json"]
 
 
@@ -371,9 +374,15 @@ def _victim(out):
 
 
 def _edit(out, change):
+    """Edit an entry and sign it again (its checksum recomputed, as by someone who knows
+    the format): the schema must still catch what is wrong. An edit that is not signed
+    again is caught by the checksum (tests/diagram/test_cache_keys.py)."""
+    from fem_granular.diagram.cache import checksum
+
     victim = _victim(out)
     rec = json.loads(victim.read_text())
     change(rec)
+    rec["checksum"] = checksum(rec)
     victim.write_text(json.dumps(rec))
     return victim
 
@@ -440,7 +449,8 @@ def test_nan_in_entry_is_recomputed_and_outputs_stay_whole(small_cache, capsys):
     victim = _victim(small_cache)
     rec = json.loads(victim.read_text())
     rec["K0"]["im"] = float("nan")
-    victim.write_text(json.dumps(rec))            # Python writes NaN
+    victim.write_text(json.dumps(rec))            # Python writes NaN (the checksum cannot
+    # even be computed: the parser refuses the number first)
     assert "NaN" in victim.read_text()
     _rerun(small_cache, capsys)
     d = json.loads((small_cache / "diagram.json").read_text())
@@ -459,10 +469,9 @@ def test_directory_at_entry_path_is_recomputed(small_cache, capsys):
 
 @pytest.mark.contract
 def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
-    """A failure while writing (here the plot) leaves the previous CSV, JSON and PNG, never
-    a new CSV beside an old JSON."""
-    import fem_granular.diagram as diagram_module
-
+    """A failure while drawing never costs the data (issue 27): the new CSV and JSON are
+    written together, the old figure (of other data) is removed, and one `error:` line
+    says so (exit 1); no temporary file is left behind."""
     names = ("diagram.csv", "diagram.json", "fig08.png")
     before = {n: (small_cache / n).read_bytes() for n in names}
 
@@ -470,14 +479,20 @@ def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
         raise RuntimeError("plot failed")
 
     import fem_granular.diagram.figure as figure_module
+    import fem_granular.diagram.line_figure as line_module
 
-    monkeypatch.setattr(diagram_module, "plot_fig08", broken)
-    monkeypatch.setattr(figure_module, "plot_fig08", broken)   # where write_outputs looks it up
+    monkeypatch.setattr(figure_module, "plot_fig08", broken)    # where write_outputs looks
+    monkeypatch.setattr(line_module, "plot_line", broken)       # (this grid has one M_t)
     # A different grid: every output would change.
     code = main([*SMALL[:4], "20,35,50", *SMALL[5:], "--out", str(small_cache)])
     _, err = capsys.readouterr()
-    assert code == 1 and "plot failed" in err
-    assert {n: (small_cache / n).read_bytes() for n in names} == before
+    errors = [line for line in err.splitlines() if line.startswith("error:")]
+    assert code == 1 and len(errors) == 1 and "plot failed" in errors[0]
+    assert "diagram.csv and diagram.json written" in errors[0]
+    for n in ("diagram.csv", "diagram.json"):
+        assert (small_cache / n).read_bytes() != before[n]
+    assert json.loads((small_cache / "diagram.json").read_text())["Qt"] == [20.0, 35.0, 50.0]
+    assert not (small_cache / "fig08.png").exists()
     assert not list(small_cache.glob(".*"))       # no temporary file left behind
 
 

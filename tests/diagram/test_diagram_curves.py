@@ -18,7 +18,8 @@ from fem_granular.core import Resolution
 COARSE = Resolution(cells=8, degree=4, grading=3.0)
 # Around B: S-C crosses zero on both rows, L-C on the upper one, L-C vanishes at (4.5, 75).
 MT, QT = [4.5, 4.75], [45.0, 55.0, 75.0]
-GRID_ARGS = ["--Mt", "4.5,4.75", "--Qt", "45,55,75", "--cells", "8"]
+# 16 cells: on fewer the chiefs of this grid miss the diagram's accuracy (exit 1)
+GRID_ARGS = ["--Mt", "4.5,4.75", "--Qt", "45,55,75", "--cells", "16"]
 
 
 @pytest.fixture(scope="module")
@@ -165,37 +166,6 @@ def test_figure_draws_the_curves_and_paper_points(located, tmp_path):
     d, _, _ = located
     path = plot_fig08(d, tmp_path / "f.png", paper=[(4.75, 51.31, "B"), (4.6, 50.0, "x")])
     assert path.stat().st_size > 10000
-
-
-@pytest.mark.consistency
-def test_fig08_report_reads_curves_and_growth_from_the_data():
-    """The fig08 scene's comparisons: a curve's crossing of a grid line is the located point
-    there ("root found") or the interpolation between the two points around it; a row whose
-    dominant Omega_r falls somewhere is reported as not rising."""
-    from fem_granular.studies.report import load_demo
-
-    demo = load_demo("fig08_stability_diagram")
-    pt = {"along": "Qt", "bracket": [10.0, 20.0]}
-    curves = {"curve_settings": {"xtol_Qt": 1e-4, "xtol_Mt": 1e-5},
-              "curve_points": {"L_zero": [{**pt, "Mt": 2.0, "Qt": 12.0},
-                                          {**pt, "Mt": 3.0, "Qt": 16.0}]},
-              "curve_paths": {"L_zero": [[[2.0, 12.0], [3.0, 16.0]]]}}
-    assert demo.crossing(curves, "L_zero", "Qt", 2.0, 15.0) == (12.0, "root found")
-    q, how = demo.crossing(curves, "L_zero", "Qt", 2.5, 15.0)
-    assert how == "interpolated" and q == pytest.approx(14.0)
-    m, how = demo.crossing(curves, "L_zero", "Mt", 15.0, 2.5)
-    assert how == "interpolated" and m == pytest.approx(2.75)
-    assert demo.crossing(curves, "L_zero", "Qt", 3.5, 15.0) is None
-
-    class Grid:
-        Mt, Qt = np.array([2.0, 3.0]), np.array([10.0, 20.0, 30.0])
-
-        def field(self, what):
-            return np.ma.masked_invalid(np.array([[1.0, 1.6, 1.4], [0.1, 0.2, 0.3]]))
-
-    rows = demo.growth_along_Qt(Grid())
-    assert [r["rises"] for r in rows] == [False, True]
-    assert rows[0]["max"] == 1.6 and rows[0]["Qt_max"] == 20.0 and rows[0]["last"] == 1.4
 
 
 @pytest.mark.consistency

@@ -3,7 +3,6 @@ runs this folder in a second pytest session with FEM_GRANULAR_SCALAR=real (the m
 on the complex build, leaves it out: tests/conftest.py)."""
 
 import numpy as np
-import pytest
 from petsc4py import PETSc
 
 

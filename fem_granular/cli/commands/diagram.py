@@ -135,11 +135,11 @@ def cmd_neutral(args):
     import numpy as np
 
     if args.Mt <= 0:
-        raise InputError(f"--Mt must be positive, got {args.Mt:g}")
+        raise InputError(f"--Mt must be positive, got {float(args.Mt)!r}")
     lo, hi = qt_range(args.Qt_range)
     if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 1000:
         raise InputError(f"--Qt-step must be positive and give at most 1000 steps, got "
-                         f"{args.Qt_step:g}")
+                         f"{float(args.Qt_step)!r}")
     if not 0 < args.xtol < args.Qt_step:
         raise InputError("--xtol must lie between 0 and --Qt-step")
     material = material_from(args)
@@ -154,8 +154,12 @@ def cmd_neutral(args):
     if Qts[-1] < hi - 1e-9:
         Qts.append(hi)
     t0 = time.perf_counter()
-    result = neutral(make_search(resolution, material, search, surface=args.surface), args.Mt,
-                     Qts, material, xtol=args.xtol)
+    chief_search = make_search(resolution, material, search, surface=args.surface)
+    result = neutral(chief_search, args.Mt, Qts, material, xtol=args.xtol)
+    # the rule of `eig`: nothing is reported from chiefs that miss the accuracy
+    spectrum = chief_search.spectrum
+    accuracy = f"{spectrum.atol:g}" + (f" + {spectrum.rtol:g} |Omega|" if spectrum.rtol else "")
+    result.check_converged(resolution, accuracy)
     record = {**result.as_dict(), "Qt_range": [lo, hi], "Qt_step": args.Qt_step,
               "parameters": material.as_dict(), "resolution": resolution.as_dict(),
               "search": search.as_dict(), "runtime_s": time.perf_counter() - t0}
@@ -188,6 +192,20 @@ def cmd_neutral(args):
 
 @_only_rank0_reports
 def cmd_diagram(args):
+    import contextlib
+
+    from fem_granular.core.files import locked_directory
+
+    with contextlib.ExitStack() as held:
+        # Rank 0 checks the outputs and holds the lock on --out for the whole run: a second
+        # run into the same directory is refused at once (exit 2, naming this run's pid).
+        def lock(out):
+            held.enter_context(locked_directory(out, "--out"))
+
+        return _diagram(args, lock)
+
+
+def _diagram(args, lock):
     from pathlib import Path
 
     from mpi4py import MPI
@@ -207,23 +225,24 @@ def cmd_diagram(args):
     top = top_from(args, stability=True)
     resolution = resolution_from(args, eigen=True)
     search = search_from(args)
+    if args.xtol is not None and not 0 < args.xtol <= 1.0:
+        raise InputError(f"--xtol must lie in (0, 1], got {float(args.xtol)!r}")
+    # Unwritable outputs fail now, before any computation (exit 2). Rank 0 checks (and
+    # creates the directories) and locks --out; every rank raises, so none waits in the sweep.
     out = Path(args.out)
     cache = None if args.no_cache else Path(args.cache) if args.cache else out / "cache"
-    # Unwritable outputs fail now, before any computation (exit 2). Rank 0 checks (and
-    # creates the directories); every rank raises, so none waits in the sweep.
     problem = None
     if MPI.COMM_WORLD.Get_rank() == 0:
         try:
-            check_writable(out, "--out")
+            check_writable(args.out, "--out")       # the text: an empty --out is refused
             if cache is not None:
                 check_writable(cache, "--cache")
+            lock(out)
         except InputError as exc:
             problem = str(exc)
     problem = MPI.COMM_WORLD.bcast(problem, root=0)
     if problem:
         raise InputError(problem)
-    if args.xtol is not None and not 0 < args.xtol <= 1.0:
-        raise InputError(f"--xtol must lie in (0, 1], got {args.xtol:g}")
     roots_xtol = {} if args.xtol is None else {"xtol": args.xtol}
     diagram = sweep(Mt, Qt, material, resolution, search, cache_dir=cache,
                     roots=not args.no_roots, progress=not args.no_progress,
@@ -236,17 +255,23 @@ def cmd_diagram(args):
                                 surface=args.surface, **scale).as_dict()
     if MPI.COMM_WORLD.Get_rank() != 0:
         return 0
-    paths = write_outputs(diagram, out, files)
+    figure_notes = []
+    paths = write_outputs(diagram, out, files, notes=figure_notes)
     st = diagram.stats
     summary = {"out": str(out), "files": [str(p) for p in paths], "points": len(Mt) * len(Qt),
                "Mt": [float(x) for x in Mt], "Qt": [float(x) for x in Qt],
                "max_error_estimate": diagram.max_error_estimate(),
                "failed": [{"Mt": f["Mt"], "Qt": f["Qt"], "error": f["error"]}
                           for f in diagram.failures()],
+               "unconverged": diagram.unconverged(),
                "stats": st,
                "curves": {k: len(v) for k, v in diagram.as_dict()["curves"].items()}}
+    if figure_notes:
+        summary["notes"] = figure_notes
     if args.surface != "flat":
         summary["surface"] = args.surface
+    for note in figure_notes:
+        print(f"note: {note}", file=sys.stderr)
     if args.json:
         emit_json(summary)
     else:
@@ -261,4 +286,18 @@ def cmd_diagram(args):
         raise SolverError(f"{len(summary['failed'])} point(s) failed (their rows are in the "
                           f"outputs, empty); first at (M_t, Q_t) = ({f['Mt']:g}, {f['Qt']:g}): "
                           f"{f['error']}")
+    if summary["unconverged"]:
+        raise SolverError(unconverged_message(summary["unconverged"], resolution))
     return 0
+
+
+def unconverged_message(found, resolution, shown: int = 4) -> str:
+    """One line: how many points or roots of a diagram have chiefs that miss the accuracy,
+    the first few of them, and the resolution to raise (the data are written, flagged)."""
+    from fem_granular.diagram import ACCURACY
+
+    where = ", ".join(f"({u['Mt']:g}, {u['Qt']:g}) {'+'.join(u['chiefs'])}" for u in found[:shown])
+    more = f" and {len(found) - shown} more" if len(found) > shown else ""
+    return (f"{len(found)} point(s) or root(s) have chiefs that miss the accuracy {ACCURACY:g} "
+            f"on P{resolution.degree} with {resolution.cells} cells (written with converged "
+            f"false): (M_t, Q_t) = {where}{more}: raise --cells (or --degree)")

@@ -66,7 +66,8 @@ def _check_outputs(args, names):
 
 
 def _eigen_record(e):
-    return {"re": e.re, "im": e.im, "error_estimate": e.error_estimate, "converged": e.converged}
+    return {"re": e.re, "im": e.im, "error_estimate": e.error_estimate, "converged": e.converged,
+            "true_residual": e.true_residual, "verdict": e.verdict}
 
 
 def _leading_with_vector(spectrum, K, args):
@@ -117,7 +118,8 @@ def cmd_pattern(args):
         emit_json(record)
     else:
         print(f"{pat.label} pattern at M_t = {args.Mt:g}, Q_t = {args.Qt:g}, K_x = {args.K:g}: "
-              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, {pat.kind})")
+              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, {pat.kind}, "
+              f"{e.verdict})")
         print(f"  asymmetry about x/2lambda = 0.5: {record['asymmetry']:.1e}; cores along Y: "
               + ", ".join(f"Y = {y:.3f} ({'+' if v > 0 else '-'})" for y, v in cores))
         print(f"  wrote {args.out}" + "".join(f" and {f}" for f in (args.xdmf, args.vtx) if f))
@@ -145,7 +147,7 @@ def cmd_surface(args):
     # The container holds between a tenth and a hundred wavelengths: below, the image shows
     # no pattern at all; above, the pattern is finer than a pixel.
     if not 0.1 <= args.radius <= 100.0:
-        raise InputError(f"--radius must lie in [0.1, 100] wavelengths, got {args.radius:g}")
+        raise InputError(f"--radius must lie in [0.1, 100] wavelengths, got {float(args.radius)!r}")
     _check_outputs(args, ("out",))
     grid = k_grid(args.scan) if args.K is None else None
     t0 = time.perf_counter()
@@ -160,9 +162,20 @@ def cmd_surface(args):
         K, source = dom.K, f"dominant ({dom.set}, {dom.kind}) on the scan {args.scan}"
     else:
         K, source = args.K, "given"
+    shear = []
     if K == 0.0:
-        note = "the layer mode (K = 0) has no horizontal structure: the surface is uniform"
-    e = _leading_with_vector(spectrum, K, args)
+        # At K = 0 the leading eigenvalue may be a U-shear mode (U alone, v' = 0), which
+        # does not move the surface: the layer mode is the leading vertical one.
+        from fem_granular.eigen import leading_layer_mode
+
+        e, shear = leading_layer_mode(spectrum, nev=args.nev, target=args.target)
+        note = ("the layer mode (K = 0, the leading vertical mode: v' != 0) has no horizontal "
+                "structure: the surface is uniform")
+        if shear and shear[0].re > e.re:
+            note += (f"; a U-shear mode (U alone, v' = 0) lies above it at "
+                     f"Omega = {shear[0].re:.6g} and is not drawn")
+    else:
+        e = _leading_with_vector(spectrum, K, args)
     radius = args.radius * 2 * math.pi / K if K > 0 else None
     surf = patterns.surface_pattern(e.mode, K, args.pattern, radius=radius,
                                     error_estimate=e.error_estimate)
@@ -176,13 +189,17 @@ def cmd_surface(args):
               "surface_amplitude": {"re": surf.amplitude.real, "im": surf.amplitude.imag},
               "drawn": surf.drawn, "eigenvalue": _eigen_record(e), "note": note, "png": str(args.out),
               "runtime_s": time.perf_counter() - t0}
+    if K == 0.0:
+        record["mode"] = "vertical"
+        record["shear_modes"] = [{**_eigen_record(m), "mode": "U-shear"} for m in shear]
     if surf.eta is not None:
         record["eta"] = {"re": surf.eta.real, "im": surf.eta.imag}
     if args.json:
         emit_json(record)
     else:
         print(f"{args.pattern} at M_t = {args.Mt:g}, Q_t = {args.Qt:g}: K = {K:.6g} ({source}), "
-              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e})")
+              f"Omega = {e.re:.8f} {e.im:+.8f}i (error estimate {e.error_estimate:.1e}, "
+              f"{e.verdict})")
         if note:
             print(f"  note: {note}")
         print(f"  wrote {args.out} (" + ("the moving surface's height eta" if surf.drawn == "eta"
