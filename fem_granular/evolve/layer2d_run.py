@@ -37,6 +37,13 @@ HISTORY = (("t", "step", "dt") + AMPLITUDE_COLUMNS
            + ("E_kin", "E_th", "E_pot", "input", "wall_loss", "dissipation", "surface_work",
               "balance_power", "energy_residual", "mass", "mean_height", "perturbation_norm"))
 FRAMES = 120       # sampled states kept for the images and the animation
+# The box's LU factorisation is most of a step; Newton keeps its Jacobian and factorisation
+# for several iterations, across stages and steps, and GMRES preconditioned by that
+# factorisation makes up for its age (measured: 3-4 times fewer seconds a step, the same
+# history). `-fem_granular_evolve_snes_lag_jacobian 1` restores plain Newton.
+LAGGED_JACOBIAN = {"snes_lag_jacobian": 8, "snes_lag_jacobian_persists": "",
+                   "snes_lag_preconditioner": 8, "snes_lag_preconditioner_persists": "",
+                   "ksp_type": "gmres"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,7 +107,7 @@ class TimeStepper:
         self.ts.setIJacobian(self._ijacobian, self.A)
         self.ts.setMaxSNESFailures(-1)
         self.ts.setMaxStepRejections(50)
-        defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol)
+        defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol, **LAGGED_JACOBIAN)
         if comm.size > 1:
             defaults["pc_factor_mat_solver_type"] = "mumps"
         if fixed_dt is not None:

@@ -160,3 +160,34 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def compute(nx_values=NX, resolution=Resolution(), material=Material(), points=POINTS,
+            quick: bool = False) -> dict:
+    """compare_point at every point of `points` (quick: the two finest nx left out)."""
+    nx_values = tuple(nx_values[:2] if quick else nx_values)
+    t0 = time.perf_counter()
+    rows = [compare_point(name, Mt, Qt, K, nx_values, resolution, material)
+            for name, Mt, Qt, K in points]
+    return {"points": rows, "nx": nx_values, "resolution": resolution.as_dict(),
+            "runtime_s": time.perf_counter() - t0}
+
+
+def verdicts(data) -> list:
+    """Per point and Fourier eigenvalue: the routes agree to AGREEMENT on the finest box, and
+    their difference fell with nx at a rate (the X discretisation) before it."""
+    from fem_granular.studies.verdicts import Verdict
+
+    out = []
+    for pt in data["points"]:
+        for j, f in enumerate(pt["fourier"]):
+            diffs = [row["differences"][j] for row in pt["rows"]]
+            rates = [r[j] for r in pt["rates"] if r[j] is not None]
+            out.append(Verdict(
+                f"{pt['name']} ({pt['Mt']:g}, {pt['Qt']:g}), K_x = {pt['K']:g}: Omega = "
+                f"{f['omega'].real:+.8f} {f['omega'].imag:+.8f}i, the box's linearisation "
+                f"on {pt['rows'][-1]['nx']} cells in X", AGREEMENT, diffs[-1],
+                diffs[-1] <= AGREEMENT,
+                f"|difference| <= {AGREEMENT:g} (first rates in X: "
+                + ", ".join(f"{r:.2f}" for r in rates[:2]) + ")", "two routes"))
+    return out
