@@ -26,7 +26,7 @@ from fulldisk import CLI, ENV, one_error_line
 pytestmark = pytest.mark.contract
 
 COARSE = Resolution(8, 3, 3.0)
-GRID = ["diagram", "--Mt", "3", "--Qt", "20,25", "--cells", "8", "--degree", "3", "--no-roots",
+GRID = ["diagram", "--Mt", "3", "--Qt", "20,25", "--cells", "16", "--degree", "3", "--no-roots",
         "--no-curves", "--no-progress", "--json"]
 
 

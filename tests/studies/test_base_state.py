@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import MATERIAL_IDS, MATERIALS, check_png, read_csv
 
+from fem_granular.core import Material
 from fem_granular.studies import Session
 from fem_granular.studies import base_state as study
 from fem_granular.studies.report import load_demo
@@ -24,7 +25,7 @@ def test_fig02_heights_on_a_continuation_path_equal_a_fresh_solve(tmp_path, sess
     load_demo("fig02_bed_height").scene(tmp_path, session, quick=True)
     check_png(tmp_path / "fig02_bed_height.png")
     row = read_csv(tmp_path / "fig02_bed_height.csv")[-1]
-    fresh = base_solver.solve(row["Mt"], row["Qt"]).H_over_dp
+    fresh = base_solver.solve(row["Mt"], row["Qt"], Material()).H_over_dp
     assert row["H_over_dp"] == pytest.approx(fresh, rel=1e-8)
 
 

@@ -80,7 +80,7 @@ def test_fig09_point_A_regimes_standing_travelling_standing(fig09):
 
 
 def _pt(set_, K, re, kinds, name="B"):
-    dom = NS(set=set_, K=K, re=re, kind="standing")
+    dom = NS(set=set_, K=K, re=re, kind="standing", verdict="neutral")
     return {"points": {name: {"name": name, "Mt": 4.75, "Qt": 51.31,
                               "dispersion": NS(dominant=dom),
                               "regimes": [{"kind": k} for k in kinds]}}}
