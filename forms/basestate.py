@@ -74,9 +74,18 @@ def residual(v, T, z, w, Mt, Qt, p, dx, ds_plate, ds_top, top=law.DEFAULT_TOP):
     phi = energy_flux(v, T, v.dx(0), T.dx(0), Mt, p)
     # No mean motion: no slip heating at the plate.
     energy = (-ufl.inner(phi, w.dx(0)) * dx
-              - ufl.inner(Mt * law.dissipation(v, T, p) / v, w) * dx
+              - ufl.inner(dissipation_density(v, T, Mt, p), w) * dx
               - ufl.inner(law.plate_energy_flux(v, T, Qt, p), w) * ds_plate)
     return cf.compilable(momentum + energy)
+
+
+def dissipation_density(v, T, Mt, p):
+    """Collisional dissipation per unit mass coordinate, M_t f5 T*^(3/2) / v (units of Q_t):
+    the bulk sink of the energy rows. The balances (fem_granular.base.state, forms.lagrangian)
+    integrate this same function, and the plate's terms are those of
+    constitutive.plate_energy_flux (its parts plate_energy_input, plate_energy_loss), so
+    tested with w = 1 the energy rows are the balance input = loss + dissipation term by term."""
+    return Mt * law.dissipation(v, T, p) / v
 
 
 def energy_flux(v, T, dv_ds, dT_ds, Mt, p):

@@ -10,7 +10,10 @@ These functions are where a researcher changes the physics: every weak form of t
 fem_granular.base.solver and the solve_bvp cross-check (benchmarks/bvp_reference.py) are
 assembled from them. Each boundary condition is one function here (plate energy input, wall
 loss, slip friction, slip heating, their combination `plate_energy_flux`, and the free
-surface's `top_pressure`), so changing a boundary condition is a one-place edit.
+surface's `top_pressure`), so changing a boundary condition is a one-place edit. The energy
+balances split the plate's term only as the residual uses it: `plate_energy_flux` as a whole,
+its part `plate_energy_input`, and `plate_energy_loss` = everything else the plate takes
+(the wall loss, plus any term added to `plate_energy_flux`); none lists `wall_loss` by hand.
 
 The top condition is a model choice (`TOP_CONDITIONS`, CLI `--top`): the paper's force
 balance (eq 9) or Richman & Martin's (1992) zero normal stress. A new one is a function
@@ -69,6 +72,15 @@ def plate_energy_flux(v, T, Qt, p, heating=0):
     the upward flux just above the plate is minus this. `heating` is `slip_heating` of the
     plate's slip velocity (zero in the base state, which has no mean motion)."""
     return wall_loss(v, T, p) - plate_energy_input(v, T, Qt, p) - heating
+
+
+def plate_energy_loss(v, T, Qt, p):
+    """All the energy the plate takes back from the bed, in the units of Q_t: the input less
+    the net flux into the bed, plate_energy_input + plate_energy_flux (no slip heating).
+    In the paper's model this is the wall loss (eq 8); whatever term a researcher adds to
+    plate_energy_flux is in it, so every balance's "wall loss" column (fem_granular.base.state,
+    forms.lagrangian.fluxes) follows the plate condition the residual uses."""
+    return plate_energy_input(v, T, Qt, p) + plate_energy_flux(v, T, Qt, p)
 
 
 def slip_friction(v, T, C, p):

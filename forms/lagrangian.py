@@ -87,7 +87,7 @@ def _energy(v, T, w, Mt, Qt, p, dx, ds_plate):
     measures), so the base state makes them vanish to round-off."""
     phi = base_forms.energy_flux(v, T, v.dx(0), T.dx(0), Mt, p)
     return (-ufl.inner(phi, w.dx(0)) * dx
-            - ufl.inner(Mt * law.dissipation(v, T, p) / v, w) * dx
+            - ufl.inner(base_forms.dissipation_density(v, T, Mt, p), w) * dx
             - ufl.inner(law.plate_energy_flux(v, T, Qt, p), w) * ds_plate)
 
 
@@ -102,7 +102,12 @@ def energies(V, v, T, s, Mt, C):
 
 def fluxes(V_top, v_top, v_plate, T_plate, v, T, Mt, Qt, C, p):
     """(input, wall loss, dissipation integrand, surface work) in the units of Q_t: the
-    terms of dE/dt = input - wall loss - \\int dissipation ds - surface work. The surface
-    work is that of the top force balance, C^(-1/2) p_top(v(1)) V(1)."""
-    return (law.plate_energy_input(v_plate, T_plate, Qt, p), law.wall_loss(v_plate, T_plate, p),
-            Mt * law.dissipation(v, T, p) / v, C**-0.5 * law.top_pressure(v_top, p) * V_top)
+    terms of dE/dt = input - wall loss - \\int dissipation ds - surface work, each the
+    function the residual uses for that term, so a term added to forms/ appears here too.
+    "Wall loss" is all the plate takes back (constitutive.plate_energy_loss: input plus
+    plate_energy_flux, whatever terms that holds); the surface work is that of the top force
+    balance, C^(-1/2) p_top(v(1)) V(1), the residual's top term tested with xi = V."""
+    return (law.plate_energy_input(v_plate, T_plate, Qt, p),
+            law.plate_energy_loss(v_plate, T_plate, Qt, p),
+            base_forms.dissipation_density(v, T, Mt, p),
+            C**-0.5 * law.top_pressure(v_top, p) * V_top)

@@ -24,6 +24,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
+from forms import basestate as base_forms
 from forms import constitutive as law
 
 from fem_granular.core import SolverError
@@ -34,6 +35,11 @@ from fem_granular.base.profile import AtmosphereMap, IntervalEvaluator, MassCoor
 # tolerances: far above what converged states show even on coarse meshes (README,
 # "reliability"), far below what a non-solution gives.
 IMBALANCE_TOL = 1e-4
+# A returned state whose energy balance closes only to more than this (relative) carries a
+# warning: converged states on the default and sweep meshes close it to round-off (~1e-15),
+# on 8 cells of degree 2 to ~1e-7 (the post-processing quadrature against the form's); more
+# means a very coarse mesh, or a term of the residual outside the balance's functions.
+BALANCE_WARN = 1e-6
 MASS_TOL = 1e-6
 # Below this solids fraction a failure message points at the dilute top of the bed.
 DILUTE_WARN = 1e-6
@@ -180,19 +186,23 @@ class BaseState:
 
     def energy_balance(self) -> dict:
         """Plate input = wall loss + collisional dissipation (units of Q_t), by Gauss
-        quadrature of the discrete solution independent of the form's own quadrature; the
-        same constitutive functions as the forms (forms.constitutive works on numpy too)."""
+        quadrature of the discrete solution independent of the form's own quadrature, from
+        the functions the residual is built of (forms.basestate): the plate's term is
+        constitutive.plate_energy_flux as a whole (into_bed = its negative, the upward flux
+        just above the plate), split into its part plate_energy_input and all the rest the
+        plate takes back, plate_energy_loss ("wall_loss": the paper's wall loss, plus any
+        term added to the plate condition); the bulk sink is dissipation_density. No term is
+        listed here by hand, so an edit of forms/ appears in the balance by itself; a term
+        the residual has outside these functions shows as an imbalance (`validate`)."""
         p = self._params()
         s0 = np.array([0.0])
         v0, T0 = self.v_of_s(s0)[0], self.T_of_s(s0)[0]
-        # The plate condition as the forms write it (forms.constitutive); no slip heating in
-        # a state without mean motion. into_bed is the upward flux just above the plate.
         supply = float(law.plate_energy_input(v0, T0, self.Qt, p))
-        loss = float(law.wall_loss(v0, T0, p))
         into_bed = -float(law.plate_energy_flux(v0, T0, self.Qt, p))
+        loss = float(law.plate_energy_loss(v0, T0, self.Qt, p))
         pts, wts = self.evaluator.gauss()
         v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
-        diss = float(np.sum(wts.ravel() * self.Mt * law.dissipation(v, T, p) / v))
+        diss = float(np.sum(wts.ravel() * base_forms.dissipation_density(v, T, self.Mt, p)))
         return {"input_flux": supply, "wall_loss": loss, "into_bed": into_bed,
                 "dissipation": diss, "relative_imbalance": (into_bed - diss) / supply}
 
@@ -210,14 +220,14 @@ class BaseState:
         # cumulative dissipation per cell, then a partial cell
         pts, wts = ev.gauss()
         v, T = self.v_of_s(pts.ravel()), self.T_of_s(pts.ravel())
-        dens = (self.Mt * law.dissipation(v, T, p) / v).reshape(pts.shape)
+        dens = base_forms.dissipation_density(v, T, self.Mt, p).reshape(pts.shape)
         cum = np.concatenate([[0.0], np.cumsum(np.sum(wts * dens, axis=1))])
         for i, s in enumerate(s_targets):
             k = int(ev.locate(np.array([s]))[0])
             a = ev.left[k]
             q = a + 0.5 * (s - a) * (xi + 1)
             vq, Tq = self.v_of_s(q), self.T_of_s(q)
-            part = 0.5 * (s - a) * np.sum(wt * self.Mt * law.dissipation(vq, Tq, p) / vq)
+            part = 0.5 * (s - a) * np.sum(wt * base_forms.dissipation_density(vq, Tq, self.Mt, p))
             out[i] = bal["into_bed"] - (cum[k] + part)
         return out
 
@@ -274,6 +284,12 @@ class BaseState:
     def warnings(self) -> list[str]:
         """Where the state, although converged, lies outside the model's comfortable range."""
         out = []
+        bal = self.energy_balance()
+        if abs(bal["relative_imbalance"]) > BALANCE_WARN:
+            out.append(f"the energy balance closes only to {bal['relative_imbalance']:.1e} of the "
+                       f"input (more than {BALANCE_WARN:g}; refused past {IMBALANCE_TOL:g}): a "
+                       "coarse mesh (raise --cells), or a term of the residual in forms/ "
+                       "outside plate_energy_flux and dissipation_density")
         v_top = float(self.v_of_s(np.array([1.0]))[0])
         if v_top < DILUTE_WARN and not self.empty_surface:
             out.append(f"extremely dilute top: v = {v_top:.1e} at the free surface and H/d_p = "

@@ -41,9 +41,11 @@ from fem_granular.chiefs.definitions import Chief, Chiefs
 from fem_granular.chiefs.search import ChiefSearch
 from fem_granular.core import InputError, SolverError
 from fem_granular.core import Material
+from fem_granular.eigen import MATERIAL_FIELDS
 
-# dQ_tc/dp of every crossing is reported for these (fem_granular.eigen.sensitivities names)
-CRITICAL_PARAMS = ("Mt", "ep", "ew", "phi", "alpha", "vm")
+# dQ_tc/dp of every crossing is reported for these (fem_granular.eigen.sensitivities names):
+# M_t and every Material field the forms use (Material.form_fields, via MATERIAL_FIELDS)
+CRITICAL_PARAMS = ("Mt", *MATERIAL_FIELDS)
 # dOmega_r/dp of the chief kept on every crossing: K (checks the theorem's dOmega_r/dK = 0)
 # and Q_t, the denominator, besides the numerators
 CHIEF_PARAMS = ("K", "Qt") + CRITICAL_PARAMS

@@ -10,9 +10,9 @@ dolfinx nor matplotlib, so the command line can parse and refuse arguments at on
 from fem_granular.core import argtypes, budget, errors, files, options, provenance
 from fem_granular.core.errors import InputError, NoBaseStateError, RendererMissing, SolverError
 from fem_granular.core.grids import parse_grid
-from fem_granular.core.parameters import (EMPTYING_TOP_GRADING, SWEEP_RESOLUTION, Material,
-                                          Resolution, check_dissipative, check_operating_point,
-                                          parameter)
+from fem_granular.core.parameters import (EMPTYING_TOP_GRADING, OPERATING_POINT,
+                                          SWEEP_RESOLUTION, Material, Resolution,
+                                          check_dissipative, check_operating_point, parameter)
 
 __all__ = [
     # modules
@@ -21,6 +21,6 @@ __all__ = [
     # errors
     "InputError", "NoBaseStateError", "RendererMissing", "SolverError",
     # value objects and checks
-    "EMPTYING_TOP_GRADING", "SWEEP_RESOLUTION", "Material", "Resolution", "check_dissipative",
+    "EMPTYING_TOP_GRADING", "OPERATING_POINT", "SWEEP_RESOLUTION", "Material", "Resolution", "check_dissipative",
     "check_operating_point", "parameter", "parse_grid",
 ]

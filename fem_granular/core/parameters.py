@@ -15,16 +15,20 @@ from fem_granular.core.errors import InputError, NoBaseStateError
 
 
 def parameter(default: float, flag: str | None = None, help: str = "",
-              range: tuple = (-math.inf, math.inf, True, True), continued: bool = True):
+              range: tuple = (-math.inf, math.inf, True, True), continued: bool = True,
+              forms: bool = True):
     """A Material field with everything the rest of the code derives from it (dataclasses
     field metadata): its CLI `flag` (None: no flag; it still reaches mpirun children, the
     cache keys and the forms), `help` text, `range` (lower, upper, lower open, upper open),
-    and whether a base-state continuation path varies it (`continued`; otherwise it is set
-    in one jump, which is right only for fields the base state does not depend on)."""
+    whether a base-state continuation path varies it (`continued`; otherwise it is set
+    in one jump, which is right only for fields the base state does not depend on), and
+    whether the dimensionless forms of forms/ use it as p.<name> (`forms`: these, and only
+    these, get exact sensitivities dOmega/dp and dQ_tc/dp; False for the dimensional scales
+    d_p, rho_p, g, which only convert results to SI units afterwards)."""
     lo, hi, lo_open, hi_open = range
     return dataclasses.field(default=default, metadata={
         "flag": flag, "help": help, "range": (float(lo), float(hi), bool(lo_open), bool(hi_open)),
-        "continued": bool(continued)})
+        "continued": bool(continued), "forms": bool(forms)})
 
 
 INF = math.inf
@@ -38,15 +42,17 @@ class Material:
     `name: float = parameter(default, ...)` (a plain `name: float = default` works too:
     no CLI flag, unbounded, continued). Every solver passes it to the forms as a
     fem.Constant `p.<name>`; the CLI flags and their help (`cli_fields`), validation
-    (`range`), the base-state continuation (`continued_fields`), the cache keys (`as_dict`)
-    and the forwarding to `mpirun` children (`to_json`/`from_json`) all follow the fields."""
+    (`range`), the base-state continuation (`continued_fields`), the cache keys (`as_dict`),
+    the forwarding to `mpirun` children (`to_json`/`from_json`) and the sensitivities
+    (`form_fields`: `eig --sensitivity`, neutral's dQt, under each field's `json_name`) all
+    follow the fields."""
 
     # Dimensional fields are bounded far beyond any granular experiment, so that every
     # product the post-processing forms (e.g. Q_0 = Q_t rho_p (d_p g)^(3/2)) stays finite.
     d_p: float = parameter(5e-4, "--dp", "particle diameter d_p in m", (0.0, 1.0, True, False),
-                           continued=False)
+                           continued=False, forms=False)
     rho_p: float = parameter(2500.0, "--rhop", "particle density rho_p in kg/m^3",
-                             (0.0, 1e5, True, False), continued=False)
+                             (0.0, 1e5, True, False), continued=False, forms=False)
     e_p: float = parameter(0.9, "--ep", "particle-particle restitution e_p",
                            (0.0, 1.0, True, False))
     e_w: float = parameter(0.5, "--ew", "particle-wall restitution e_w", (0.0, 1.0, False, False))
@@ -58,7 +64,7 @@ class Material:
     v_m: float = parameter(0.65, "--vm", "solids fraction at close packing v_m",
                            (0.0, 0.74048, True, False))
     g: float = parameter(9.81, "--g", "gravity g in m/s^2", (0.0, 1e4, True, False),
-                         continued=False)
+                         continued=False, forms=False)
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -97,6 +103,23 @@ class Material:
                          f" {'>' if lo_open else '>='} {lo:g}" if hi == INF else
                          f" in {_interval(lo, hi, lo_open, hi_open)}")
                 out.append((m["flag"], f.name, f"{m['help'] or f.name}{where} ({f.default:g})"))
+        return out
+
+    @classmethod
+    def json_name(cls, name: str) -> str:
+        """The name of field `name` in JSON records and sensitivity keys: its CLI flag without
+        the dashes (--ep -> "ep", --vm -> "vm"), the field's own name if it has no flag."""
+        flag = _meta(cls.__dataclass_fields__[name])["flag"]
+        return flag.lstrip("-") if flag else name
+
+    @classmethod
+    def form_fields(cls) -> dict[str, str]:
+        """{json name: field} of the fields the dimensionless forms use (`parameter(...,
+        forms=True)`, the default), in declaration order: those with sensitivities."""
+        out = {cls.json_name(f.name): f.name for f in dataclasses.fields(cls) if _meta(f)["forms"]}
+        clash = set(out) & set(OPERATING_POINT)
+        if clash or len(out) != len({f.name for f in dataclasses.fields(cls) if _meta(f)["forms"]}):
+            raise ValueError(f"Material fields' JSON names clash: {sorted(clash) or out}")
         return out
 
     @classmethod
@@ -145,7 +168,10 @@ class Material:
             getattr(bundle, f.name).value = getattr(self, f.name)
 
 
-_DEFAULT_META = {"flag": None, "help": "", "range": (-INF, INF, True, True), "continued": True}
+_DEFAULT_META = {"flag": None, "help": "", "range": (-INF, INF, True, True), "continued": True,
+                 "forms": True}
+# Names the sensitivities give the wavenumber and the operating point, beside the fields'.
+OPERATING_POINT = ("K", "Mt", "Qt")
 
 
 def _meta(f: dataclasses.Field) -> dict:

@@ -7,7 +7,8 @@ two-sided solve), differentiating gives
 
 * p = K_x: dA/dK = A_10 + 2 K A_20 + K_z A_11 from the K-independent terms of the
   StabilityProblem (dB/dK = 0).
-* p in (M_t, Q_t, e_p, e_w, phi', alpha, v_m): A and B depend on p directly (ufl.diff of
+* p in (M_t, Q_t and the Material fields the forms use, Material.form_fields: e_p, e_w,
+  phi', alpha, v_m in the paper's model): A and B depend on p directly (ufl.diff of
   their forms with respect to the fem.Constant), through the base state u0 = (logit v/v_m,
   log T*) and through the bed height h = H/d_p (a Constant of the eigenproblem set from
   the base state):
@@ -39,15 +40,17 @@ from forms import coefficients as cf
 
 from fem_granular.core import compat
 from fem_granular.base import residual_form
-from fem_granular.core import InputError, SolverError
+from fem_granular.core import OPERATING_POINT, InputError, Material, SolverError
 from fem_granular.base import GAUSS_POINTS
 from fem_granular.eigen.operators import constant_derivative
 from fem_granular.eigen.problem import DEFAULT_TARGET, StabilityProblem
 from fem_granular.eigen.spectrum import Spectrum
 
-PARAMS = ("K", "Mt", "Qt", "ep", "ew", "phi", "alpha", "vm")
-# JSON / CLI name -> Material field (Mt, Qt are the operating point)
-MATERIAL_FIELDS = {"ep": "e_p", "ew": "e_w", "phi": "phi", "alpha": "alpha", "vm": "v_m"}
+# JSON / CLI name -> Material field, for every field the forms use (Material.form_fields:
+# today ep, ew, phi, alpha, vm; a new field of Material appears here by itself); K, Mt, Qt
+# are the wavenumber and the operating point.
+MATERIAL_FIELDS = Material.form_fields()
+PARAMS = (*OPERATING_POINT, *MATERIAL_FIELDS)
 
 _FORMS: "weakref.WeakKeyDictionary[StabilityProblem, SensitivityForms]" = weakref.WeakKeyDictionary()
 

@@ -228,9 +228,37 @@ def energy(sc: dict) -> float:
 
 
 def power(sc: dict) -> float:
-    """dE/dt of forms.lagrangian's budget (units of Q_t)."""
+    """dE/dt of forms.lagrangian's budget (units of Q_t). Its columns are the residual's own
+    terms (forms.lagrangian.fluxes): "wall_loss" is all the plate takes back
+    (forms.constitutive.plate_energy_loss), so a term added to the plate condition is in it."""
     return (sc["input"] - sc["wall_loss"] - sc["dissipation"] - sc["surface_work"]
             + sc["balance_power"])
+
+
+# The energy budget's closure, max |energy_residual| (E - E(0) - the time integral of the
+# power, relative to the energy fed in). Measured at (3, 19.83) over t in [0, 20]: 4e-11 at
+# the defaults (amplitude 1e-4, tol 1e-6), 2e-6 at amplitude 0.3, 1.4e-4 at tol 1e-2 and
+# 3.2e-3 at the loosest tolerance (0.1) with amplitude 0.3: at most about 2 tol, the time
+# discretisation's error. Past ENERGY_WARN_FACTOR * tol the record warns; past ENERGY_TOL
+# (above any legitimate run, far below the 0.13 a plate term missing from the budget
+# gave) the run is a failure: the budget does not describe the equations integrated.
+ENERGY_WARN_FACTOR = 10.0
+ENERGY_TOL = 1e-2
+
+
+def energy_budget_check(residuals, tol: float) -> tuple[float, str | None, str | None]:
+    """(max |energy_residual|, a warning or None, a failure cause or None) of a history's
+    energy_residual column for a run at relative tolerance `tol`."""
+    worst = float(np.max(np.abs(np.asarray(residuals, float)))) if len(residuals) else 0.0
+    if not math.isfinite(worst) or worst > ENERGY_TOL:
+        return worst, None, (f"the energy budget does not close: max |energy residual| "
+                             f"{worst:.3g} > {ENERGY_TOL:g} of the energy fed in (a term of the "
+                             "equations outside forms.lagrangian.fluxes, or a failed integration)")
+    if worst > ENERGY_WARN_FACTOR * tol:
+        return worst, (f"the energy budget closes only to {worst:.2g} of the energy fed in, more "
+                       f"than {ENERGY_WARN_FACTOR:g} x the tolerance {tol:g} (an error past "
+                       f"{ENERGY_TOL:g})"), None
+    return worst, None, None
 
 
 # ---- the run ------------------------------------------------------------------------------------

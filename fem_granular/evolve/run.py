@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular.evolve import output as out_files
-from fem_granular.evolve.integrate import HISTORY, EvolveConfig, default_t_end, integrate, prepare
+from fem_granular.evolve.integrate import (HISTORY, EvolveConfig, default_t_end, energy_budget_check,
+                                           integrate, prepare)
 from fem_granular.evolve.analysis import fit_growth, outcome
 
 
@@ -87,7 +88,12 @@ def evolve(cfg: EvolveConfig, out: Path, resume: bool = False, progress=None,
     last = run.history[-1]
     final = {k: float(last[HISTORY.index(k)]) for k in
              ("t", "height", "v_plate", "T_plate", "v_top", "T_top", "perturbation_norm")}
-    resid = _col(run.history, "energy_residual")
+    energy_max, energy_warning, energy_failure = energy_budget_check(
+        _col(run.history, "energy_residual"), cfg.tol)
+    if energy_warning:
+        warnings.append(energy_warning)
+    if energy_failure and result["outcome"] != "failed":
+        result = {"outcome": "failed", "cause": energy_failure}
     flat = setup.flat
     record = {
         "Mt": cfg.Mt, "Qt": cfg.Qt, "surface": "moving",
@@ -102,7 +108,7 @@ def evolve(cfg: EvolveConfig, out: Path, resume: bool = False, progress=None,
         "base_state": {k: base_sc[k] for k in ("height", "v_plate", "T_plate", "v_top",
                                                 "T_top")},
         "mass_drift": mass_drift(setup.problem, [run.history_x0, run.x]),
-        "energy_residual_max": float(np.max(np.abs(resid))),
+        "energy_residual_max": energy_max,
         "steps": int(run.step), "t_end": res["t_end"],
         "integrator": {"type": res["integrator"], "rtol": cfg.tol,
                        "atol": cfg.tol * max(cfg.amplitude, 1e-6),

@@ -14,7 +14,8 @@ from fem_granular.core import Material, Resolution
 from conftest import OTHER_MATERIAL, POINTS
 
 pytestmark = pytest.mark.consistency
-OTHER = {f: getattr(OTHER_MATERIAL, f) for f in ("e_p", "e_w", "phi", "v_m")}
+# the fields in which the other material differs from table 1 (whatever fields Material has)
+OTHER = {f: x for f, x in OTHER_MATERIAL.as_dict().items() if x != getattr(Material(), f)}
 Y = np.linspace(0.0, 1.0, 41)
 
 

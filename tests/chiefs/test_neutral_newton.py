@@ -142,7 +142,8 @@ def test_cli_neutral_method_and_dQt_keys():
     rec = cli_json("neutral", "--Mt", "4.75", "--Qt-range", "50:55", "--json")
     assert rec["search"]["method"] == "newton"
     (c,) = rec["crossings"]
-    assert set(c["dQt"]) == {"Mt", "ep", "ew", "phi", "alpha", "vm"}
+    assert list(c["dQt"]) == list(CRITICAL_PARAMS)    # from Material (form_fields)
+    assert {"Mt", "ep", "ew", "phi", "alpha", "vm"} <= set(c["dQt"])
     assert all(isinstance(v, float) for v in c["dQt"].values())
     ref = cli_json("neutral", "--Mt", "4.75", "--Qt-range", "50:55", "--method", "scan", "--json")
     assert ref["search"]["method"] == "scan"

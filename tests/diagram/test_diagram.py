@@ -282,8 +282,12 @@ def test_material_fields_drive_flags_help_and_ranges():
     from fem_granular.core import parameter
 
     flags = {f: field for f, field, _ in Material.cli_fields()}
-    assert flags == {"--ep": "e_p", "--ew": "e_w", "--phi": "phi", "--alpha": "alpha",
-                     "--dp": "d_p", "--rhop": "rho_p", "--vm": "v_m", "--g": "g"}
+    # the flags of table 1's fields are a contract (kept, never renamed); a field added to
+    # Material with a flag brings its own
+    assert {"--ep": "e_p", "--ew": "e_w", "--phi": "phi", "--alpha": "alpha", "--dp": "d_p",
+            "--rhop": "rho_p", "--vm": "v_m", "--g": "g"}.items() <= flags.items()
+    assert flags == {m["flag"]: f.name for f in dataclasses.fields(Material)
+                     if (m := f.metadata) and m.get("flag")}
     args = build_parser().parse_args(["diagram", "--out", "x", "--ew", "0.7"])
     assert material_from(args) == Material(e_w=0.7)
     Sub = dataclasses.make_dataclass(

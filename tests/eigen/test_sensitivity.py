@@ -120,7 +120,7 @@ def finite_difference(P, point, name, ref):
         key = name if name in ("Mt", "Qt") else MATERIAL_FIELDS[name]
         return _omega(P, point, material, K, ref, **{key: x})
 
-    h = FD_STEP * abs(x0)
+    h = FD_STEP * (abs(x0) or 1.0)     # a field whose default is 0 (a new term off)
     d1 = (at(x0 + h) - at(x0 - h)) / (2 * h)
     d2 = (at(x0 + h / 2) - at(x0 - h / 2)) / h
     return (4 * d2 - d1) / 3
@@ -167,7 +167,9 @@ def test_cli_eig_sensitivity(exact):
     record = cli_json(*args, "--sensitivity")
     assert "sensitivity" not in plain
     assert set(record) - set(plain) == {"sensitivity"}
-    assert list(record["sensitivity"]) == ["K", "Mt", "Qt", "ep", "ew", "phi", "alpha", "vm"]
+    # the keys of table 1's fields are a contract; a field added to Material follows them
+    assert list(record["sensitivity"]) == list(PARAMS)
+    assert list(PARAMS)[:8] == ["K", "Mt", "Qt", "ep", "ew", "phi", "alpha", "vm"]
     _, want = exact["B"]
     for k, d in record["sensitivity"].items():
         assert set(d) == {"re", "im"}

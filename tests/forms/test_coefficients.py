@@ -8,9 +8,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from fem_granular.core import Material
 from forms import coefficients as cf
 
-P = SimpleNamespace(e_p=0.9, e_w=0.5, phi=0.6, alpha=1.6, v_m=0.65)
+# every Material field, as the forms see them in numpy post-processing (table 1's values)
+P = Material().bundle(float)
 V = np.linspace(0.01, 0.64, 50)
 
 

@@ -22,7 +22,7 @@ from ufl.algorithms.apply_derivatives import apply_derivatives
 from ufl.constantvalue import ScalarValue, Zero
 from ufl.corealg.traversal import unique_pre_traversal
 
-from fem_granular.core import compat
+from fem_granular.core import Material, compat
 
 from forms import basestate as base_forms
 from forms import coefficients as cf
@@ -30,8 +30,9 @@ from forms import perturbation as pert_forms
 
 pytestmark = pytest.mark.consistency
 
-DEFAULT = SimpleNamespace(e_p=0.9, e_w=0.5, phi=0.6, alpha=1.6, v_m=0.65)
-OTHER = SimpleNamespace(e_p=0.8, e_w=0.7, phi=0.3, alpha=1.2, v_m=0.6)
+# every Material field (a field added to Material reaches these too), as float parameters
+DEFAULT = Material().bundle(float)
+OTHER = Material(e_p=0.8, e_w=0.7, phi=0.3, alpha=1.2, v_m=0.6).bundle(float)
 FUNCTIONS = [cf.g0, cf.f1, cf.f2, cf.f3, cf.f4, cf.f5, cf.f6, cf.f9,
              cf.wall_loss_group, cf.slip_friction_group, cf.top_pressure]
 

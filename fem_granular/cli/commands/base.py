@@ -56,8 +56,11 @@ def cmd_base(args):
         print("        Y          v         T*")
         for Y, v, T in zip(record["Y"], record["v"], record["T"]):
             print(f"  {Y:8.4f} {v:10.6f} {T:10.6g}")
+        # "wall loss": all the plate takes back (forms.constitutive.plate_energy_loss), so
+        # the sentence adds up whatever terms the plate condition of forms/ holds.
         print(f"  energy: input {eb['input_flux']:.6g} = wall loss {eb['wall_loss']:.6g} + "
-              f"dissipation {eb['dissipation']:.6g} (imbalance {eb['relative_imbalance']:.1e})")
+              f"dissipation {eb['dissipation']:.6g} (imbalance {eb['relative_imbalance']:.1e}; "
+              "wall loss: all the plate takes back)")
         for w in record["warnings"]:
             print(f"  warning: {w}")
         print(f"  mass residual {record['mass_residual']:.1e}; "
