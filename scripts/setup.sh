@@ -12,8 +12,64 @@
 #     are compiled against it), then pyvista for the off-screen images: VTK's binary wheels
 #     can lag a new Python, and without one the images are skipped (said here and in the
 #     report), never a failed install.
+#  5. A .venv belongs to one checkout: the editable install and the console scripts' interpreter
+#     lines name its path. A checkout copied (`cp -r`) or moved with its .venv would silently run
+#     the original's code, so the checkout's real path is recorded in the stamp, and a .venv
+#     whose stamp, editable install (direct_url.json) or `fem-granular` script names another
+#     place is recreated here. FEM_GRANULAR_SETUP_CHECK=1 only reports that verdict (exit 0:
+#     the .venv belongs here, or there is none; 1: it would be recreated) and changes nothing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+here=$(pwd -P)
+stamp=.venv/.fem-granular-installed
+
+# Where the existing .venv was made for, or "" if it belongs here (or does not exist).
+venv_elsewhere() {
+  [ -e .venv ] || return 0
+  if [ ! -x .venv/bin/python ]; then echo "(no interpreter)"; return 0; fi
+  /usr/bin/python3 - "$here" <<'PY'
+import glob, json, os, sys, urllib.parse
+here = sys.argv[1]
+found = []
+stamp = ".venv/.fem-granular-installed"
+if os.path.isfile(stamp):
+    recorded = open(stamp).read().strip()
+    if recorded:                      # an empty stamp: made before paths were recorded
+        found.append(recorded)
+for rec in glob.glob(".venv/lib/python3*/site-packages/fem_granular-*.dist-info/direct_url.json"):
+    try:
+        url = json.load(open(rec))["url"]
+    except (OSError, ValueError, KeyError):
+        continue
+    if url.startswith("file://"):
+        found.append(urllib.parse.unquote(url[len("file://"):]))
+try:
+    import re
+    m = re.match(r"#!(.*)/\.venv/bin/python[0-9.]*$", open(".venv/bin/fem-granular").readline().rstrip())
+    if m:
+        found.append(m.group(1))
+except OSError:
+    pass
+other = [f for f in found if os.path.realpath(f) != here]
+print(other[0] if other else "")
+PY
+}
+elsewhere=$(venv_elsewhere)
+if [ -n "${FEM_GRANULAR_SETUP_CHECK:-}" ]; then
+  if [ -n "$elsewhere" ]; then
+    echo "setup: .venv was made for $elsewhere, not $here: it would be recreated"; exit 1
+  fi
+  echo "setup: .venv belongs to $here (or does not exist yet)"; exit 0
+fi
+if [ -n "$elsewhere" ]; then
+  # A copy or a move: its editable install and scripts run the other checkout's code.
+  echo "setup: .venv was made for $elsewhere, not $here (a copied or moved checkout): recreating it"
+  rm -rf -- "$here/.venv"
+elif [ -f "$stamp" ] && [ ! -s "$stamp" ]; then
+  # a stamp from before paths were recorded, of a .venv that belongs here: record the path,
+  # keeping the stamp's time (it says when the install was made)
+  printf '%s\n' "$here" > "$stamp.new" && touch -r "$stamp" "$stamp.new" && mv -- "$stamp.new" "$stamp"
+fi
 
 APT_PACKAGES=(python3-dolfinx python3-dolfinx-real python3-dolfinx-complex python3-petsc4py
               python3-slepc4py python3-dolfinx-mpc python3-scipy python3-matplotlib
@@ -51,8 +107,8 @@ if [ ! -f "$pth" ] || [ "$(cat "$pth")" != "$line" ]; then
   echo "$line" > "$pth"
 fi
 
-stamp=.venv/.fem-granular-installed
-if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/setup.sh -nt "$stamp" ]; then
+if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/setup.sh -nt "$stamp" ] \
+   || [ "$(cat "$stamp")" != "$here" ]; then
   echo "setup: installing fem-granular (editable) into .venv"
   numpy_version=$(/usr/bin/python3 -c 'import numpy; print(numpy.__version__)')
   constraints=$(mktemp)
@@ -67,5 +123,5 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/setup.sh -n
   rm -f "$constraints"
   .venv/bin/python -c 'from petsc4py import PETSc; import numpy; assert PETSc.ScalarType == numpy.complex128' \
     || { echo "error: .venv does not start with the complex PETSc build" >&2; exit 1; }
-  touch "$stamp"
+  printf '%s\n' "$here" > "$stamp"
 fi
