@@ -80,3 +80,26 @@ def cli_json(*argv):
     with contextlib.redirect_stdout(buf):
         assert main([str(a) for a in argv]) == 0
     return json.loads(buf.getvalue())
+
+
+# ---- events found at run time (consistency tests hold for any physics) -----------------------
+def first_change(xs, prop, prefer=None):
+    """The first pair of neighbours (a, b) of the sequence `xs` where prop(a) != prop(b),
+    or None: how a consistency test finds the event it needs (a crossing, a chief born or
+    vanishing) under whatever physics forms/ holds, instead of assuming where it sits.
+    `prefer`: a pair (a, b) to try first (where the paper's physics has the event), taken
+    if prop differs there. prop is evaluated once per value."""
+    seen = {}
+
+    def p(x):
+        if x not in seen:
+            seen[x] = prop(x)
+        return seen[x]
+
+    if prefer is not None and p(prefer[0]) != p(prefer[1]):
+        return tuple(prefer)
+    xs = list(xs)
+    for a, b in zip(xs, xs[1:]):
+        if p(a) != p(b):
+            return a, b
+    return None

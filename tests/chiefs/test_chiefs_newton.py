@@ -4,6 +4,7 @@ fem_granular.chiefs.newton and fem_granular.eigen.branch) against the scan-and-B
 of a followed eigenvalue against finite differences; the contract of the method setting.
 Resolution: the diagram's default (P4, 16 cells)."""
 
+import numpy as np
 import pytest
 
 from fem_granular.eigen import Branch
@@ -14,7 +15,7 @@ from fem_granular.chiefs.extrema import NewtonFailed, bracketed_max
 from fem_granular.chiefs import KSearch
 from fem_granular.core import SWEEP_RESOLUTION
 
-from conftest import MATERIAL_IDS, MATERIALS, POINTS
+from conftest import MATERIAL_IDS, MATERIALS, POINTS, first_change
 
 CASES = [(p, m) for p in POINTS for m in MATERIALS]
 IDS = [f"{p[0]:g},{p[1]:g}-{i}" for p in POINTS for i in MATERIAL_IDS]
@@ -150,11 +151,35 @@ def test_followed_coarse_estimate_is_the_spectrums(point, material):
 
 
 @pytest.mark.consistency
+def test_S_chief_born_between_two_points_is_found():
+    """Where the S chief is born along M_t = 5.5 (found at run time: the first step of 5 in
+    Q_t across which the scan reference sees it appear; in the paper's physics between 15
+    and 20, where the leading branch has a shallow minimum and maximum, K ~ 1.6 and 1.754,
+    between two samples of the K = 0 branch's sweep, 1.5 and 2.0, with Omega_r' negative at
+    both), the newton search continued from the point without it finds the scan's S chief."""
+    material = MATERIALS[0]
+    newton, scan = _searches(material)
+    step = first_change(np.arange(10.0, 95.0, 5.0), lambda Qt: scan.at(5.5, Qt, material).S is None,
+                        prefer=(15.0, 20.0))
+    if step is None:
+        pytest.skip("this physics has no S chief born or vanishing along M_t = 5.5, Q_t 10-90")
+    without, with_S = step if scan.at(5.5, step[0], material).S is None else step[::-1]
+    prev = newton.at(5.5, without, material)
+    assert prev.S is None
+    n = newton.at(5.5, with_S, material, neighbour=prev)
+    s = scan.at(5.5, with_S, material)
+    assert n.S is not None and s.S is not None
+    assert abs(n.S.K - s.S.K) < 1e-4 and abs(n.S.re - s.S.re) < 1e-8
+
+
+@pytest.mark.regression
 def test_S_chief_inside_one_sweep_step_is_found():
-    """At (5.5, 20) the leading branch has a shallow minimum and maximum (K ~ 1.6 and 1.754)
-    between two samples of the K = 0 branch's sweep (1.5 and 2.0), where Omega_r' is
-    negative at both: the ghost (the slope's interior maximum) is positive there, and the S
-    chief followed from (5.5, 15), which has none, is the scan's."""
+    """At (5.5, 20) of the paper's physics the leading branch has a shallow minimum and
+    maximum (K ~ 1.6 and 1.754) between two samples of the K = 0 branch's sweep (1.5 and
+    2.0), where Omega_r' is negative at both: the ghost (the slope's interior maximum) is
+    positive there, and the S chief followed from (5.5, 15), which has none, is the scan's.
+    (Regression: a hard case where this physics puts it; the consistency test above finds
+    the birth wherever the physics has it.)"""
     material = MATERIALS[0]
     newton, scan = _searches(material)
     prev = newton.at(5.5, 15.0, material)
@@ -163,6 +188,7 @@ def test_S_chief_inside_one_sweep_step_is_found():
     s = scan.at(5.5, 20.0, material)
     assert n.S is not None and s.S is not None
     assert abs(n.S.K - s.S.K) < 1e-4 and abs(n.S.re - s.S.re) < 1e-8
+    assert 1.7 < n.S.K < 1.8
 
 
 @pytest.mark.consistency
@@ -193,9 +219,9 @@ def test_bracket_with_ends_on_two_branches_is_no_maximum():
     assert abs(top.d1.real) < 1e-8 * abs(top.d2.real)
 
 
-@pytest.mark.consistency
+@pytest.mark.regression
 def test_ghost_bracketed_where_its_secant_would_leave_the_step():
-    """At (4.03, 85) a maximum of Omega_r is being born near K = 0.96, inside the sweep's
+    """(Regression: a hard case where the paper's physics puts it.) At (4.03, 85) a maximum of Omega_r is being born near K = 0.96, inside the sweep's
     step (0.5, 1.0), where Omega_r' is negative at both samples and Omega_r'' bends: a
     secant on Omega_r'' from K = 0.5 extrapolates to K ~ 0.13, out of the step, and the sweep
     saw neither ghost nor maximum. Bracketed, the ghost is found: below zero at M_t = 4.025
@@ -226,11 +252,11 @@ def test_ghost_bracketed_where_its_secant_would_leave_the_step():
     assert w[1] > w[0] and w[1] > w[2]
 
 
-@pytest.mark.consistency
+@pytest.mark.regression
 @pytest.mark.parametrize("Mt, K_range, dK", [(5.3125, (1.3, 1.4), 0.01), (5.42, (1.2, 1.25), 0.01),
                                              (5.48565, (1.011, 1.02), 0.001)])
 def test_maximum_right_of_a_kink_between_scan_points_is_found(Mt, K_range, dK):
-    """At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.0-1.2 (an
+    """(Regression: hard cases where the paper's physics puts them.) At Q_t = 10 two real eigenvalues are born from a complex pair near K = 1.0-1.2 (an
     exceptional point: the leading Omega_r has a kink there) and the larger rises to a
     maximum between the scan's grid points 1.0 and 1.5, whose values fall monotonically:
     the scan method sees no S chief. The newton search's scan (no neighbour) follows the

@@ -15,6 +15,8 @@ from fem_granular.cli.main import main
 from fem_granular.diagram import make_search, sweep, write_outputs
 from fem_granular.core import Resolution
 
+from conftest import first_change
+
 COARSE = Resolution(cells=8, degree=4, grading=3.0)
 # Around B: S-C crosses zero on both rows, L-C on the upper one, L-C vanishes at (4.5, 75).
 MT, QT = [4.5, 4.75], [45.0, 55.0, 75.0]
@@ -35,11 +37,21 @@ def _ends(d, key):
     return ((i, j), (i, j + 1)) if kind == "Q" else ((i, j), (i + 1, j))
 
 
+@pytest.mark.regression
+def test_the_grid_around_B_shows_the_events_of_the_paper(located):
+    """In the paper's physics S-C crosses zero on both rows, L-C on the upper one, and L-C
+    vanishes at (4.5, 75): the grid has these curves."""
+    _, curves, _ = located
+    assert {"S_zero", "L_zero", "only_S"} <= {c for c in dc.CURVES if curves.points[c]}
+
+
 @pytest.mark.consistency
 def test_points_lie_on_their_edge_where_the_grid_shows_the_event(located):
+    """Every located point, of whatever curves this physics puts on the grid, lies on its
+    edge, which shows its event."""
     d, curves, _ = located
-    names = [c for c in dc.CURVES if curves.points[c]]
-    assert {"S_zero", "L_zero", "only_S"} <= set(names)
+    if not any(curves.points[c] for c in dc.CURVES):
+        pytest.skip("this physics has no curve on the grid around B")
     for name in dc.CURVES:
         for key, p in curves.points[name].items():
             (i, j), (i2, j2) = _ends(d, key)
@@ -75,7 +87,8 @@ def test_existence_boundaries_separate_the_two_states(located):
     and not on the other, as at the grid ends."""
     d, curves, search = located
     pts = curves.points["only_S"]
-    assert pts
+    if not pts:
+        pytest.skip("this physics has no only-S boundary on the grid around B")
     for key, p in pts.items():
         step = 10 * (dc.XTOL if key[0] == "Q" else dc.XTOL_MT)
         (i, j), (i2, j2) = _ends(d, key)
@@ -198,16 +211,33 @@ def test_fig08_report_reads_curves_and_growth_from_the_data():
     assert rows[0]["max"] == 1.6 and rows[0]["Qt_max"] == 20.0 and rows[0]["last"] == 1.4
 
 
+# Where the existence boundaries are looked for at run time along Q_t = const: steps in M_t.
+MT_STEPS = np.arange(1.5, 6.01, 0.25)
+
+
+def existence_step(search, Qt, which, prefer):
+    """(lo, hi): the first step of MT_STEPS at Q_t across which the chief `which` ("L" or
+    "S") appears or vanishes, `prefer` tried first (where the paper's physics has one)."""
+    from fem_granular.core import Material
+
+    return first_change(MT_STEPS, lambda Mt: getattr(search.at(float(Mt), Qt, Material()), which)
+                        is None, prefer=prefer)
+
+
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 80.0), ((2.0, 2.25), 100.0)])
 def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
     """Where the L chief vanishes along an M_t line (the only-S zone's edge of figure 8,
-    P4 on 16 cells): brentq on the L test's margin (the newton search) finds the point the
-    bisection on L_exists finds, within the tolerance, in fewer L-test evaluations."""
+    P4 on 16 cells; found at run time, Mt_line where the paper's physics has it): brentq on
+    the L test's margin (the newton search) finds the point the bisection on L_exists
+    finds, within the tolerance, in fewer L-test evaluations."""
     from fem_granular.diagram.bounds import L_boundary, joint_bisect
     from fem_granular.core import SWEEP_RESOLUTION, Material
 
-    lo, hi = Mt_line
+    step = existence_step(make_search(SWEEP_RESOLUTION, Material()), Qt, "L", Mt_line)
+    if step is None:
+        pytest.skip(f"this physics has no L existence boundary along Q_t = {Qt:g}, M_t 1.5-6")
+    lo, hi = (float(x) for x in step)
     found = {}
     for method in ("brentq", "bisection"):
         search = make_search(SWEEP_RESOLUTION, Material())
@@ -228,7 +258,8 @@ def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 85.0), ((5.25, 5.5), 10.0)])
 def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):
-    """Where the S chief's maximum is born (M_t = 4.03 at Q_t = 85, inside one sweep step)
+    """Where the S chief's maximum is born (found at run time; in the paper's physics M_t =
+    4.03 at Q_t = 85, inside one sweep step)
     or ends at an exceptional point's kink (M_t ~ 5.4857 at Q_t = 10, between scan points),
     figure 8's bisection on its existence (P4 on 16 cells) gives a point that full solves on
     a dense K grid (step 0.002, independent of both searches) confirm: a maximum 1e-4 inside
@@ -238,7 +269,11 @@ def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):
     from fem_granular.diagram.bounds import joint_bisect, side
     from fem_granular.core import SWEEP_RESOLUTION, Material
 
-    lo, hi = Mt_line
+    search = make_search(SWEEP_RESOLUTION, Material())
+    step = existence_step(search, Qt, "S", Mt_line)
+    if step is None:
+        pytest.skip(f"this physics has no S existence boundary along Q_t = {Qt:g}, M_t 1.5-6")
+    lo, hi = (float(x) for x in step)
     search = make_search(SWEEP_RESOLUTION, Material())
     ends = {lo: search.at(lo, Qt, Material()), hi: search.at(hi, Qt, Material())}
     assert (ends[lo].S is None) != (ends[hi].S is None)

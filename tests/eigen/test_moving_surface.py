@@ -79,15 +79,33 @@ def test_every_moving_eigenpair_balances_its_column_mass(moving, point, material
 
 
 @pytest.mark.consistency
+@pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
+@pytest.mark.parametrize("point", POINTS, ids=lambda p: f"{p[0]:g},{p[1]:g}")
+def test_flat_modes_pass_mass_through_the_lid(flat, point, material):
+    """Every flat-surface K = 0 eigenpair that changes the column's mass (int v' != 0) does
+    so through the fixed lid: Omega int v' = -v0(1) V(1), the mass balance of the column
+    with the flux v0 V through Y = 1."""
+    _at(flat, point, material)
+    checked = 0
+    for m in flat.solve(0.0, nev=4, vectors=True):
+        b = mass_balance(m, 0.0)
+        if b["residual"] is None or abs(b["mass"]) < 1e-6 * b["mass_abs"]:
+            continue                       # a shear mode, or one that keeps the mass
+        assert abs(m.omega * b["mass"] + b["v0_top"] * b["V_top"]) < 1e-9 * abs(m.omega * b["mass"])
+        checked += 1
+    assert checked >= 1
+
+
+@pytest.mark.regression
 def test_flat_leading_mode_at_A_passes_mass_through_the_lid(flat):
-    """The issue's claim: at A, K = 0 the flat surface's leading mode has v' of one sign
-    (int v' = int |v'|) and Omega int v' = -v0(1) V(1)."""
+    """The issue's claim, where the paper's physics has it: at A, K = 0 the flat surface's
+    leading mode grows and has v' of one sign (int v' = int |v'|: nothing balances the
+    lid's flux, mass_balance's residual is 1)."""
     _at(flat, POINT_A)
     m = flat.solve(0.0, nev=4, vectors=True)[0]
     b = mass_balance(m, 0.0)
     assert m.omega.real > 0
     assert abs(abs(b["mass"]) - b["mass_abs"]) < 1e-9 * b["mass_abs"]
-    assert abs(m.omega * b["mass"] + b["v0_top"] * b["V_top"]) < 1e-9 * abs(m.omega * b["mass"])
     assert abs(b["residual"] - 1.0) < 1e-9
 
 

@@ -48,10 +48,14 @@ def test_k_terms_equal_full_reassembly(problems, point, K):
     P.eig.assemble()
     assert np.abs(to_dense(P.eig.A) - A_full).max() <= 1e-14 * np.abs(A_full).max()
     assert np.array_equal(to_dense(P.eig.B), B_full)
-    # The leading eigenvalues (folded: a conjugate pair's order is arbitrary). Further down
-    # the list SLEPc's own tolerance (residual 1e-12) dominates for both assemblies.
-    diff = np.abs(folded([m.omega for m in new])[:3] - folded([m.omega for m in old])[:3])
-    assert diff.max() < 1e-11, diff
+    # The leading eigenvalues (folded: a conjugate pair's order is arbitrary). The matrices
+    # agree to round-off, so the eigenvalues differ by what SLEPc's relative tolerance (1e-12)
+    # and each eigenvalue's conditioning leave: up to 1e-11 in the paper's physics, 2.3e-11
+    # for the third after the closure swap of tests/forms/test_extension_loop.py; bounded
+    # relative to |Omega| with a margin, not at this physics' digits.
+    lead = folded([m.omega for m in old])[:3]
+    diff = np.abs(folded([m.omega for m in new])[:3] - lead)
+    assert np.all(diff < 1e-10 * np.maximum(1.0, np.abs(lead))), diff
 
 
 @pytest.mark.consistency

@@ -431,19 +431,47 @@ def test_scenes_write_their_files_and_share_the_eigenvector(tmp_path):
     assert not list(tmp_path.glob(".*"))
 
 
+def _superposition_range(pattern: str, phase: float) -> tuple[float, float]:
+    """Range of Re{e^(i phase) sum_j e^(i psi_j)} over the phases psi_j = K x . d_j the
+    directions d_j allow, on a fine grid of the phase torus (independent of the container's
+    pixels): stripes one free phase, squares two; hexagons (0, 60, 120 deg: d_60 = d_0 + d_120)
+    two, psi_60 = psi_0 + psi_120."""
+    psi = np.linspace(0.0, 2 * np.pi, 1201)
+    if pattern == "stripes":
+        f = np.cos(psi + phase)
+    else:
+        a, b = np.meshgrid(psi, psi)
+        f = np.cos(a + phase) + np.cos(b + phase)
+        if pattern == "hexagons":
+            f = f + np.cos(a + b + phase)
+    return float(f.min()), float(f.max())
+
+
 @pytest.mark.consistency
 def test_surface_colour_range_is_the_range_of_the_superposition(session):
-    """The colour bars of figures 22-24 span p / |v_e(1)|: the sum of N unit cosines reaches
-    N where all crests meet; its minimum is -1 for stripes, -2 for squares, -3/2 for
-    hexagons (three cosines of directions 120 deg apart cannot all be -1)."""
-    from fem_granular.patterns import surface_range
+    """The colour bars of figures 22-24 span p / |v_e(1)| over the container: the range of
+    the superposed cosines over all the phases their directions allow, shifted by the phase
+    of v_e(1). For a real v_e(1) > 0 the sum of N unit cosines reaches N where all crests
+    meet and its minimum is -1 for stripes, -2 for squares, -3/2 for hexagons (three cosines
+    of directions 60 deg apart cannot all be -1); for v_e(1) < 0 it is mirrored."""
+    from fem_granular.patterns import PATTERNS, surface_range
 
+    assert PATTERNS["hexagons"] == (0.0, 60.0, 120.0)      # the relation used above
     e = mode_at(session, POINT_B, 2.2)
-    expected = {"stripes": (-1.0, 1.0), "squares": (-2.0, 2.0), "hexagons": (-1.5, 3.0)}
-    for name, (lo, hi) in expected.items():
-        got = surface_range(patterns.surface_pattern(e.mode, 2.2, name), pixels=801)
+    for name in ("stripes", "squares", "hexagons"):
+        surface = patterns.surface_pattern(e.mode, 2.2, name)
+        lo, hi = _superposition_range(name, float(np.angle(surface.drawn_amplitude)))
+        got = surface_range(surface, pixels=801)
         # Grid sampling misses the exact extremes by O(h^2): 801 points over 8 wavelengths.
         assert got[0] == pytest.approx(lo, abs=5e-3) and got[1] == pytest.approx(hi, abs=5e-3)
+
+
+@pytest.mark.consistency
+def test_superposition_range_of_a_real_positive_amplitude():
+    """The known ranges (phase 0) and their mirror (phase pi), of the helper above."""
+    assert _superposition_range("hexagons", 0.0) == pytest.approx((-1.5, 3.0), abs=1e-4)
+    assert _superposition_range("hexagons", np.pi) == pytest.approx((-3.0, 1.5), abs=1e-4)
+    assert _superposition_range("squares", 0.3) == pytest.approx((-2.0, 2.0), abs=1e-4)
 
 
 @pytest.mark.consistency
