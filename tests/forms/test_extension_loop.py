@@ -9,8 +9,8 @@ directory, never to this one:
     default is 0.3 in the copy, so every test that builds Material() runs with the term).
 
 The consistency tests (balances close, routes agree, derivatives match differences) must hold
-for any physics, so the selection below is run in a subprocess against the edited copy and
-must pass. The copy comes first on PYTHONPATH, ahead of the editable install's finder (a
+for any physics, so all of them (`-m "consistency and not slow"`) are run in a subprocess
+against the edited copy and must pass. The copy comes first on PYTHONPATH, ahead of the editable install's finder (a
 meta-path hook that Python consults after sys.path), and `test_the_copy_is_what_runs` checks
 that the subprocess really imports it. FFCx's cache is keyed by the form signature, so the
 edited forms compile once and the checkout's own compiled forms stay valid.
@@ -34,21 +34,10 @@ ROOT = Path(__file__).resolve().parents[2]
 COPIED = ("forms", "fem_granular", "tests", "benchmarks", "demos", "pyproject.toml")
 BETA = 0.3
 
-# A fast selection covering base (balances, residual, cross-checks), eigen (operators,
-# error estimates, sensitivities against differences), chiefs (neutral points found at run
-# time), evolve (energy budget and mass), diagram (curves against points) and the forms.
-SELECTION = [
-    "tests/forms",
-    "tests/base/test_basestate.py",
-    "tests/base/test_bvp_crosscheck.py",
-    "tests/eigen/test_eigen_fast.py",
-    "tests/eigen/test_sensitivity.py",
-    "tests/eigen/test_moving_surface.py",
-    "tests/chiefs/test_chiefs_newton.py",
-    "tests/chiefs/test_neutral_newton.py",
-    "tests/evolve/test_evolve.py",
-    "tests/diagram/test_diagram_curves.py",
-]
+# The whole consistency set (base, eigen, chiefs, evolve, diagram, patterns, forms): about
+# 4.5 minutes on two cores once the edited forms are compiled (the first run compiles them,
+# a few minutes more; FFCx caches them by signature).
+SELECTION = ["tests"]
 IGNORED = ["tests/forms/test_extension_loop.py"]   # no recursion
 
 
