@@ -119,12 +119,24 @@ case "$root" in
   /usr|/usr/*|/etc/*|/boot/*|/dev/*|/proc/*|/sys/*|/run/*|/var/lib|/var/cache|/var/tmp|/var/log|/var/log/*)
     die "FEM_GRANULAR_CHROOTS=$root_given is $root: a system directory, not a dedicated root for the chroots" 2 ;;
 esac
+# A root made by an earlier version of this script (no root marker yet) holds only its trees
+# (marked), their debootstrap logs and locks: such a root is adopted, anything else refused.
+only_ours() {
+  local e
+  for e in "$1"/* "$1"/.[!.]* "$1"/..?*; do
+    [ -e "$e" ] || [ -L "$e" ] || continue
+    case "${e##*/}" in
+      *.debootstrap.log|.*.lock) [ -f "$e" ] && [ ! -L "$e" ] || return 1 ;;
+      *) [ -d "$e" ] && [ ! -L "$e" ] && { [ -f "$e/$TREE_MARKER" ] || [ -f "$e/.fem-granular-base" ]; } \
+           || return 1 ;;
+    esac
+  done
+}
 if [ -e "$root" ] || [ -L "$root" ]; then
   [ -d "$root" ] || die "FEM_GRANULAR_CHROOTS=$root_given ($root) is not a directory" 2
   if [ ! -f "$root/$ROOT_MARKER" ]; then
-    if [ -n "$(ls -A -- "$root")" ]; then
-      die "FEM_GRANULAR_CHROOTS=$root_given ($root) exists, is not empty and has no $ROOT_MARKER: it is not a root this script made; choose an empty or new directory" 2
-    fi
+    only_ours "$root" \
+      || die "FEM_GRANULAR_CHROOTS=$root_given ($root) exists, is not empty and has no $ROOT_MARKER: it is not a root this script made; choose an empty or new directory" 2
     echo "fem-granular chroots (scripts/test-debian.sh)" > "$root/$ROOT_MARKER"
   fi
 else

@@ -144,6 +144,21 @@ def test_an_existing_root_that_is_not_dedicated_is_refused(sandbox, tmp_path):
 
 
 @needs_sandbox
+def test_a_root_of_the_earlier_script_is_adopted(sandbox, tmp_path):
+    """A root the previous version made (no root marker; finished trees marked
+    .fem-granular-base, debootstrap logs) is recognised as this script's, not refused."""
+    root = tmp_path / "chroots"
+    for dist in (DIST, "sid"):
+        (root / dist / "etc").mkdir(parents=True)
+        (root / dist / ".fem-granular-base").touch()
+        (root / f"{dist}.debootstrap.log").write_text("I: Base system installed\n")
+    rc, out, err = run_script(sandbox, root, "test")
+    assert rc == 0, (out, err)
+    assert (root / ROOT_MARKER).exists() and (root / DIST / TREE_MARKER).exists()
+    assert (root / "sid" / ".fem-granular-base").exists()
+
+
+@needs_sandbox
 def test_an_unfinished_tree_of_its_own_is_rebuilt(sandbox, tmp_path):
     root = tmp_path / "chroots"
     tree = own_tree(root, finished=False)
