@@ -33,7 +33,7 @@ def plate_term(monkeypatch):
         return paper(v, T, Qt, p, heating) + p.beta * v * T**1.5
 
     monkeypatch.setattr(law, "plate_energy_flux", with_term)
-    return with_term
+    return paper
 
 
 @pytest.mark.consistency
@@ -42,11 +42,13 @@ def test_base_balance_adds_up_with_a_new_plate_term(plate_term):
     bal = state.energy_balance()
     s0 = np.array([0.0])
     v0, T0 = state.v_of_s(s0)[0], state.T_of_s(s0)[0]
+    p = state.material.bundle(float)
     term = BETA * v0 * T0**1.5
     assert term > 1e-2 * bal["input_flux"]     # far above round-off and any tolerance
-    # "wall loss" is all that the plate takes back: the paper's wall loss and the new term
-    assert bal["wall_loss"] == pytest.approx(
-        float(law.wall_loss(v0, T0, state.material.bundle(float))) + term, rel=1e-12)
+    # "wall loss" is all that the plate takes back: what it took before the edit (the
+    # paper's wall loss, in the paper's model) and the new term
+    before = float(law.plate_energy_input(v0, T0, state.Qt, p) + plate_term(v0, T0, state.Qt, p))
+    assert bal["wall_loss"] == pytest.approx(before + term, rel=1e-12)
     # the printed sentence input = wall loss + dissipation adds up
     assert abs(bal["input_flux"] - bal["wall_loss"] - bal["dissipation"]) < 1e-9 * bal["input_flux"]
     assert abs(bal["relative_imbalance"]) < 1e-9 and state.as_dict()["warnings"] == []
