@@ -21,6 +21,6 @@ __all__ = [
     # errors
     "InputError", "NoBaseStateError", "RendererMissing", "SolverError",
     # value objects and checks
-    "EMPTYING_TOP_GRADING", "OPERATING_POINT", "SWEEP_RESOLUTION", "Material", "Resolution", "check_dissipative",
-    "check_operating_point", "parameter", "parse_grid",
+    "EMPTYING_TOP_GRADING", "OPERATING_POINT", "SWEEP_RESOLUTION", "Material", "Resolution",
+    "check_dissipative", "check_operating_point", "parameter", "parse_grid",
 ]
