@@ -386,7 +386,9 @@ def _empty_surface_estimate(fine: BaseState, coarse: BaseState, heights: int) ->
     surface, so the observed order depends on how well the mesh resolves the thin top layer
     (p + 1 for the profiles and 2p for H only once it does, e.g. with --grading 5); the drift
     bounds the fine error whenever the error at least halves as the cells double (order >= 1;
-    an under-resolved top layer can converge more slowly: `estimate_warnings` says so)."""
+    an under-resolved top layer can converge more slowly: `estimate_warnings` says so where
+    the drift is large; a slow or non-monotone convergence with a small drift, which two
+    solves cannot tell apart from a fast one, goes unwarned)."""
     y = np.linspace(0.0, fine.H_over_dp, heights)
     vf, Tf = fine.profiles_y(y)
     vc, Tc = coarse.profiles_y(y)
@@ -414,5 +416,5 @@ def estimate_warnings(state: BaseState, estimate: dict | None) -> list[str]:
         return []
     return [f"the empty surface's thin top layer is under-resolved (profile drift {worst:.1e} "
             f"against {estimate['coarse_cells']} cells, above {RESOLUTION_WARN:g}; the error may be "
-            f"as large as the drift or twice it): raise --grading (5 resolves it at the figure-7 points) or "
+            f"as large as the drift or larger): raise --grading (5 resolves it at the figure-7 points) or "
             "--cells"]

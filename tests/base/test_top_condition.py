@@ -116,10 +116,11 @@ def test_profiles_in_y_self_converge(Mt, Qt, material):
     rate p + 1 = 4 of the force balance (observed > 3 from 48 to 96 cells against 384), H
     at 2p = 6 (observed > 5); and the record's estimate (the drift against half the cells, no
     rate assumed) bounds the true error wherever the error at least halves from the coarse
-    to the fine mesh (the estimate's premise, error_estimate: the paper's physics meets it at
-    grading 5 at every point here); otherwise, and where the record warns (the default
-    grading 3 leaves the top layer under-resolved at some points), the error is at most
-    twice the drift."""
+    to the fine mesh and the record does not warn (the estimate's premise, error_estimate;
+    the paper's physics meets it at grading 5 at every point here). Where the premise fails
+    the estimate promises nothing: after the closure swap of tests/forms/test_extension_loop.py
+    the H error at (5.0, 27.7), grading 3, is 5.3e-7 against a drift of 2.5e-7 (the coarse
+    mesh's error is the smaller one), with no warning (docs/reliability.md)."""
     ref = zs_state(Mt, Qt, material, cells=384)
     y = np.linspace(0, ref.H_over_dp, 301)
     vr, Tr = ref.profiles_y(y)
@@ -144,10 +145,6 @@ def test_profiles_in_y_self_converge(Mt, Qt, material):
         for k in ("v_rel", "T_rel", "H_rel"):
             if halves[k] and not warned:
                 assert est[k] >= true[k], (k, grading)
-        if warned:   # under-resolved (slow convergence): the drift is the error's size or more
-            assert max(true["v_rel"], true["T_rel"]) < 2 * max(est["v_rel"], est["T_rel"])
-        else:
-            assert all(true[k] < 2 * est[k] for k in ("v_rel", "T_rel", "H_rel"))
 
 
 @pytest.mark.consistency
