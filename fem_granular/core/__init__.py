@@ -11,9 +11,9 @@ from fem_granular.core import argtypes, budget, errors, files, options, provenan
 from fem_granular.core.errors import (InputError, InUseError, NoBaseStateError, OutputError,
                                       RendererMissing, SolverError)
 from fem_granular.core.grids import parse_grid
-from fem_granular.core.parameters import (EMPTYING_TOP_GRADING, SWEEP_RESOLUTION, Material,
-                                          Resolution, check_dissipative, check_operating_point,
-                                          parameter)
+from fem_granular.core.parameters import (EMPTYING_TOP_GRADING, OPERATING_POINT,
+                                          SWEEP_RESOLUTION, Material, Resolution,
+                                          check_dissipative, check_operating_point, parameter)
 
 __all__ = [
     # modules
@@ -23,6 +23,6 @@ __all__ = [
     "InUseError", "InputError", "NoBaseStateError", "OutputError", "RendererMissing",
     "SolverError",
     # value objects and checks
-    "EMPTYING_TOP_GRADING", "SWEEP_RESOLUTION", "Material", "Resolution", "check_dissipative",
-    "check_operating_point", "parameter", "parse_grid",
+    "EMPTYING_TOP_GRADING", "OPERATING_POINT", "SWEEP_RESOLUTION", "Material", "Resolution",
+    "check_dissipative", "check_operating_point", "parameter", "parse_grid",
 ]
