@@ -181,7 +181,6 @@ def test_figure_draws_the_curves_and_paper_points(located, tmp_path):
     assert path.stat().st_size > 10000
 
 
-@pytest.mark.consistency
 # Where the existence boundaries are looked for at run time along Q_t = const: steps in M_t.
 MT_STEPS = np.arange(1.5, 6.01, 0.25)
 
