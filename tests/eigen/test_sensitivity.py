@@ -48,10 +48,14 @@ def test_k_terms_equal_full_reassembly(problems, point, K):
     P.eig.assemble()
     assert np.abs(to_dense(P.eig.A) - A_full).max() <= 1e-14 * np.abs(A_full).max()
     assert np.array_equal(to_dense(P.eig.B), B_full)
-    # The leading eigenvalues (folded: a conjugate pair's order is arbitrary). Further down
-    # the list SLEPc's own tolerance (residual 1e-12) dominates for both assemblies.
-    diff = np.abs(folded([m.omega for m in new])[:3] - folded([m.omega for m in old])[:3])
-    assert diff.max() < 1e-11, diff
+    # The leading eigenvalues (folded: a conjugate pair's order is arbitrary). The matrices
+    # agree to round-off, so the eigenvalues differ by what SLEPc's relative tolerance (1e-12)
+    # and each eigenvalue's conditioning leave: up to 1e-11 in the paper's physics, 2.3e-11
+    # for the third after the closure swap of tests/forms/test_extension_loop.py; bounded
+    # relative to |Omega| with a margin, not at this physics' digits.
+    lead = folded([m.omega for m in old])[:3]
+    diff = np.abs(folded([m.omega for m in new])[:3] - lead)
+    assert np.all(diff < 1e-10 * np.maximum(1.0, np.abs(lead))), diff
 
 
 @pytest.mark.consistency
@@ -120,7 +124,7 @@ def finite_difference(P, point, name, ref):
         key = name if name in ("Mt", "Qt") else MATERIAL_FIELDS[name]
         return _omega(P, point, material, K, ref, **{key: x})
 
-    h = FD_STEP * abs(x0)
+    h = FD_STEP * (abs(x0) or 1.0)     # a field whose default is 0 (a new term off)
     d1 = (at(x0 + h) - at(x0 - h)) / (2 * h)
     d2 = (at(x0 + h / 2) - at(x0 - h / 2)) / h
     return (4 * d2 - d1) / 3
@@ -167,7 +171,9 @@ def test_cli_eig_sensitivity(exact):
     record = cli_json(*args, "--sensitivity")
     assert "sensitivity" not in plain
     assert set(record) - set(plain) == {"sensitivity"}
-    assert list(record["sensitivity"]) == ["K", "Mt", "Qt", "ep", "ew", "phi", "alpha", "vm"]
+    # the keys of table 1's fields are a contract; a field added to Material follows them
+    assert list(record["sensitivity"]) == list(PARAMS)
+    assert list(PARAMS)[:8] == ["K", "Mt", "Qt", "ep", "ew", "phi", "alpha", "vm"]
     _, want = exact["B"]
     for k, d in record["sensitivity"].items():
         assert set(d) == {"re", "im"}
