@@ -14,13 +14,17 @@ setup:
 demo: setup
 	$(VENV)/bin/fem-granular reproduce --out $(OUT)
 
-# The layering (import-linter's contracts in pyproject.toml), then the whole suite.
+# The layering (import-linter's contracts in pyproject.toml), then the whole suite: on the
+# complex PETSc build, then tests/layer (the (X, Y) layer, dolfinx_mpc) on the real one.
 test: setup lint
 	$(VENV)/bin/python -m pytest -q
+	FEM_GRANULAR_SCALAR=real $(VENV)/bin/python -m pytest -q tests/layer
 
 # The edit loop: consistency and contract tests on this release, the slow ones left out.
+FAST := -m "(consistency or contract) and not slow"
 test-fast: setup lint
-	$(VENV)/bin/python -m pytest -q -m "(consistency or contract) and not slow"
+	$(VENV)/bin/python -m pytest -q $(FAST)
+	FEM_GRANULAR_SCALAR=real $(VENV)/bin/python -m pytest -q $(FAST) tests/layer
 
 lint:
 	$(VENV)/bin/lint-imports --no-cache
