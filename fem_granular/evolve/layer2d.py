@@ -366,3 +366,41 @@ class LayerProblem:
             out[name] = (indptr.copy(), indices.copy(), np.real(data).copy())
             M.destroy()
         return out
+
+
+class DensityCheck:
+    """Close packing and emptying, checked after every step at the solids fraction's dofs
+    (the limits of fem_granular.evolve.lagrangian): a state past them is beyond the closures
+    (g0 diverges at v_m; the continuum has no meaning where v vanishes), so the run stops
+    with its cause named instead of stepping on."""
+
+    def __init__(self, problem: LayerProblem):
+        from fem_granular.evolve.lagrangian import CLOSE_PACKING, DILUTE
+
+        space, dofs = problem.space.sub(2).collapse()
+        n = problem.new_vector().getLocalSize()
+        dofs = np.asarray(dofs)
+        keep = dofs < n
+        self.dofs = dofs[keep]
+        self.where = space.tabulate_dof_coordinates()[keep, :2]
+        base = fem.Function(space)
+        base.interpolate(problem.base_fn.sub(0).collapse())
+        self.a0 = np.real(base.x.array[keep])
+        self.v_m = problem.material.v_m
+        self.limits = (CLOSE_PACKING, DILUTE)
+        self.comm = problem.mesh.comm
+
+    def __call__(self, x: PETSc.Vec, t: float):
+        v = solids_fraction(self.a0 + np.real(x.array_r[self.dofs]), self.v_m)
+        gap = 1.0 - v / self.v_m
+        worst = (float(gap.min()), float(v.min())) if v.size else (1.0, 1.0)
+        close = self.comm.allreduce(worst[0], op=MPI.MIN)
+        low = self.comm.allreduce(worst[1], op=MPI.MIN)
+        if close < self.limits[0]:
+            k = int(np.argmin(gap)) if v.size and gap.min() == close else None
+            at = f" at (X, s) = ({self.where[k][0]:.4g}, {self.where[k][1]:.4g})" if k is not None else ""
+            raise SolverError(f"close packing{at}, t = {t:.6g}: 1 - v/v_m = {close:.1e}, where "
+                              "the closures are out of range")
+        if low < self.limits[1]:
+            raise SolverError(f"the layer empties (v = {low:.1e}) at t = {t:.6g}: the continuum "
+                              "has no meaning there")

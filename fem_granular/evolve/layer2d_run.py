@@ -28,7 +28,7 @@ from fem_granular.core import InputError, Material, Resolution, SolverError
 from fem_granular.core.options import set_defaults
 from fem_granular.core.provenance import forms_hash, package_version, result_options
 from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, TS_PREFIX
-from fem_granular.evolve.layer2d import LayerProblem
+from fem_granular.evolve.layer2d import DensityCheck, LayerProblem
 from fem_granular.evolve.layer2d_sample import BoxSampler
 
 MODES = 3          # X-harmonics whose amplitudes the history records
@@ -287,6 +287,7 @@ def integrate(problem: LayerProblem, cfg: LayerConfig, x0: PETSc.Vec, out: Path 
     atol = cfg.tol * max(cfg.amplitude, 1e-6)
     stepper = TimeStepper(problem, atol=atol, rtol=cfg.tol, fixed_dt=cfg.fixed_dt)
     sampler = BoxSampler(problem)
+    density = DensityCheck(problem)
     key = cfg.key()
     ckpt = None if out is None else Path(out) / "checkpoint.npz"
     t0 = time.perf_counter()
@@ -317,6 +318,7 @@ def integrate(problem: LayerProblem, cfg: LayerConfig, x0: PETSc.Vec, out: Path 
             t_prev = run.t
             t, dt_next = stepper.step(cfg.fixed_dt or (cfg.t_end - run.t))
             x = stepper.ts.getSolution()
+            density(x, t)
             b = problem.budget(x)
             h = t - t_prev
             run.work += 0.5 * h * (power(b_prev) + power(b))
