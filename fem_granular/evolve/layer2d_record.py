@@ -81,7 +81,7 @@ def evolve_layer(cfg: LayerConfig, out: Path | None, resume: bool = False, progr
         "eigenvalue_fourier": fourier,
         "growth_rate_fit": fit["rate"], "fit_window": fit["window"], "fit_method": fit["method"],
         **result,
-        "saturated_amplitude": float(_col(H, f"h_{max(1, min(n_dom, 3))}")[-1]) if settled else None,
+        "saturated_amplitude": float(_col(H, f"h_{max(1, min(n_dom, 12))}")[-1]) if settled else None,
         "dominant_wavenumber": n_dom * 2 * math.pi / cfg.length if n_dom else 0.0,
         "mass_drift": float(np.max(np.abs(mass / mass[0] - 1.0))),
         "energy_residual_max": float(np.max(np.abs(_col(H, "energy_residual")))),

@@ -31,8 +31,10 @@ from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, TS_PREFIX
 from fem_granular.evolve.layer2d import DensityCheck, LayerProblem
 from fem_granular.evolve.layer2d_sample import BoxSampler
 
-MODES = 3          # X-harmonics whose amplitudes the history records
-AMPLITUDE_COLUMNS = tuple(f"{f}_{n}" for f in ("h", "v", "T", "U", "V") for n in range(1, MODES + 1))
+# X-harmonics whose amplitudes the history records: the surface's up to 12 (a box of several
+# wavelengths, where the one that is selected matters), the fields' up to 3.
+MODES = {"h": 12, "v": 3, "T": 3, "U": 3, "V": 3}
+AMPLITUDE_COLUMNS = tuple(f"{f}_{n}" for f, m in MODES.items() for n in range(1, m + 1))
 HISTORY = (("t", "step", "dt") + AMPLITUDE_COLUMNS
            + ("E_kin", "E_th", "E_pot", "input", "wall_loss", "dissipation", "surface_work",
               "balance_power", "energy_residual", "mass", "mean_height", "perturbation_norm"))
@@ -72,7 +74,7 @@ class LayerConfig:
         d.pop("t_end"), d.pop("max_steps")
         d["material"] = self.material.as_dict()
         d["provenance"] = {"version": package_version(), "physics": forms_hash(),
-                           "options": result_options()}
+                           "options": result_options(), "history": list(HISTORY)}
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

@@ -79,16 +79,20 @@ class BoxSampler:
                 "v0": solids_fraction(base[:, 0], vm).reshape(shape),
                 "T0": temperature(base[:, 1]).reshape(shape)}
 
-    def amplitudes(self, f: dict, modes: int = 3) -> dict:
-        """Amplitudes of the X-Fourier modes n = 1..modes: for h at the surface, |2 h_n|;
-        for U, V and the departures of v, T* from the base state, the root mean square over
-        s of |2 f_n(s)| (f_n the n-th Fourier coefficient in X)."""
+    def amplitudes(self, f: dict, modes: dict) -> dict:
+        """Amplitudes of the X-Fourier modes n = 1..modes[field] (0 where the samples do not
+        resolve n): for h at the surface, |2 h_n|; for U, V and the departures of v, T* from
+        the base state, the root mean square over s of |2 f_n(s)| (f_n the n-th Fourier
+        coefficient in X)."""
         out = {}
         inner = slice(1, -1)
-        for name in ("h", "v", "T", "U", "V"):
+        for name, count in modes.items():
             data = f[name] - (f[name + "0"] if name in ("v", "T") else 0.0)
             coef = np.fft.rfft(data, axis=0) / self.nX          # (nX // 2 + 1, ns + 2)
-            for n in range(1, modes + 1):
+            for n in range(1, count + 1):
+                if n >= coef.shape[0]:
+                    out[f"{name}_{n}"] = 0.0
+                    continue
                 c = 2.0 * np.abs(coef[n])
                 if name == "h":
                     out[f"{name}_{n}"] = float(c[-1])
