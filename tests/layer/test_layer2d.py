@@ -74,7 +74,7 @@ def test_early_rate_is_the_eigenvalue(growing_box):
     Mt, Qt, K = GROWING
     omega, vec, _ = growing_box.eigenvalues(nev=2, vectors=True)[0]
     cfg = LayerConfig(Mt, Qt, growing_box.length, 8, resolution=CHEAP, amplitude=1e-5,
-                      t_end=2.0, tol=1e-7)
+                      t_end=1.0, tol=1e-6)
     run = integrate(growing_box, cfg, initial_state(growing_box, cfg, vec), None)["run"]
     t, n = _col(run, "t"), _col(run, "perturbation_norm")
     rate = np.polyfit(t[len(t) // 4:], np.log(n[len(t) // 4:]), 1)[0]
@@ -83,13 +83,18 @@ def test_early_rate_is_the_eigenvalue(growing_box):
 
 @pytest.mark.consistency
 def test_a_decaying_mode_decays_at_its_rate():
-    """At A the box's X-independent layer mode (the n = 0 harmonic) decays at its rate."""
+    """At A the box's X-independent layer mode (its n = 0 harmonic, the Fourier route's K_x = 0
+    eigenvalue) decays at its rate."""
+    from fem_granular.eigen.fourier_point import fourier_spectrum
+
+    f = fourier_spectrum(3.0, 19.83, 0.0, CHEAP, Material())
+    target = complex(*f["eigenvalues"][0][:2])
     P = LayerProblem(2 * math.pi / 0.5, 4, CHEAP)
     P.base(3.0, 19.83)
-    modes = P.eigenvalues(nev=8, vectors=True)
-    omega, vec, _ = next(m for m in modes if m[0].imag == 0 and m[0].real < -1e-3)
-    cfg = LayerConfig(3.0, 19.83, P.length, 4, resolution=CHEAP, amplitude=1e-5, t_end=3.0,
-                      tol=1e-7)
+    omega, vec, _ = P.eigenvalues(nev=2, vectors=True, near=target)[0]
+    assert abs(omega - target) < 1e-6 and omega.imag == 0 and omega.real < 0
+    cfg = LayerConfig(3.0, 19.83, P.length, 4, resolution=CHEAP, amplitude=1e-5, t_end=1.5,
+                      tol=1e-6)
     run = integrate(P, cfg, initial_state(P, cfg, vec), None)["run"]
     t, n = _col(run, "t"), _col(run, "perturbation_norm")
     rate = np.polyfit(t[len(t) // 4:], np.log(n[len(t) // 4:]), 1)[0]

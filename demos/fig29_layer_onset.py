@@ -1,0 +1,118 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: light
+#       format_version: '1.5'
+# ---
+
+# # Beyond the paper: what the unstable layer becomes
+#
+# With its free surface moving, the layer's first instability along $M_t = 3$ is the
+# stationary short-wave mode (onset $Q_{tc}$, wavenumber $K_c$, from `neutral --surface
+# moving`). Here the nonlinear $(X, Y)$ layer (`fem-granular evolve --dim 2`: the equations of
+# `forms/` on a box periodic in $X$, the surface moving with the layer) is integrated past the
+# onset: one critical wavelength in the box at several $Q_t$ above $Q_{tc}$, below it from a
+# small and a large perturbation, once on a finer mesh, and a box of six wavelengths from noise.
+# The report shows (a) the surface mode's amplitude in time, (b) its growth rate against its
+# amplitude squared (the Landau equation's test: a rate that rises with the amplitude is a
+# subcritical bifurcation), (c) the harmonics of the six-wavelength box, (d) the last state
+# of one run: $v$, $T^*$, the velocity and the surface.
+#
+# Run: `.venv/bin/python demos/fig29_layer_onset.py [--out results/]`. The runs take about two
+# hours on 2 cores the first time (`--quick`: four of them, about twenty minutes); they are
+# kept in `OUT/cache/layer/` and resumed, so a repeated run takes seconds. Part of
+# `fem-granular reproduce`.
+
+# +
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from fem_granular.chiefs import KSearch, neutral
+from fem_granular.core import SWEEP_RESOLUTION, Material, files
+from fem_granular.core.plotting import close, figure
+from fem_granular.diagram import make_search
+from fem_granular.studies import layer_onset as study
+from fem_granular.studies import run_scene
+from fem_granular.studies.verdicts import claims, table
+# -
+
+
+def onset():
+    """Q_tc and K_c of the moving-surface stationary mode along M_t = 3."""
+    search = make_search(SWEEP_RESOLUTION, Material(), KSearch(K_max=9.0, K_limit=9.0),
+                         surface="moving")
+    c = neutral(search, study.MT, np.arange(40.0, 50.01, 1.0)).crossings[0]
+    return c.Qt, c.K
+
+
+def plot(data, path):
+    fig, ax = figure(nrows=2, ncols=2, width=5.4, height=4.0)
+    (a, b), (c, d) = ax
+    for name, r in data["runs"].items():
+        h = r["history"]
+        if name.startswith(("above", "below")):
+            a.semilogy(h["t"], h["h_1"], label=f"{name} ({r['record']['outcome']})")
+        f = r.get("fit")
+        if f and name.startswith("above"):
+            i = (h["h_1"] > f["window"][0]) & (h["h_1"] < 0.25)
+            rate = np.gradient(np.log(h["h_1"][i]), h["t"][i])
+            b.plot(h["h_1"][i] ** 2, rate, ".", ms=2, label=name)
+            x = np.linspace(0, f["window"][1] ** 2, 20)
+            b.plot(x, f["sigma"] + f["g"] * x, "k-", lw=0.8)
+    a.set_xlabel("t")
+    a.set_ylabel("surface mode $h_1$")
+    a.legend(fontsize=6)
+    b.set_xlabel("$h_1^2$")
+    b.set_ylabel(r"$d \ln h_1 / dt$")
+    b.legend(fontsize=6)
+    box = data["runs"].get("box6_50")
+    if box:
+        h = box["history"]
+        for n in range(1, 13):
+            c.semilogy(h["t"], np.maximum(h[f"h_{n}"], 1e-12), lw=2.0 if n == 6 else 0.7,
+                       label=f"n = {n}" if n in (5, 6, 7) else None)
+        c.set_xlabel("t")
+        c.set_ylabel("surface harmonic $h_n$ (box of 6 wavelengths)")
+        c.legend(fontsize=6)
+    else:
+        c.set_visible(False)
+    d.set_visible(False)
+    fig.suptitle("Figure 29: the (X, Y) layer past the onset, M_t = 3, moving surface")
+    fig.tight_layout()
+    files.save_figure(fig, path)
+    close(fig)
+
+
+def scene(out: Path, session=None, quick: bool = False) -> str:
+    Qt_c, K_c = onset()
+    data = study.compute(out / "cache" / "layer", Qt_c, K_c, quick=quick)
+    plot(data, out / "fig29_layer_onset.png")
+    last = next((r for k, r in data["runs"].items() if k.startswith("above")), None)
+    shutil.copyfile(Path(last["record"]["files"]["final_state"]), out / "fig29_last_state.png")
+    rows = [[k, r["record"]["Qt"], r["record"]["L"], r["record"]["nx"], r["record"]["dofs"],
+             r["record"]["eigenvalue_2d_linear"]["re"],
+             r["record"]["growth_rate_fit"] if r["record"]["growth_rate_fit"] is not None else "-",
+             r["fit"]["g"] if r.get("fit") else "-",
+             r["record"]["outcome"] + (f": {r['record']['cause']}" if r["record"].get("cause") else ""),
+             r["record"]["steps"], r["record"]["runtime_s"]]
+            for k, r in data["runs"].items()]
+    header = ["run", "Q_t", "L", "nx", "dofs", "Omega (2D linear)", "fitted rate", "Landau g",
+              "outcome", "steps", "wall (s)"]
+    files.write_csv(out / "fig29_layer_onset.csv", header, rows)
+    return "\n".join([
+        "## Beyond the paper: what the unstable layer becomes", "",
+        "![fig29](fig29_layer_onset.png)", "", "![fig29 last state](fig29_last_state.png)", "",
+        f"Onset of the moving-surface stationary mode along M_t = 3: Q_tc = {Qt_c:.4f}, "
+        f"K_c = {K_c:.4f} (box L = {2 * math.pi / K_c:.4f}). Runs: P3 on {study.CELLS} cells "
+        f"in s, {study.NX_PER_WAVE} cells in X per wavelength (data: `fig29_layer_onset.csv`):",
+        "", table(header, rows), "",
+        *claims("Checked from the histories:", study.verdicts(data))])
+
+
+if __name__ == "__main__":
+    run_scene(scene)
