@@ -155,7 +155,9 @@ def test_force_balance_is_unchanged_by_the_default():
 
 
 # ---- contract ----------------------------------------------------------------------------------
-@pytest.mark.contract
+# regression, not contract: it needs a crossing / a resolved top layer where this physics has
+# them (a physics edit may move them; the keys alone are checked elsewhere)
+@pytest.mark.regression
 def test_base_zero_stress_json():
     rec = cli_json("base", "--Mt", 5.0, "--Qt", 27.7, "--top", ZS, "--at", "0,0.5,1", "--json")
     assert rec["top"] == ZS and rec["top_pressure"] == 0.0

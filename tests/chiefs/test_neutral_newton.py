@@ -227,7 +227,9 @@ def test_critical_Qt_sensitivities_match_finite_differences(Mt, bracket, which):
 
 
 # ---- contract -----------------------------------------------------------------------------------
-@pytest.mark.contract
+# regression, not contract: it needs a crossing / a resolved top layer where this physics has
+# them (a physics edit may move them; the keys alone are checked elsewhere)
+@pytest.mark.regression
 def test_cli_neutral_method_and_dQt_keys():
     rec = cli_json("neutral", "--Mt", "4.75", "--Qt-range", "50:55", "--json")
     assert rec["search"]["method"] == "newton"
