@@ -31,7 +31,7 @@ from fem_granular.core import files
 from fem_granular.core.plotting import close, figure
 from fem_granular.studies import Session, run_scene
 from fem_granular.studies import base_state as study
-from fem_granular.studies.verdicts import markdown, summary
+from fem_granular.studies.verdicts import claims
 
 D_P = 5e-4      # the particle diameter of the secondary axis (m)
 # -
@@ -78,12 +78,8 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"Self-convergence: largest relative change of H against {data['cells'] // 2} cells: "
         f"{err:.1e}.",
         "",
-        "Section 3 on figure 2 (the spread of H over M_t is (max - min) / min; the paper's "
-        "figure gives no numbers to compare):",
-        "",
-        markdown(verdicts),
-        "",
-        summary(verdicts) + ".",
+        *claims("Section 3 on figure 2 (the spread of H over M_t is (max - min) / min; the "
+                "paper's figure gives no numbers to compare):", verdicts),
     ])
 
 

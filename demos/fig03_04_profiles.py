@@ -32,7 +32,7 @@ from fem_granular.core import files
 from fem_granular.core.plotting import close, figure
 from fem_granular.studies import Session, run_scene
 from fem_granular.studies import base_state as study
-from fem_granular.studies.verdicts import markdown, summary
+from fem_granular.studies.verdicts import claims
 # -
 
 
@@ -120,11 +120,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         "",
         *maxima_table(data),
         "",
-        "Section 3 on figures 3 and 4:",
-        "",
-        markdown(verdicts),
-        "",
-        summary(verdicts) + ".",
+        *claims("Section 3 on figures 3 and 4:", verdicts),
     ])
 
 

@@ -36,7 +36,7 @@ from fem_granular.core import files
 from fem_granular.core.plotting import close, figure
 from fem_granular.studies import Session, run_scene
 from fem_granular.studies import three_d as study
-from fem_granular.studies.verdicts import markdown, summary
+from fem_granular.studies.verdicts import claims
 # -
 
 
@@ -122,11 +122,7 @@ def scene(out: Path, session: Session, quick: bool = False) -> str:
         f"{t['plane']:.1f} s ({len(data['plane']) ** 2} points, shared ones reused), rays "
         f"{t['rays']:.1f} s. Data: `fig20_kz_curves.csv`, `fig21_plane.csv`.",
         "",
-        f"Maxima of figure 20's curves: {maxima}.",
-        "",
-        markdown(verdicts),
-        "",
-        summary(verdicts) + ".",
+        *claims(f"Maxima of figure 20's curves: {maxima}.", verdicts),
     ])
 
 

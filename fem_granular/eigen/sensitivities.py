@@ -166,6 +166,16 @@ def forms_of(problem: StabilityProblem) -> SensitivityForms:
     return _FORMS[problem]
 
 
+def _explicit_part(sf, name, a, q, omega) -> complex:
+    """a^H (dA/dp - Omega dB/dp) q for the parameter `name` (SensitivityForms `sf`)."""
+    sf.set_direction(name)
+    dA, dB = sf.matrices()
+    value = _bilinear(dA, a, q) if dA is not None else 0j
+    if dB is not None:
+        value -= omega * _bilinear(dB, a, q)
+    return value
+
+
 def _bilinear(M, a, q) -> complex:
     """a^H M q."""
     y = M.createVecLeft()
@@ -225,12 +235,7 @@ def sensitivity(spectrum_or_problem, K: float, params=PARAMS, Kz: float = 0.0, n
             out[name] = _bilinear(dA, a, q) / norm
             continue
         sf = forms_of(P)
-        sf.set_direction(name)
-        dA, dB = sf.matrices()
-        value = _bilinear(dA, a, q) if dA is not None else 0j
-        if dB is not None:
-            value -= omega * _bilinear(dB, a, q)
-        out[name] = value / norm
+        out[name] = _explicit_part(sf, name, a, q, omega) / norm
     return out
 
 
@@ -280,11 +285,7 @@ def surface_sensitivity(mode, K: float, Kz: float, params) -> dict:
             out[name] = _bilinear(dA, an, qn) / norm
             continue
         sf = forms_of(P)
-        sf.set_direction(name)
-        dA, dB = sf.matrices()
-        value = _bilinear(dA, an, qn) if dA is not None else 0j
-        if dB is not None:
-            value -= omega * _bilinear(dB, an, qn)
+        value = _explicit_part(sf, name, an, qn, omega)
         dc, dm, dv0 = _derivative_forms(S, sf)
         if dc is not None and S.transfer:
             vec = _vector(dc)[:n]

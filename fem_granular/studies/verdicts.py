@@ -107,3 +107,8 @@ def table(header, rows, digits: int = 4) -> str:
              "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def claims(intro: str, verdicts, digits: int = 4) -> list[str]:
+    """A report section's lines for its verdicts: the intro, the table, how many hold."""
+    return [intro, "", markdown(verdicts, digits), "", summary(verdicts) + "."]
