@@ -137,8 +137,9 @@ def atomic_xdmf(path):
         scratch = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
     try:
         # HDF5 prints its error stack (40 lines on a full disk) to C's stderr before
-        # dolfinx raises: captured, and the failure reported as one line naming its cause.
-        captured = Captured()
+        # dolfinx raises (or, with HDF5 2.x on closing, does not raise at all): captured,
+        # and the failure reported as one line naming its cause.
+        captured = Captured(fails_on="Error detected in HDF5")
         with _translated(path, captured), captured_c_stderr(captured):
             yield scratch / path.name
         with atomic_path(h5) as tmp_h5:

@@ -77,9 +77,14 @@ def c_stdout_to_stderr():
 
 
 class Captured:
-    """The text a C library wrote to stderr inside `captured_c_stderr` (set on exit)."""
+    """The text a C library wrote to stderr inside `captured_c_stderr` (set on exit).
+    `fails_on`: a phrase that marks the text as a failure even when the block returned
+    (HDF5 2.x reports a failed flush on close only on stderr, and dolfinx does not raise)."""
 
     text: str = ""
+
+    def __init__(self, fails_on: str | None = None):
+        self.fails_on = fails_on
 
 
 @contextlib.contextmanager
@@ -112,6 +117,9 @@ def captured_c_stderr(captured: Captured | None = None):
             os.close(saved)
             sink.seek(0)
             captured.text = sink.read().decode("utf-8", "replace")
+            if ok and captured.fails_on and captured.fails_on in captured.text:
+                ok = False
+                raise RuntimeError(f"the C library reported an error ({captured.fails_on})")
             if ok and captured.text:
                 sys.stderr.write(captured.text)
                 sys.stderr.flush()
