@@ -193,6 +193,11 @@ def initial_state(problem: LayerProblem, cfg: LayerConfig, mode=None) -> PETSc.V
     norm = perturbation_norm(problem, x)
     if norm == 0.0:
         raise SolverError("the initial perturbation has zero norm")
+    if cfg.perturb == "mode" and norm < 1e-3 * x.norm():
+        # A mode that barely moves v and T (the X-independent shear U(s)) would be scaled up
+        # by orders of magnitude in the fields the norm does not see.
+        raise SolverError("the mode hardly perturbs v and T (perturbation_norm is "
+                          f"{norm / x.norm():.1e} of its size): it cannot be scaled by that norm")
     x.scale(cfg.amplitude / norm)
     return x
 

@@ -82,20 +82,28 @@ def test_early_rate_is_the_eigenvalue(growing_box):
 
 
 @pytest.mark.consistency
-def test_a_decaying_mode_decays_at_its_rate():
-    """At A the box's X-independent layer mode (its n = 0 harmonic, the Fourier route's K_x = 0
-    eigenvalue) decays at its rate."""
+def test_a_decaying_mode_decays_at_its_rate(growing_box):
+    """The box's leading X-independent layer mode (its n = 0 harmonic, a decaying K_x = 0
+    eigenvalue of the Fourier route, whose v and T move: the leading K_x = 0 one is the
+    horizontal shear U(s), which perturbation_norm does not see) decays at its rate in the
+    nonlinear run."""
     from fem_granular.eigen.fourier_point import fourier_spectrum
+    from fem_granular.evolve.layer2d_run import perturbation_norm
 
-    f = fourier_spectrum(3.0, 19.83, 0.0, CHEAP, Material())
-    target = complex(*f["eigenvalues"][0][:2])
-    P = LayerProblem(2 * math.pi / 0.5, 4, CHEAP)
-    P.base(3.0, 19.83)
-    omega, vec, _ = P.eigenvalues(nev=2, vectors=True, near=target)[0]
-    assert abs(omega - target) < 1e-6 and omega.imag == 0 and omega.real < 0
-    cfg = LayerConfig(3.0, 19.83, P.length, 4, resolution=CHEAP, amplitude=1e-5, t_end=1.5,
-                      tol=1e-6)
-    run = integrate(P, cfg, initial_state(P, cfg, vec), None)["run"]
+    Mt, Qt, _ = GROWING
+    f = fourier_spectrum(Mt, Qt, 0.0, CHEAP, Material())
+    for re, im, *_ in f["eigenvalues"]:
+        if im != 0.0:
+            continue
+        omega, vec, _ = growing_box.eigenvalues(nev=2, vectors=True, near=complex(re))[0]
+        if perturbation_norm(growing_box, vec) > 1e-2 * vec.norm():
+            break
+    else:
+        pytest.fail("no real K_x = 0 mode of the layer (v, T) among the Fourier eigenvalues")
+    assert abs(omega - re) < 1e-5 * abs(re) and omega.imag == 0 and omega.real < 0
+    cfg = LayerConfig(Mt, Qt, growing_box.length, 8, resolution=CHEAP, amplitude=1e-5,
+                      t_end=1.5, tol=1e-6)
+    run = integrate(growing_box, cfg, initial_state(growing_box, cfg, vec), None)["run"]
     t, n = _col(run, "t"), _col(run, "perturbation_norm")
     rate = np.polyfit(t[len(t) // 4:], np.log(n[len(t) // 4:]), 1)[0]
     assert abs(rate - omega.real) < 1e-3 * abs(omega.real)
