@@ -244,3 +244,16 @@ class _SNESProblemBefore010:
 # ---- numpy ---------------------------------------------------------------------------------------------
 
 trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy 2 renamed trapz
+
+
+def mpc_set_slaves(mpc, vec) -> None:
+    """The slaves of a dolfinx_mpc constraint set from their masters in a ghosted PETSc
+    vector. dolfinx_mpc 0.5 takes the PETSc vector and its backsubstitution adds the
+    masters' values to the slaves' (so they are zeroed first); from 0.9 homogenize wants a
+    Function, and the C++ object is given the local array instead."""
+    from petsc4py import PETSc
+
+    with vec.localForm() as local:
+        mpc._cpp_object.homogenize(local.array_w)
+        mpc._cpp_object.backsubstitution(local.array_w)
+    vec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)

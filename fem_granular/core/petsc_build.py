@@ -29,3 +29,24 @@ def require_complex():
             "run it with .venv/bin/python or .venv/bin/fem-granular (made by `make test`), "
             "whose start-up hook selects the complex build, and do not set "
             "FEM_GRANULAR_SCALAR=real")
+
+
+# Set by mpirun (OpenMPI 4-5, PMIx, MPICH's Hydra) for its ranks. A serial child of a rank that
+# inherits them tries to join the rank's job: OpenMPI 5 then waits forever for its peers.
+_LAUNCHER_PREFIXES = ("OMPI_", "PMIX_", "PRTE_", "PMI_", "OPAL_", "HYDRA_", "MPI_LOCAL")
+_KEPT = ("OMPI_ALLOW_RUN_AS_ROOT", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM")
+
+
+def serial_environment(scalar: str) -> dict:
+    """The environment of a fresh serial interpreter on the `scalar` ("real" or "complex")
+    PETSc build, outside any MPI job this process may be a rank of."""
+    import os
+
+    if scalar not in ("real", "complex"):
+        raise ValueError(f"scalar must be 'real' or 'complex', got {scalar!r}")
+    env = {k: v for k, v in os.environ.items()
+           if k in _KEPT or not k.startswith(_LAUNCHER_PREFIXES)}
+    env.pop("FEM_GRANULAR_SCALAR", None)
+    if scalar == "real":
+        env["FEM_GRANULAR_SCALAR"] = "real"
+    return env

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 
 from fem_granular.core import Material, Resolution, SolverError
+from fem_granular.core.petsc_build import serial_environment
 
 
 def compute(Mt, Qt, K, resolution: Resolution, material: Material, surface="moving", nev=6):
@@ -32,8 +32,7 @@ def compute(Mt, Qt, K, resolution: Resolution, material: Material, surface="movi
 def fourier_spectrum(Mt, Qt, K, resolution: Resolution, material: Material, surface="moving",
                      nev=6, timeout=600) -> dict:
     """`compute` in a fresh interpreter on the complex PETSc build (this one may be real)."""
-    env = dict(os.environ)
-    env.pop("FEM_GRANULAR_SCALAR", None)
+    env = serial_environment("complex")
     argv = [sys.executable, "-m", "fem_granular.eigen.fourier_point", "--Mt", repr(Mt),
             "--Qt", repr(Qt), "--K", repr(K), "--cells", str(resolution.cells),
             "--degree", str(resolution.degree), "--grading", repr(resolution.grading),

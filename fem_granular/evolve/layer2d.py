@@ -92,8 +92,8 @@ class LayerProblem:
         self.params = material.bundle(constant)
         p = self.params
         # the state lives on the constraint's space (its vectors are the solver's)
-        self.u = fem.Function(self.space if getattr(self, "_plain", False) else self.mpc.function_space, name="state")
-        self.u_t = fem.Function(self.space if getattr(self, "_plain", False) else self.mpc.function_space, name="rate")
+        self.u = fem.Function(self.mpc.function_space, name="state")
+        self.u_t = fem.Function(self.mpc.function_space, name="rate")
         a0, theta0, Y0 = ufl.split(self.base_fn)
         U, V, a1, th1, dh = ufl.split(self.u)
         U_t, V_t, a_t, th_t, dh_t = ufl.split(self.u_t)
@@ -188,7 +188,7 @@ class LayerProblem:
             slaves[self.slaves[self.slaves < n]] = True
             self._owned = []
             for i in range(len(FIELDS)):
-                dofs = np.asarray(self.space.sub(i).collapse()[1], dtype=np.int64)
+                dofs = np.asarray(self.space.sub(i).collapse()[1], dtype=np.int64).ravel()
                 dofs = dofs[dofs < n]
                 self._owned.append(dofs[~slaves[dofs]])
         return self._owned
@@ -262,8 +262,7 @@ class LayerProblem:
                     vec.copy(ghosted)
                     ghosted.ghostUpdate(addv=PETSc.InsertMode.INSERT,
                                         mode=PETSc.ScatterMode.FORWARD)
-                    self.mpc.homogenize(ghosted)
-                    self.mpc.backsubstitution(ghosted)
+                    compat.mpc_set_slaves(self.mpc, ghosted)
                     pair.append(ghosted)
                 out.append((omega, *pair))
             else:
@@ -301,9 +300,7 @@ class LayerProblem:
             else:
                 vec.copy(target)
             target.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-            # dolfinx_mpc 0.5 adds the masters' values to the slaves': zero them first
-            self.mpc.homogenize(target)
-            self.mpc.backsubstitution(target)
+            compat.mpc_set_slaves(self.mpc, target)
 
     def residual(self, x: PETSc.Vec, xdot: PETSc.Vec | None, f: PETSc.Vec, balanced: bool = True):
         """f = R(x, xdot), the base state's residual subtracted when `balanced`; Dirichlet
@@ -379,7 +376,7 @@ class DensityCheck:
 
         space, dofs = problem.space.sub(2).collapse()
         n = problem.new_vector().getLocalSize()
-        dofs = np.asarray(dofs)
+        dofs = np.asarray(dofs, dtype=np.int64).ravel()
         keep = dofs < n
         self.dofs = dofs[keep]
         self.where = space.tabulate_dof_coordinates()[keep, :2]

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from petsc4py import PETSc
 
-from fem_granular.core import InputError, Material, Resolution, SolverError
+from fem_granular.core import InputError, Material, Resolution, SolverError, compat
 from fem_granular.core.options import set_defaults
 from fem_granular.core.provenance import forms_hash, package_version, result_options
 from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, TS_PREFIX
@@ -179,7 +179,7 @@ def initial_state(problem: LayerProblem, cfg: LayerConfig, mode=None) -> PETSc.V
         for j, field in enumerate((2, 3)):
             space, dofs = problem.space.sub(field).collapse()
             X, s = space.tabulate_dof_coordinates()[:, 0], space.tabulate_dof_coordinates()[:, 1]
-            dofs = np.asarray(dofs)
+            dofs = np.asarray(dofs, dtype=np.int64).ravel()
             n = x.getLocalSize()
             keep = dofs < n
             val = np.zeros(dofs.size)
@@ -188,8 +188,7 @@ def initial_state(problem: LayerProblem, cfg: LayerConfig, mode=None) -> PETSc.V
                     c, d = coeffs[j, m - 1, k]
                     val += (c * np.cos(m * K * X) + d * np.sin(m * K * X)) * np.cos(k * math.pi * s)
             x.array[dofs[keep]] = val[keep]
-    problem.mpc.homogenize(x)
-    problem.mpc.backsubstitution(x)
+    compat.mpc_set_slaves(problem.mpc, x)
     norm = perturbation_norm(problem, x)
     if norm == 0.0:
         raise SolverError("the initial perturbation has zero norm")

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fem_granular.core import SolverError
 from fem_granular.studies.verdicts import Verdict
 
 MT = 3.0
@@ -71,8 +72,13 @@ def run_case(argv: list[str], out: Path, timeout: float = 6 * 3600) -> dict:
     if (out / "checkpoint.npz").exists():
         cmd.append("--resume")
     if not (out / "result.json").exists():
-        subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                       env=dict(os.environ))
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                              env=dict(os.environ))
+        if not (out / "result.json").exists():
+            # a run that ends in a named limit of the model still writes its record
+            last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+            raise SolverError(f"the layer run {out.name} wrote no record "
+                              f"(exit {done.returncode}): {last}")
     record = json.loads((out / "result.json").read_text())
     with open(out / "history.csv") as fh:
         header = fh.readline().strip().split(",")
@@ -108,8 +114,9 @@ def dominant_harmonic(history: dict, at: float = 0.05) -> dict:
     amps = np.vstack([history[k] for k in names])
     top = amps.max(axis=0)
     i = int(np.argmax(top >= at)) if np.any(top >= at) else top.size - 1
-    n = int(np.argmax(amps[:, i])) + 1
-    return {"n": n, "t": float(history["t"][i]), "amplitudes": amps[:, i].tolist()}
+    n = int(names[int(np.argmax(amps[:, i]))][2:])
+    return {"n": n, "t": float(history["t"][i]),
+            "amplitudes": {int(k[2:]): float(a) for k, a in zip(names, amps[:, i])}}
 
 
 def verdicts(data: dict) -> list[Verdict]:
@@ -127,10 +134,7 @@ def verdicts(data: dict) -> list[Verdict]:
                            "g above 3 standard errors of its fit at every run", "29b"))
     small, large = (data["runs"].get(k) for k in data.get("below", (None, None)))
     if small and large:
-        ns, nl = small["record"], large["record"]
-        grow_small = ns["outcome"] in ("growing", "failed") and ns.get("growth_rate_fit", 0) and \
-            _rises(small["history"])
-        grow_large = _rises(large["history"])
+        grow_small, grow_large = _rises(small["history"]), _rises(large["history"])
         out.append(Verdict("below onset a small perturbation decays and a large one grows "
                            "(the finite-amplitude instability of a subcritical bifurcation)",
                            None, f"small: {'grows' if grow_small else 'decays'}, large: "

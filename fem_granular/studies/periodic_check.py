@@ -30,7 +30,6 @@ import argparse
 import dataclasses
 import json
 import math
-import os
 import subprocess
 import sys
 import time
@@ -39,6 +38,7 @@ import numpy as np
 
 from fem_granular.core import InputError, SolverError
 from fem_granular.core import Material, Resolution
+from fem_granular.core.petsc_build import serial_environment
 
 DEFAULT_CELLS = 24
 DEFAULT_DEGREE = Resolution().degree
@@ -69,8 +69,7 @@ def solve_plane(Mt, Qt, K, nx_values, cells, degree, grading, material: Material
 def run_plane_subprocess(Mt, Qt, K, nx_values, cells, degree, grading, material: Material,
                          nev=12, timeout=600) -> dict:
     """solve_plane in a fresh interpreter on the real PETSc build; returns its JSON."""
-    env = dict(os.environ)
-    env["FEM_GRANULAR_SCALAR"] = "real"
+    env = serial_environment("real")
     argv = [sys.executable, "-m", "fem_granular.studies.periodic_check", "--plane",
             "--Mt", repr(Mt), "--Qt", repr(Qt), "--K", repr(K),
             "--nx", ",".join(str(int(n)) for n in nx_values), "--cells", str(cells),

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular.core import Material, Resolution, SolverError
+from fem_granular.core.petsc_build import serial_environment
 
 # The points: A at K_x = 0.5, B at 2.2, and two unstable stationary points at 2.5.
 POINTS = (("A", 3.0, 19.83, 0.5), ("B", 4.75, 51.31, 2.2), ("C", 3.0, 51.31, 2.5),
@@ -56,7 +57,7 @@ def box_matrices(Mt, Qt, K, nx_values, resolution: Resolution, material: Materia
 
 
 def run_box_subprocess(Mt, Qt, K, nx_values, resolution, material, folder, timeout=3600) -> dict:
-    env = dict(os.environ, FEM_GRANULAR_SCALAR="real")
+    env = serial_environment("real")
     argv = [sys.executable, "-m", "fem_granular.studies.two_routes", "--Mt", repr(Mt),
             "--Qt", repr(Qt), "--K", repr(K), "--nx", ",".join(map(str, nx_values)),
             "--cells", str(resolution.cells), "--degree", str(resolution.degree),

@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from fem_granular.core import Material, Resolution
+from fem_granular.core import Material, Resolution, compat
 from fem_granular.evolve.layer2d import LayerProblem
 from fem_granular.evolve.layer2d_run import HISTORY, LayerConfig, initial_state, integrate
 
@@ -147,9 +147,9 @@ def test_x_independent_data_is_the_1d_layer():
     x0 = P.new_vector()
     x0.set(0.0)
     space, dofs = P.space.sub(3).collapse()
-    x0.array[np.asarray(dofs)] = theta(space.tabulate_dof_coordinates()[:, 1])
-    P.mpc.homogenize(x0)
-    P.mpc.backsubstitution(x0)
+    x0.array[np.asarray(dofs, dtype=np.int64).ravel()] = theta(
+        space.tabulate_dof_coordinates()[:, 1])
+    compat.mpc_set_slaves(P.mpc, x0)
     run = integrate(P, cfg, x0, None)["run"]
     L1 = LagrangianProblem(res)
     L1.base(Mt, Qt)

@@ -1,0 +1,44 @@
+"""The measurements of the layer-onset study (figure 29) on histories with a known answer."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fem_granular.studies import layer_onset
+
+
+def _landau_history(sigma, g, h0, t_end, n=400):
+    """h_1(t) of dh/dt = sigma h + g h^3, solved exactly: 1/h^2 = (1/h0^2 + g/sigma) e^(-2 sigma
+    t) - g/sigma."""
+    t = np.linspace(0.0, t_end, n)
+    inv = (1 / h0**2 + g / sigma) * np.exp(-2 * sigma * t) - g / sigma
+    return {"t": t, "h_1": 1 / np.sqrt(inv)}
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("sigma,g", [(0.02, 3.9), (0.06, -2.0), (0.1, 0.5)])
+def test_landau_fit_recovers_rate_and_coefficient(sigma, g):
+    h = _landau_history(sigma, g, 1e-3, 140.0 if g > 0 else 200.0)
+    h["t"], h["h_1"] = h["t"][np.isfinite(h["h_1"])], h["h_1"][np.isfinite(h["h_1"])]
+    fit = layer_onset.landau_fit(h)
+    assert fit is not None
+    assert abs(fit["sigma"] - sigma) < 2e-3 * abs(sigma) + 3 * fit["sigma_err"]
+    assert abs(fit["g"] - g) < 2e-2 * abs(g) + 3 * fit["g_err"]
+
+
+@pytest.mark.consistency
+def test_landau_fit_needs_samples_in_its_window():
+    h = {"t": np.linspace(0, 1, 50), "h_1": np.full(50, 1e-5)}
+    assert layer_onset.landau_fit(h) is None
+
+
+@pytest.mark.consistency
+def test_dominant_harmonic_is_the_largest_when_it_first_reaches_the_level():
+    t = np.linspace(0, 10, 101)
+    hist = {"t": t, "h_1": 1e-3 * np.exp(0.1 * t), "h_6": 1e-3 * np.exp(0.5 * t),
+            "h_2": np.full(t.size, 1e-3)}
+    sel = layer_onset.dominant_harmonic(hist, at=0.05)
+    assert sel["n"] == 6
+    assert abs(sel["t"] - math.log(50) / 0.5) < 0.1 + 1e-12
+    assert sorted(sel["amplitudes"]) == [1, 2, 6]
