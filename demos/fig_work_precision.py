@@ -32,7 +32,7 @@ from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
 from fem_granular.core import Resolution, files
 from fem_granular.core.plotting import close, figure
 from fem_granular.studies import run_scene
-from fem_granular.studies import resolution as study
+from fem_granular.studies import work_precision as study
 from fem_granular.studies.verdicts import markdown, table
 
 DEFAULT = Resolution()

@@ -12,6 +12,7 @@ from fem_granular.core.numerics import best_of, timings
 from fem_granular.eigen import StabilityProblem
 from fem_granular.studies import Session
 from fem_granular.studies import resolution as study
+from fem_granular.studies import work_precision
 from fem_granular.studies.report import load_demo
 from fem_granular.studies.verdicts import table
 
@@ -65,8 +66,8 @@ def test_time_inversion_is_noise_only_when_the_repeats_spread_that_far():
     def r(cells, t, slow):
         return {"degree": 3, "cells": cells, "time_s": t, "slowest_s": slow}
 
-    (noisy,) = study.time_inversions([r(12, 9e-3, 2e-2), r(24, 3e-3, 1.5e-2)], "Omega", "A")
-    (steady,) = study.time_inversions([r(12, 9e-3, 9.1e-3), r(24, 3e-3, 3.1e-3)], "Omega", "A")
+    (noisy,) = work_precision.time_inversions([r(12, 9e-3, 2e-2), r(24, 3e-3, 1.5e-2)], "Omega", "A")
+    (steady,) = work_precision.time_inversions([r(12, 9e-3, 9.1e-3), r(24, 3e-3, 3.1e-3)], "Omega", "A")
     assert noisy.holds is True and steady.holds is False
 
 
@@ -147,7 +148,7 @@ def test_table5_within_one_percent_of_our_converged_value(eigen_small):
 
 @pytest.mark.consistency
 def test_work_precision_signed_errors_floors_and_spread():
-    data = study.work_precision(points={"B": POINT_B}, base_runs={2: (10, 20)},
+    data = work_precision.work_precision(points={"B": POINT_B}, base_runs={2: (10, 20)},
                                 eigen_runs={3: (6, 12)})
     base, eig = data["base"]["B"], data["eigen"]["B"]
     for r in base["rows"]:
