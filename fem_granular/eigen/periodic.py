@@ -69,6 +69,25 @@ def plane_mesh(length: float, nx: int, cells: int, grading: float, comm=MPI.COMM
     return msh, tags
 
 
+
+def periodic_constraint(space, n_fields: int, facet_tags, right: int, length: float, bcs):
+    """The dolfinx_mpc constraint that makes every field of `space` periodic in X with period
+    `length`: the dofs on the facets tagged `right` are slaves of those at X - length."""
+    import dolfinx_mpc
+
+    def to_master(x):
+        out = x.copy()
+        out[0] = x[0] - length
+        return out
+
+    mpc = dolfinx_mpc.MultiPointConstraint(space)
+    # dolfinx_mpc 0.5 constrains one scalar sub-space at a time.
+    for i in range(n_fields):
+        mpc.create_periodic_constraint_topological(space.sub(i), facet_tags, right, to_master,
+                                                   bcs)
+    mpc.finalize()
+    return mpc
+
 class PeriodicPlaneProblem:
     """A q = Omega B q on one period in X, for the base state at (M_t, Q_t)."""
 
@@ -114,19 +133,8 @@ class PeriodicPlaneProblem:
         iV = FIELDS.index("V")
         dofs = fem.locate_dofs_topological(self.space.sub(iV), fdim, self.facet_tags.find(PLATE))
         self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), dofs, self.space.sub(iV))]
-        length = self.length
-
-        def to_master(x):
-            out = x.copy()
-            out[0] = x[0] - length
-            return out
-
-        self.mpc = dolfinx_mpc.MultiPointConstraint(self.space)
-        # dolfinx_mpc 0.5 constrains one scalar sub-space at a time.
-        for i in range(len(FIELDS)):
-            self.mpc.create_periodic_constraint_topological(self.space.sub(i), self.facet_tags,
-                                                            RIGHT, to_master, self.bcs)
-        self.mpc.finalize()
+        self.mpc = periodic_constraint(self.space, len(FIELDS), self.facet_tags, RIGHT,
+                                       self.length, self.bcs)
         self._assemble = dolfinx_mpc.assemble_matrix
 
     @staticmethod

@@ -121,6 +121,27 @@ def default_t_end(omega: complex) -> float:
     return float(min(max(12.0 / max(rate, 1e-12), 20.0), 2e4))
 
 
+
+def make_ts(comm, ifunction, f, ijacobian, A, defaults: dict, fixed_dt: float | None = None):
+    """A nonlinear implicit PETSc TS under TS_PREFIX: `defaults` set where the user gave no
+    option (fixed steps: no adaptor), integrating to the time of each `step` call's caller."""
+    ts = PETSc.TS().create(comm)
+    ts.setProblemType(PETSc.TS.ProblemType.NONLINEAR)
+    ts.setIFunction(ifunction, f)
+    ts.setIJacobian(ijacobian, A)
+    # A failed Newton solve only shrinks the step; so does a rejected step, up to 50 in a
+    # row. Set through the API: the option names changed in PETSc 3.25, and a deprecated
+    # name prints a warning on stdout (set before setFromOptions: the user's wins).
+    ts.setMaxSNESFailures(-1)
+    ts.setMaxStepRejections(50)
+    if fixed_dt is not None:
+        defaults = dict(defaults, ts_adapt_type="none")
+    set_defaults(ts, TS_PREFIX, defaults)
+    ts.setExactFinalTime(PETSc.TS.ExactFinalTime.MATCHSTEP)
+    ts.setMaxSteps(10**9)
+    ts.setMaxTime(1e300)
+    return ts
+
 class Integrator:
     """PETSc TS on a LagrangianProblem whose base state is set."""
 
@@ -130,26 +151,13 @@ class Integrator:
         self.f = compat.create_vector(problem.F)
         self.A = compat.create_matrix(problem.J)
         self.x = self.f.duplicate()
-        self.ts = PETSc.TS().create(MPI.COMM_SELF)
-        self.ts.setProblemType(PETSc.TS.ProblemType.NONLINEAR)
-        self.ts.setIFunction(self._ifunction, self.f)
-        self.ts.setIJacobian(self._ijacobian, self.A)
-        # A failed Newton solve only shrinks the step; so does a rejected step, up to 50 in a
-        # row. Set through the API: the option names changed in PETSc 3.25, and a deprecated
-        # name prints a warning on stdout (set before setFromOptions: the user's wins).
-        self.ts.setMaxSNESFailures(-1)
-        self.ts.setMaxStepRejections(50)
-        defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol)
-        if fixed_dt is not None:
-            defaults["ts_adapt_type"] = "none"
+        self.ts = make_ts(MPI.COMM_SELF, self._ifunction, self.f, self._ijacobian, self.A,
+                          dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol), fixed_dt)
         # petsc4py before 3.20 has no TS.getAdapt: the adaptor setFromOptions chose is the
         # user's option if given, else the default
         self.adapt_type = PETSc.Options().getString(TS_PREFIX + "ts_adapt_type",
-                                                    defaults["ts_adapt_type"])
-        set_defaults(self.ts, TS_PREFIX, defaults)
-        self.ts.setExactFinalTime(PETSc.TS.ExactFinalTime.MATCHSTEP)
-        self.ts.setMaxSteps(10**9)
-        self.ts.setMaxTime(1e300)
+                                                    TS_OPTIONS["ts_adapt_type"]
+                                                    if fixed_dt is None else "none")
         self.evaluations = 0
 
     def _ifunction(self, ts, t, x, xdot, f):

@@ -32,10 +32,11 @@ from ufl.algorithms.apply_derivatives import apply_derivatives
 from forms import coefficients as cf
 from forms import layer2d as layer_forms
 
-from fem_granular.base import BaseState, BaseStateSolver, quadrature_degree, solids_fraction, temperature
+from fem_granular.base import (BaseState, BaseStateSolver, quadrature_degree, solids_fraction,
+                               temperature)
 from fem_granular.core import InputError, Material, Resolution, SolverError, compat
 from fem_granular.core.meshes import PLATE, TOP
-from fem_granular.eigen.periodic import RIGHT, plane_mesh
+from fem_granular.eigen.periodic import RIGHT, periodic_constraint, plane_mesh
 from fem_granular.eigen.solver import make_eps, subspace_size
 
 FIELDS = ("U", "V", "a", "theta", "h")
@@ -47,8 +48,6 @@ class LayerProblem:
 
     def __init__(self, length: float, nx: int, resolution: Resolution = Resolution(),
                  material: Material = Material(), comm=MPI.COMM_WORLD):
-        import dolfinx_mpc
-
         if np.dtype(PETSc.ScalarType).kind == "c":
             raise SolverError("the (X, Y) layer runs on the real PETSc build "
                               "(FEM_GRANULAR_SCALAR=real): Debian's dolfinx_mpc is real only")
@@ -75,18 +74,8 @@ class LayerProblem:
         plate = self.facet_tags.find(PLATE)
         V_dofs = fem.locate_dofs_topological(self.space.sub(1), fdim, plate)
         self.bcs = [fem.dirichletbc(PETSc.ScalarType(0), V_dofs, self.space.sub(1))]
-        L = self.length
-
-        def to_master(x):
-            out = x.copy()
-            out[0] = x[0] - L
-            return out
-
-        self.mpc = dolfinx_mpc.MultiPointConstraint(self.space)
-        for i in range(len(FIELDS)):
-            self.mpc.create_periodic_constraint_topological(self.space.sub(i), self.facet_tags,
-                                                            RIGHT, to_master, self.bcs)
-        self.mpc.finalize()
+        self.mpc = periodic_constraint(self.space, len(FIELDS), self.facet_tags, RIGHT,
+                                       self.length, self.bcs)
         self.hdp, self.Mt, self.Qt = constant(1.0), constant(1.0), constant(1.0)
         self.shift = constant(0.0)
         self.params = material.bundle(constant)

@@ -25,9 +25,8 @@ import numpy as np
 from petsc4py import PETSc
 
 from fem_granular.core import InputError, Material, Resolution, SolverError, compat
-from fem_granular.core.options import set_defaults
 from fem_granular.core.provenance import forms_hash, package_version, result_options
-from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, TS_PREFIX
+from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, make_ts
 from fem_granular.evolve.layer2d import DensityCheck, LayerProblem
 from fem_granular.evolve.layer2d_sample import BoxSampler
 
@@ -103,21 +102,11 @@ class TimeStepper:
         self.A = problem.new_matrix()
         self.x = self.f.duplicate()
         comm = problem.mesh.comm
-        self.ts = PETSc.TS().create(comm)
-        self.ts.setProblemType(PETSc.TS.ProblemType.NONLINEAR)
-        self.ts.setIFunction(self._ifunction, self.f)
-        self.ts.setIJacobian(self._ijacobian, self.A)
-        self.ts.setMaxSNESFailures(-1)
-        self.ts.setMaxStepRejections(50)
         defaults = dict(TS_OPTIONS, ts_rtol=rtol, ts_atol=atol, **LAGGED_JACOBIAN)
         if comm.size > 1:
             defaults["pc_factor_mat_solver_type"] = "mumps"
-        if fixed_dt is not None:
-            defaults["ts_adapt_type"] = "none"
-        set_defaults(self.ts, TS_PREFIX, defaults)
-        self.ts.setExactFinalTime(PETSc.TS.ExactFinalTime.MATCHSTEP)
-        self.ts.setMaxSteps(10**9)
-        self.ts.setMaxTime(1e300)
+        self.ts = make_ts(comm, self._ifunction, self.f, self._ijacobian, self.A, defaults,
+                          fixed_dt)
         self.evaluations = 0
 
     def _ifunction(self, ts, t, x, xdot, f):
