@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular.core import SolverError
+from fem_granular.core.files import write_json
 from fem_granular.studies.verdicts import Verdict
 
 MT = 3.0
@@ -64,11 +65,18 @@ def cases(Qt_c: float, K_c: float, quick: bool = False) -> dict:
 
 
 def run_case(argv: list[str], out: Path, timeout: float = 6 * 3600) -> dict:
-    """One run through the command line (resumed where its directory holds a checkpoint of
-    the same run): its record and history."""
+    """One run through the command line: its record and history. The directory keeps the
+    command line it was run with (command.json); a record or checkpoint made by another
+    command line is never reused (the run starts again), a checkpoint of this one resumes."""
     out = Path(out)
     cmd = [sys.executable, "-m", "fem_granular.cli", "evolve", "--dim", "2", *argv,
            "--out", str(out), "--json"]
+    stamp = out / "command.json"
+    same = stamp.exists() and json.loads(stamp.read_text()) == list(argv)
+    if not same:
+        for name in ("result.json", "checkpoint.npz"):
+            (out / name).unlink(missing_ok=True)
+        write_json(stamp, list(argv))
     if (out / "checkpoint.npz").exists():
         cmd.append("--resume")
     if not (out / "result.json").exists():

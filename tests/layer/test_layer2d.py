@@ -180,7 +180,8 @@ def _cli(*argv, ranks=1, timeout=1200):
 
 @pytest.mark.consistency
 def test_two_ranks_equal_serial(tmp_path):
-    """mpirun -n 2 on a distributed box gives the serial history (to 1e-8)."""
+    """mpirun -n 2 on a distributed box gives the serial history (to 1e-8 of each column's
+    scale)."""
     args = ["--Mt", "3", "--Qt", "51.31", "--K", "2.5", "--nx", "8", "--cells", "12",
             "--amplitude", "1e-3", "--t-end", "0.3", "--no-images", "--json"]
     one = _cli(*args, "--out", tmp_path / "one")
@@ -191,7 +192,20 @@ def test_two_ranks_equal_serial(tmp_path):
     h1 = np.loadtxt(tmp_path / "one" / "history.csv", delimiter=",", skiprows=1)
     h2 = np.loadtxt(tmp_path / "two" / "history.csv", delimiter=",", skiprows=1)
     assert h1.shape == h2.shape
-    assert np.max(np.abs(h1 - h2) / (1e-12 + np.abs(h1))) < 1e-8
+    # each column against its own scale: a power against the plate's input (the budget's
+    # small terms are differences of large ones), a harmonic against its field's largest
+    power = ("input", "wall_loss", "dissipation", "surface_work", "balance_power",
+             "energy_residual")
+    for j, name in enumerate(HISTORY):
+        if name in power:
+            scale = np.max(np.abs(h1[:, HISTORY.index("input")]))
+        elif "_" in name and name.split("_")[-1].isdigit():
+            field = name.rsplit("_", 1)[0] + "_"
+            scale = max(np.max(np.abs(h1[:, i])) for i, c in enumerate(HISTORY)
+                        if c.startswith(field) and c[len(field):].isdigit())
+        else:
+            scale = np.max(np.abs(h1[:, j]))
+        assert np.max(np.abs(h1[:, j] - h2[:, j])) <= 1e-8 * scale + 1e-300, name
 
 
 @pytest.mark.contract

@@ -42,3 +42,26 @@ def test_dominant_harmonic_is_the_largest_when_it_first_reaches_the_level():
     assert sel["n"] == 6
     assert abs(sel["t"] - math.log(50) / 0.5) < 0.1 + 1e-12
     assert sorted(sel["amplitudes"]) == [1, 2, 6]
+
+
+@pytest.mark.contract
+def test_a_cached_run_is_reused_only_for_its_own_command_line(tmp_path, monkeypatch):
+    calls = []
+
+    def fake_run(cmd, **kw):
+        calls.append(cmd)
+        out = tmp_path / "run"
+        (out / "result.json").write_text('{"outcome": "decayed", "argv": %d}' % len(calls))
+        (out / "history.csv").write_text("t,h_1\n0,1e-3\n1,2e-3\n")
+
+        class Done:
+            returncode, stderr = 0, ""
+        return Done()
+
+    monkeypatch.setattr(layer_onset.subprocess, "run", fake_run)
+    first = layer_onset.run_case(["--Qt", "46"], tmp_path / "run")
+    again = layer_onset.run_case(["--Qt", "46"], tmp_path / "run")
+    other = layer_onset.run_case(["--Qt", "47"], tmp_path / "run")
+    assert len(calls) == 2 and "--resume" not in calls[1]
+    assert first["record"] == again["record"] != other["record"]
+    assert list(first["history"]) == ["t", "h_1"]
