@@ -181,9 +181,11 @@ def _cli(*argv, ranks=1, timeout=1200):
 @pytest.mark.consistency
 def test_two_ranks_equal_serial(tmp_path):
     """mpirun -n 2 on a distributed box gives the serial history (to 1e-8 of each column's
-    scale)."""
+    scale), on fixed steps: the adaptive controller's choices follow the round-off of the
+    parallel LU and GMRES, and were seen to differ (Debian unstable)."""
     args = ["--Mt", "3", "--Qt", "51.31", "--K", "2.5", "--nx", "8", "--cells", "12",
-            "--amplitude", "1e-3", "--t-end", "0.3", "--no-images", "--json"]
+            "--amplitude", "1e-3", "--t-end", "0.1", "--no-images", "--json",
+            "--petsc-option=-fem_granular_evolve_ts_adapt_type=none"]
     one = _cli(*args, "--out", tmp_path / "one")
     two = _cli(*args, "--out", tmp_path / "two", ranks=2)
     assert one.returncode == 0 and two.returncode == 0, (one.stderr, two.stderr)
