@@ -17,13 +17,13 @@ from petsc4py import PETSc
 from fem_granular.core import SolverError
 
 # A pair is verified when ||A x - Omega B x|| / (||A||_F ||x||) is at most this. With the
-# LU factorisation and eps_tol 1e-12 the true residuals are round-off, two decades below it
-# over P2-P6, 16-384 cells, both surfaces, dense and dilute beds (docs/reliability.md has
-# the measurements): room for other releases and solver packages; an inexact transformation
-# (Jacobi in place of the LU) leaves some nine decades more. It is a check that the pair
-# belongs to the operator, not an eigenvalue error bound: the eigenvalue's error is the
-# residual times its condition number.
-TRUE_RESIDUAL_BOUND = 1e-11
+# LU factorisation and eps_tol 1e-12 the true residuals are round-off: two decades and more
+# below it at ordinary points, within a decade of 1e-11 in very dilute beds (H/d_p in the
+# thousands, whose pencils are badly scaled; docs/reliability.md has the measurements). An
+# inexact transformation (Jacobi in place of the LU) leaves some seven decades more. It is a
+# check that the pair belongs to the operator, not an eigenvalue error bound: the
+# eigenvalue's error is the residual times its condition number.
+TRUE_RESIDUAL_BOUND = 1e-9
 
 
 class UnverifiedEigenpairs(SolverError):

@@ -15,7 +15,7 @@ import pytest
 from petsc4py import PETSc
 
 from fem_granular.cli.main import main
-from fem_granular.core import Resolution, SolverError
+from fem_granular.core import Material, Resolution, SolverError
 from fem_granular.eigen import (SOLVER_FLOOR, TRUE_RESIDUAL_BOUND, Branch, BranchError, Spectrum,
                                 StabilityProblem, UnverifiedEigenpairs, true_residual, verdict)
 from fem_granular.eigen.residual import check_pairs
@@ -85,6 +85,18 @@ def test_every_pair_satisfies_the_assembled_pencil(problems, surface, point, mat
                                                               rel=1e-8)
         got[full] = np.array([p[0] for p in pairs])
     np.testing.assert_allclose(got[False], got[True], atol=1e-9)
+
+
+@pytest.mark.consistency
+@pytest.mark.parametrize("point, K", [((3.0, 1000.0), 0.0), ((2.0, 140.0), 2.0)],
+                         ids=["dilute-3-1000-K0", "dilute-2-140-K2"])
+def test_very_dilute_beds_are_verified_at_the_default_options(point, K):
+    """Beds with H/d_p in the hundreds to thousands: round-off of their badly scaled pencils
+    stays below the bound with the exact transformation (a bound of 1e-11 refused both)."""
+    s = Spectrum(Resolution(), Material())
+    s.set_point(*point)
+    lead = s.leading(K)
+    assert lead.verified and lead.true_residual <= TRUE_RESIDUAL_BOUND
 
 
 @pytest.mark.consistency
