@@ -56,14 +56,18 @@ def plot(data, path):
     for name, r in data["runs"].items():
         h = r["history"]
         if name.startswith(("above", "below")):
-            a.semilogy(h["t"], h["h_1"], label=f"{name} ({r['record']['outcome']})")
+            # how the run ended, in its own words: "close packing" rather than "failed"
+            end = (r["record"].get("cause") or r["record"]["outcome"]).split(" at ")[0]
+            a.semilogy(h["t"], h["h_1"], label=f"{name} ({end})")
         f = r.get("fit")
         if f and name.startswith("above"):
             i = (h["h_1"] > f["window"][0]) & (h["h_1"] < 0.25)
             rate = np.gradient(np.log(h["h_1"][i]), h["t"][i])
             b.plot(h["h_1"][i] ** 2, rate, ".", ms=2, label=name)
             x = np.linspace(0, f["window"][1] ** 2, 20)
-            b.plot(x, f["sigma"] + f["g"] * x, "k-", lw=0.8)
+            first = not any(line.get_label().startswith("Landau") for line in b.lines)
+            b.plot(x, f["sigma"] + f["g"] * x, "k-", lw=0.8,
+                   label=None if not first else r"Landau fit $\sigma + g h_1^2$")
     a.set_xlabel("t")
     a.set_ylabel("surface mode $h_1$")
     a.legend(fontsize=6)

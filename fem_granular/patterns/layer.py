@@ -41,21 +41,25 @@ def draw_frame(path, t: float, f: dict, ranges, title: str = "", pixels: int = 5
 
     from fem_granular.core.plotting import close, figure
 
-    X = np.broadcast_to(f["X"][:, None], f["Y"].shape) if "X" in f else None
-    Y = f["Y"]
     L = float(f["L"])
+    X = np.broadcast_to(f["X"][:, None], f["Y"].shape)
+    Y = f["Y"]
+    # the samples stop short of X = L (the periodic edge): the image closes the period with
+    # a copy of X = 0, the arrows are drawn on the samples themselves
+    closed = {k: np.concatenate([f[k], f[k][:1]]) for k in ("v", "T", "Y")}
+    Xc = np.broadcast_to(np.append(f["X"], L)[:, None], closed["Y"].shape)
     top = float(np.max(Y)) * 1.04
     bounds = (0.0, L, 0.0, top)
     fig, axes = figure(nrows=2, ncols=1, width=7.0, height=3.0, layout="constrained")
     for ax, (name, cmap, (lo, hi), label) in zip(axes[:, 0], (
             ("v", DENSE_DARK, ranges[0], "$v$ (dark = dense)"),
             ("T", TEMPERATURE, ranges[1], "$T^*$"))):
-        grid = structured_grid(X, Y, _scaled(f[name], lo, hi))
+        grid = structured_grid(Xc, closed["Y"], _scaled(closed[name], lo, hi))
         image = field_image(grid, cmap, bounds, window_pixels(bounds, pixels))
         ax.imshow(image, extent=bounds, origin="upper", interpolation="bilinear")
         ax.set_aspect("auto")
         ax.grid(False)
-        ax.plot(f["X"], Y[:, -1], color="C0", lw=1.3, label="free surface")
+        ax.plot(Xc[:, -1], closed["Y"][:, -1], color="C0", lw=1.3, label="free surface")
         i = np.linspace(0, Y.shape[0] - 1, ARROWS[0]).astype(int)
         j = np.linspace(1, Y.shape[1] - 2, ARROWS[1]).astype(int)
         U, V = f["U"][np.ix_(i, j)], f["V"][np.ix_(i, j)]
@@ -68,10 +72,14 @@ def draw_frame(path, t: float, f: dict, ranges, title: str = "", pixels: int = 5
         ax.set_ylabel("$Y$")
         mappable = cm.ScalarMappable(norm=mcolors.Normalize(lo, hi), cmap=cmap)
         fig.colorbar(mappable, ax=ax, shrink=0.9, aspect=20).set_label(label)
-        ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
+    # title and one legend above the plots, where they hide no arrow and no part of the field
+    top_ax = axes[0, 0]
+    top_ax.set_title(f"{title}   t = {t:.4g}" if title else f"t = {t:.4g}", loc="left",
+                     fontsize=10)
+    top_ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, fontsize=7,
+                  frameon=False, borderaxespad=0.2)
     axes[0, 0].set_xticklabels([])
     axes[1, 0].set_xlabel("$X$")
-    fig.suptitle(f"{title}   t = {t:.4g}" if title else f"t = {t:.4g}", fontsize=10)
     files.save_figure(fig, path)
     close(fig)
     return Path(path)
