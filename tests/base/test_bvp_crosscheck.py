@@ -34,6 +34,7 @@ bvp = _load_bvp()
     (2.5, 60.0, {}),
     (5.0, 27.7, {}),
 ] + [(Mt, Qt, OTHER) for Mt, Qt in POINTS])
+@pytest.mark.slow
 def test_solve_bvp_agrees_with_fem(Mt, Qt, changes):
     material = Material(**changes)
     fem = BaseStateSolver(Resolution(80, 3), material).solve(Mt, Qt)

@@ -105,6 +105,7 @@ def test_isothermal_exponential_tail(material):
     assert T[1] == pytest.approx(ell, rel=1e-4)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
 @pytest.mark.parametrize("Mt,Qt", FIG07_POINTS)

@@ -27,6 +27,7 @@ def _searches(material):
             make_search(SWEEP_RESOLUTION, material, KSearch(method="scan", xtol=SCAN_XTOL)))
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point, material", CASES, ids=IDS)
 def test_newton_chiefs_equal_scan_chiefs(point, material):
@@ -51,6 +52,7 @@ def test_newton_chiefs_equal_scan_chiefs(point, material):
         assert n.S.kind == s.S.kind
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point, material", CASES, ids=IDS)
 def test_newton_K_is_the_finite_difference_maximum(point, material):
@@ -82,6 +84,7 @@ def test_newton_K_is_the_finite_difference_maximum(point, material):
     assert p.d2.real == pytest.approx(fd2, rel=1e-4)     # truncation O(h^2)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_absence_and_appearance_followed_along_a_row():
     """Along M_t = 3.75 (S present up to Q_t ~ 70, absent above; fig 8) the newton search
@@ -130,6 +133,7 @@ def test_branch_follows_every_base_state_change():
         assert abs(a.omega - e.omega) < 1e-10
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point, material", CASES, ids=IDS)
 def test_followed_coarse_estimate_is_the_spectrums(point, material):
@@ -150,6 +154,7 @@ def test_followed_coarse_estimate_is_the_spectrums(point, material):
         assert chief.converged == ref.converged
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_S_chief_born_between_two_points_is_found():
     """Where the S chief is born along M_t = 5.5 (found at run time: the first step of 5 in

@@ -226,6 +226,7 @@ def test_neutral_curve_dividing_point_and_restitution_trend():
     (POINT_A, Material()), (POINT_B, Material()), (POINT_B, Material(e_w=0.7)),
     ((2.5, 60.0), OTHER_MATERIAL), ((5.0, 27.7), OTHER_MATERIAL)],
     ids=["A", "B", "B-ew0.7", "2.5,60-other", "5,27.7-other"])
+@pytest.mark.slow
 def test_dispersion_and_chief_search_find_the_same_chiefs(point, material):
     """One definition of the chiefs: `dispersion` (figure 9) on the chief search's own K grid
     and ChiefSearch.at (figure 8, the diagram) agree on which chiefs exist, where, and

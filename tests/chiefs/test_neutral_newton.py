@@ -69,6 +69,7 @@ def _found_crossing(Mt, bracket, which):
     return found
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt, bracket, which", CROSSINGS, ids=["S-4.75", "L-2.75"])
 def test_newton_crossing_equals_brentq_crossing(Mt, bracket, which):
@@ -112,6 +113,7 @@ def find_mode_change(kind, prefer):
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_newton_mode_change_equals_brentq_mode_change():
     """A switch of the dominant set where Omega_L = Omega_S (found at run time; in the paper's
@@ -172,6 +174,7 @@ def test_mode_change_past_an_exceptional_point_is_a_crossing():
     assert abs(d["Qt"].real - fd) < 1e-6 * max(1.0, abs(fd))
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_newton_merge_is_the_zero_of_the_L_test_margin():
     """A merge (the S chief born from K = 0 or merging into it; found at run time, in the
@@ -201,6 +204,7 @@ def _critical(Mt, bracket, material):
     return c
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt, bracket, which", CROSSINGS, ids=["S-4.75", "L-2.75"])
 def test_critical_Qt_sensitivities_match_finite_differences(Mt, bracket, which):
@@ -254,6 +258,7 @@ def test_cli_bad_method(capsys, command, tmp_path):
     assert out == "" and len(err.strip().splitlines()) == 1 and err.startswith("error:")
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @pytest.mark.parametrize("method", ["newton", "scan"])
 def test_diagram_json_stats(tmp_path, method):

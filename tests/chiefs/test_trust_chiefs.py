@@ -36,6 +36,7 @@ def one_error_line(err: str) -> str:
 
 
 # ---- the convergence rule of the sweeps --------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.contract
 def test_neutral_refuses_unconverged_chiefs(capsys):
     """Probe: `neutral --Mt 4.75 --Qt-range 45:60 --cells 4 --degree 2` reported a crossing
@@ -82,6 +83,7 @@ def test_diagram_writes_unconverged_points_then_fails(capsys, tmp_path):
     ["evolve", "--Mt", "3", "--Qt", "19.83", "--cells", "16", "--t-end", "1.5", "--no-images",
      "--out", "{tmp}/e"],
 ], ids=["dispersion", "neutral", "pattern", "surface", "evolve"])
+@pytest.mark.slow
 def test_inexact_transformation_is_an_error_in_every_command(capsys, tmp_path, argv):
     """Probe: -st_pc_type=jacobi breaks `neutral` (no crossing where it is 51.406, false
     L <-> S changes), `evolve` and `diagram`, silently. Now every command that solves an
@@ -96,6 +98,7 @@ def test_inexact_transformation_is_an_error_in_every_command(capsys, tmp_path, a
     assert not (tmp_path / "p.png").exists() and not (tmp_path / "s.png").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_inexact_transformation_in_the_diagram(capsys, tmp_path):
     """The diagram under -st_pc_type=jacobi: every point fails (written as failed rows, not
@@ -117,6 +120,7 @@ def test_inexact_transformation_in_the_diagram(capsys, tmp_path):
 
 
 # ---- the chiefs pass the same rules ----------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point", POINTS)
 @pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
@@ -205,6 +209,7 @@ def test_scan_method_finds_the_shallow_S_chief_at_2_75_30():
 
 
 # ---- verdicts in the sweeps' records -------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.contract
 def test_dispersion_and_neutral_records_carry_the_verdict(capsys):
     code, out, _ = run(capsys, "dispersion", "--Mt", "3", "--Qt", "19.83", "--K", "0:1:0.5",

@@ -91,6 +91,7 @@ def test_no_base_state_exit_1(capsys):
     assert err.startswith("error: ") and "no steady base state" in err
 
 
+@pytest.mark.slow
 def test_installed_console_script_never_prints_a_traceback():
     """The real entry point, in a fresh interpreter: no traceback on bad input or on an
     unknown command."""

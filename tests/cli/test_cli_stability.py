@@ -46,6 +46,7 @@ def test_eig_leading_at_A_matches_table5():
     assert rec["leading"]["re"] == pytest.approx(-0.12386, rel=1e-2)   # paper, table 5
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_eig_three_dimensional(capsys):
     code, out, _ = run(capsys, "eig", "--Mt", "3.0", "--Qt", "19.83", "--K", "0.3", "--Kz", "0.4",
@@ -66,6 +67,7 @@ def dispersion_B(tmp_path_factory):
     return rec, png
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_dispersion_json_and_png(dispersion_B):
     rec, png = dispersion_B
@@ -112,6 +114,7 @@ def leading_A_K0():
     return cli_json("eig", "--Mt", "3", "--Qt", "19.83", "--K", "0", "--json")["leading"]
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @pytest.mark.parametrize("target", ["-10", "0"])
 def test_eig_target_left_of_the_spectrum_is_moved_right(capsys, target, leading_A_K0):

@@ -53,6 +53,7 @@ def argv(draw):
     return args
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(argv())
 def test_cli_any_input_result_or_one_error_line(capsys, args):
@@ -96,6 +97,7 @@ WILD = st.floats(allow_nan=True, allow_infinity=True)
        e_p=_mostly(st.floats(min_value=0.5, max_value=1.0), st.floats(-0.5, 1.5)),
        e_w=_mostly(st.floats(min_value=0.0, max_value=1.0), st.floats(-0.5, 1.5)),
        v_m=_mostly(st.floats(min_value=0.55, max_value=0.7), st.floats(0.0, 1.0)))
+@pytest.mark.slow
 def test_api_any_input_result_or_clear_error(Mt, Qt, e_p, e_w, v_m):
     try:
         material = Material(e_p=e_p, e_w=e_w, v_m=v_m)
@@ -182,6 +184,7 @@ entry_bytes = st.one_of(
                                                                 "Qt", "dominant", "inputs"]),
                                                  st.one_of(st.none(), st.floats(allow_nan=True),
                                                            st.text(max_size=4), st.integers()))))
+@pytest.mark.slow
 def test_damaged_cache_entry_never_changes_the_result(capsys, tmp_path_factory, damage):
     import shutil
 

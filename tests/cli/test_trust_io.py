@@ -30,6 +30,7 @@ def run(capsys, *argv):
     [*EIG, "--petsc-option=-fem_granular_eps_view"],
     ["base", *POINT, "--cells", "8", "--petsc-option=-fem_granular_base_snes_monitor"],
 ])
+@pytest.mark.slow
 def test_json_is_one_object_with_petsc_viewers_and_monitors(argv):
     """Probe: PETSc's viewer and monitor printed to stdout, so `--json` output was no longer
     one JSON object. Their text now goes to stderr."""
@@ -39,6 +40,7 @@ def test_json_is_one_object_with_petsc_viewers_and_monitors(argv):
     assert "EPS Object" in err or "SNES Function norm" in err     # the viewer still printed
 
 
+@pytest.mark.slow
 def test_human_output_keeps_stdout_for_the_summary():
     code, out, err = cli(*EIG, "--petsc-option=-fem_granular_eps_view")
     assert code == 0 and out.startswith("eigenvalues at") and "EPS Object" not in out
@@ -61,6 +63,7 @@ def test_used_petsc_options_give_no_warning(capsys):
     assert code == 0 and "warning:" not in err
 
 
+@pytest.mark.slow
 def test_option_of_a_solver_the_command_never_builds_is_reported(capsys):
     code, _, err = run(capsys, *EIG, "--petsc-option=-fem_granular_evolve_ts_rtol=1e-2")
     assert code == 0
@@ -69,6 +72,7 @@ def test_option_of_a_solver_the_command_never_builds_is_reported(capsys):
 
 
 # ---- 5: PETSc failures, one line --------------------------------------------------------------
+@pytest.mark.slow
 def test_petsc_failure_is_one_line_also_at_exit():
     """Probe: an iterative ST solve that fails inside SLEPc left its EPS inconsistent; its
     destruction at exit printed PETSc's 20-line error stack after the `error:` line."""
@@ -81,6 +85,7 @@ def test_petsc_failure_is_one_line_also_at_exit():
 
 
 # ---- 5: a full disk -----------------------------------------------------------------------------
+@pytest.mark.slow
 def test_xdmf_on_a_full_disk_is_one_line(tmp_path):
     """Probe: `pattern --xdmf` on a full disk printed 42 lines of HDF5-DIAG and an internal
     error. Now: one line naming the file and the cause, exit 1, nothing left behind."""
@@ -101,6 +106,7 @@ def test_xdmf_on_a_full_disk_is_one_line(tmp_path):
     ["dispersion", *POINT, "--K", "0:1:0.5", "--cells", "8", "--png", "{full}/d.png"],
     ["base", *POINT, "--cells", "8"],          # nothing to write: unaffected
 ])
+@pytest.mark.slow
 def test_images_on_a_full_disk_are_one_line(tmp_path, argv):
     with full_disk(tmp_path / "full", "8k") as full:
         code, out, err = cli(*[a.format(full=full) for a in argv])
@@ -164,6 +170,7 @@ def test_empty_out_is_refused(capsys, tmp_path, monkeypatch, argv):
 
 
 # ---- 9: the layer mode of `surface --K 0` ------------------------------------------------------
+@pytest.mark.slow
 def test_surface_at_K0_draws_the_vertical_layer_mode(capsys, tmp_path):
     """Probe: `surface --K 0 --surface moving` at (5.0, 27.7) called the U-shear mode (U
     alone: it does not move the surface) "the layer mode". Now the layer mode is the

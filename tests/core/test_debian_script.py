@@ -199,6 +199,7 @@ def test_stale_binds_below_a_path_with_a_space_are_unmounted_first(sandbox, tmp_
 
 
 # ---- traps, locks, quoting ------------------------------------------------------------------------
+@pytest.mark.slow
 @needs_sandbox
 def test_sigterm_ends_the_run_and_unmounts(sandbox, tmp_path):
     """SIGTERM while the command runs in the tree: the trap ends it, unmounts /proc, /sys
@@ -234,6 +235,7 @@ def test_sigterm_ends_the_run_and_unmounts(sandbox, tmp_path):
     assert not went_on.exists()                        # ... it was ended with the run
 
 
+@pytest.mark.slow
 @needs_sandbox
 def test_one_run_per_chroot(sandbox, tmp_path):
     root = tmp_path / "chroots"

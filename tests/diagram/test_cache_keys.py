@@ -77,6 +77,7 @@ def test_building_solvers_leaves_the_key_as_it_was():
     assert _inputs() == before
 
 
+@pytest.mark.slow
 def test_a_run_with_other_petsc_options_never_serves_the_defaults_cache(capsys, tmp_path):
     """Probe: a diagram run with `--petsc-option=-st_pc_type=jacobi` wrote its cache, and a
     clean run pointed at that cache served it ("computed 0, cached 4"). Here with an option
@@ -185,6 +186,7 @@ def test_a_second_run_into_a_locked_out_is_refused_at_once(capsys, tmp_path):
     assert not (out / LOCK_NAME).exists()            # the lock goes with its holder
 
 
+@pytest.mark.slow
 def test_the_lock_holds_under_mpirun(tmp_path):
     """Rank 0 holds the lock: a parallel run into a locked directory is refused (exit 2,
     one line naming the holder), and a parallel run of its own leaves no lock behind."""
@@ -232,6 +234,7 @@ def test_a_killed_holder_leaves_no_lock(tmp_path):
 # ---- 4: the figure never loses the data ----------------------------------------------------------
 @pytest.mark.parametrize("Mt, Qt, note", [
     ("2.5:3:0.25", "20", "one Q_t"), ("3", "20,25", "one M_t"), ("3", "20", "one grid point")])
+@pytest.mark.slow
 def test_degenerate_grids_give_data_and_a_figure(capsys, tmp_path, Mt, Qt, note):
     """Probe: `diagram --Mt 2.5:3:0.25 --Qt 20` did all the work, then died in the plot
     (zero y-span) and wrote nothing. Now: CSV, JSON and a line plot, with a note."""
@@ -250,6 +253,7 @@ def test_degenerate_grids_give_data_and_a_figure(capsys, tmp_path, Mt, Qt, note)
         len(summary["Mt"]) * len(summary["Qt"])
 
 
+@pytest.mark.slow
 def test_sweep_mpirun_forwards_the_result_options(tmp_path):
     """A serial caller's PETSc options reach its mpirun children (they compute and key their
     entries with them), so `reproduce --petsc-option=...` means the same in every scene."""

@@ -57,6 +57,7 @@ def serial():
     return sweep(MT, QT, resolution=COARSE, roots=True, progress=False)
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_serial_diagram_structure(serial):
     assert serial.stats["ranks"] == 1 and serial.stats["computed"] == 6
@@ -77,6 +78,7 @@ def test_serial_diagram_finds_the_S_mode_near_B(serial):
     assert (change["from"], change["to"]) == ("L", "S") and 35 < change["Qt"] < 50
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_mpi_two_ranks_equal_serial(serial, tmp_path):
     if shutil.which("mpirun") is None:
@@ -97,6 +99,7 @@ def test_mpi_two_ranks_equal_serial(serial, tmp_path):
             assert m["Qt"] == pytest.approx(n["Qt"], abs=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_resume_computes_only_missing_points(serial, tmp_path):
     cache = tmp_path / "cache"
@@ -144,6 +147,7 @@ def test_cache_key_covers_every_input(tmp_path):
     assert "version" in base and "accuracy" in base and "physics" in base
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_killed_sweep_resumes(tmp_path):
     """A real interruption: SIGKILL the command once a few points are cached, then rerun.
@@ -169,6 +173,7 @@ def test_killed_sweep_resumes(tmp_path):
     assert stats["cached"] == done and stats["computed"] == total - done
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_cli_diagram_outputs(tmp_path, capsys):
     out = tmp_path / "d"
@@ -245,6 +250,7 @@ def xi_material(tmp_path, monkeypatch):
     return importlib.import_module("xi_material").XiMaterial
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_new_material_field_serial_equals_mpirun(xi_material, tmp_path):
     from fem_granular.base import path_keys
@@ -318,6 +324,7 @@ def test_forms_hash_follows_the_sources(tmp_path):
     assert forms_hash(edited) != forms_hash()
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_forms_edit_recomputes(small_cache, tmp_path, monkeypatch):
     import fem_granular.diagram.cache as cache_module
@@ -434,6 +441,7 @@ def _set(path, value):
     lambda rec: rec.update(status="failed"),    # failed, without `error`
 ], ids=["K0.re=999", "Mt=99", "Qt=-5", "K_S-out-of-range", "negative-error", "bool-as-str",
         "K0-not-object", "missing-H", "missing-K0", "failed-no-error"])
+@pytest.mark.slow
 def test_damaged_entry_content_is_recomputed(small_cache, capsys, change):
     _edit(small_cache, change)
     _rerun(small_cache, capsys)
@@ -443,6 +451,7 @@ def test_damaged_entry_content_is_recomputed(small_cache, capsys, change):
 @pytest.mark.parametrize("text", [b"[]", b"null", b"42", b"\xff\xfe{\"Mt\": 3.0}",
                                   b'{"Mt": 3.0, "Qt"'],
                          ids=["list", "null", "number", "invalid-utf8", "truncated"])
+@pytest.mark.slow
 def test_damaged_entry_text_is_recomputed(small_cache, capsys, text):
     _victim(small_cache).write_bytes(text)
     _rerun(small_cache, capsys)
@@ -471,6 +480,7 @@ def test_directory_at_entry_path_is_recomputed(small_cache, capsys):
     assert victim.is_file()
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_outputs_replaced_together(small_cache, capsys, monkeypatch):
     """A failure while drawing never costs the data (issue 27): the new CSV and JSON are

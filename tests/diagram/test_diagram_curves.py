@@ -46,6 +46,7 @@ def test_the_grid_around_B_shows_the_events_of_the_paper(located):
     assert {"S_zero", "L_zero", "only_S"} <= {c for c in dc.CURVES if curves.points[c]}
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_points_lie_on_their_edge_where_the_grid_shows_the_event(located):
     """Every located point, of whatever curves this physics puts on the grid, lies on its
@@ -132,6 +133,7 @@ def test_cells_join_points_into_ordered_paths():
     assert len(paths) == 1 and [k[1] for k in paths[0]] in ([0, 1, 2, 3], [3, 2, 1, 0])
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_cli_json_only_with_curves_and_no_curves(tmp_path, capsys):
     out = tmp_path / "d"
@@ -194,6 +196,7 @@ def existence_step(search, Qt, which, prefer):
                         is None, prefer=prefer)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 80.0), ((2.0, 2.25), 100.0)])
 def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
@@ -225,6 +228,7 @@ def test_L_boundary_by_the_margin_equals_bisection(Mt_line, Qt):
     assert abs(x1 - x2) <= dc.XTOL_MT and n1 < n2
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("Mt_line, Qt", [((4.0, 4.25), 85.0), ((5.25, 5.5), 10.0)])
 def test_S_boundary_where_full_solves_see_the_maximum_begin(Mt_line, Qt):

@@ -36,6 +36,7 @@ def test_parallel_result_is_taken_as_it_is(monkeypatch):
     assert run_sweep(MT, QT, resolution=COARSE, ranks=2, workdir="w").parallel
 
 
+@pytest.mark.slow
 def test_serial_route_when_mpirun_fails_gives_roots_and_curves(monkeypatch, tmp_path):
     monkeypatch.setattr(run_module, "sweep_mpirun", lambda *a, **k: None)
     run = run_sweep(MT, QT, resolution=COARSE, cache_dir=tmp_path / "cache", ranks=2,

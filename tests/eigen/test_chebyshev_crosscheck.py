@@ -34,6 +34,7 @@ def pair(request):
 CASES = {POINT_A: [(0.0, 2e-8), (0.5, 1e-8)], POINT_B: [(2.2, 1e-7)]}
 
 
+@pytest.mark.slow
 def test_leading_eigenvalues_agree_with_fem(pair):
     point, fem, ref = pair
     for K, tol in CASES[point]:

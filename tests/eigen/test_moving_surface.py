@@ -204,6 +204,7 @@ def test_small_K_limit(moving):
 @pytest.mark.consistency
 @pytest.mark.parametrize("point, Ks", [(POINT_A, (0.0, 0.5)), (POINT_B, (1.0, 2.2))],
                          ids=["A", "B"])
+@pytest.mark.slow
 def test_agrees_with_the_chebyshev_free_surface(point, Ks):
     """An independent discretisation (Chebyshev collocation in Y, strong form, dense QZ) of
     the same moving-surface problem: the three leading eigenvalues (the Chebyshev solver
@@ -266,6 +267,7 @@ def test_isotropic_in_K_x_and_K_z():
 
 
 # ---- contract ----------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.contract
 def test_eig_json_keys_flat_and_moving():
     args = ["eig", "--Mt", 3.0, "--Qt", 19.83, "--cells", 16, "--json"]
@@ -346,6 +348,7 @@ def test_dispersion_and_neutral_run_with_the_moving_surface():
                  "--surface", "moving", "--json")
     assert len(d["leading"]) == 4 and all(math.isfinite(e["re"]) for e in d["leading"])
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_diagram_json_records_the_surface(tmp_path):
     """diagram.json says which top it was computed with ("surface"), and reads back. (16

@@ -164,6 +164,7 @@ def test_sensitivity_of_a_spectrum_uses_its_leading_eigenvalue(exact):
 
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_cli_eig_sensitivity(exact):
     args = ["eig", "--Mt", "4.75", "--Qt", "51.31", "--K", "2.2", "--json"]

@@ -40,6 +40,7 @@ def linearisations():
             for lin in ("appendix", "automatic") for three_d in (False, True)}
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
 @pytest.mark.parametrize("point", POINTS, ids=lambda p: f"{p[0]:g},{p[1]:g}")
@@ -98,6 +99,7 @@ def test_point_B_stationary_mode_near_K22():
     assert d.chief("L").re < dom.re
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_eigenvalue_convergence_rate():
     """The leading eigenvalue at A, K_x = 0.5, converges at least like h^p for elements
@@ -191,6 +193,7 @@ def test_leading_raises_when_nothing_converges():
         bad.leading(0.5, nev=3)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_dirichlet_rows_do_not_enter_the_spectrum(spectrum_A):
     """No finite eigenvalue of the BC rows: the dense spectrum of the same matrices has as
@@ -224,6 +227,7 @@ def test_eigenvector_normalisation_is_reproducible(spectrum_A):
     assert np.max(np.abs(f1["V"][0])) < 1e-14  # V = 0 at the plate (A6)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point", [POINT_A, POINT_B])
 def test_unsafe_target_is_moved_or_raises_naming_the_cause(point, monkeypatch):

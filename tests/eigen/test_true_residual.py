@@ -90,6 +90,7 @@ def test_every_pair_satisfies_the_assembled_pencil(problems, surface, point, mat
 @pytest.mark.consistency
 @pytest.mark.parametrize("point, K", [((3.0, 1000.0), 0.0), ((2.0, 140.0), 2.0)],
                          ids=["dilute-3-1000-K0", "dilute-2-140-K2"])
+@pytest.mark.slow
 def test_very_dilute_beds_are_verified_at_the_default_options(point, K):
     """Beds with H/d_p in the hundreds to thousands: round-off of their badly scaled pencils
     stays below the bound with the exact transformation (a bound of 1e-11 refused both)."""
@@ -99,6 +100,7 @@ def test_very_dilute_beds_are_verified_at_the_default_options(point, K):
     assert lead.verified and lead.true_residual <= TRUE_RESIDUAL_BOUND
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point, material", CASES, ids=IDS)
 def test_spectrum_eigenvalues_carry_their_true_residual(point, material):
@@ -144,6 +146,7 @@ def test_check_pairs_accepts_only_a_verified_prefix():
 
 
 # ---- the jacobi probe and other options ------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.contract
 def test_eig_with_jacobi_transformation_is_an_error_not_a_wrong_answer(capsys):
     """Probe: `eig --Mt 4.75 --Qt 51.31 --K 2.2 --petsc-option=-st_pc_type=jacobi` printed six
@@ -158,6 +161,7 @@ def test_eig_with_jacobi_transformation_is_an_error_not_a_wrong_answer(capsys):
     assert code == 1 and out == "" and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_an_exact_transformation_by_other_options_gives_the_same_answer(capsys):
     """The check depends on the assembled pencil only: GMRES preconditioned by the same LU
@@ -173,6 +177,7 @@ def test_an_exact_transformation_by_other_options_gives_the_same_answer(capsys):
     assert all(e["true_residual"] <= TRUE_RESIDUAL_BOUND for e in got["eigenvalues"])
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point", POINTS[:2])
 def test_a_loose_eps_tolerance_never_makes_an_unverified_pair_converged(point, petsc_option):
@@ -243,6 +248,7 @@ except SolverError as exc:
 """
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_periodic_2d_problem_gets_the_same_check():
     """The real-PETSc periodic 2D problem (a subprocess, as periodic_check runs it): a

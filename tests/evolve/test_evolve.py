@@ -60,6 +60,7 @@ def short_run(setup_A):
     return cfg, integrate(setup_A, cfg, None)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_mass_conserved_to_round_off(setup_A, short_run):
     _, res = short_run
@@ -79,6 +80,7 @@ def test_energy_budget_closes_to_the_tolerance(short_run):
     assert resid.max() < 10 * cfg.tol
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point", [(5.0, 80.0), (5.0, 27.7)])
 def test_early_growth_rate_is_the_moving_surface_eigenvalue(point):
@@ -94,6 +96,7 @@ def test_early_growth_rate_is_the_moving_surface_eigenvalue(point):
     assert abs(fit["rate"] - omega.real) < 1e-3 * abs(omega.real)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_integrator_order_in_fixed_steps(setup_A):
     """Self-convergence with fixed steps dt, dt/2, dt/4 against dt/8: ARKIMEX L2 is second
@@ -139,6 +142,7 @@ def test_agrees_with_fourier_moving_surface():
 # ---- the command -------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_cli_json_files_and_resume(tmp_path):
     common = ["evolve", "--Mt", 3.0, "--Qt", 19.83, "--cells", 16, "--t-end", 1.5,
@@ -160,6 +164,7 @@ def test_cli_json_files_and_resume(tmp_path):
     assert json.loads((tmp_path / "a" / "result.json").read_text())["steps"] == rec["steps"]
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_resume_repeats_the_history(tmp_path, setup_A):
     cfg = EvolveConfig(*POINT_A, resolution=COARSE, t_end=1.0, amplitude=1e-3)

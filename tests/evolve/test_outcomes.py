@@ -174,6 +174,7 @@ def test_checkpoint_of_an_older_version_is_refused(short_run, tmp_path, capsys):
     assert code == 2 and "older version" in one_error_line(err)
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_a_second_run_into_the_same_out_is_refused(tmp_path, capsys):
     """Probe: two `evolve` runs into one --out both exited 0 and left history.csv of one and
@@ -198,6 +199,7 @@ def test_a_second_run_into_the_same_out_is_refused(tmp_path, capsys):
 
 
 # ---- a full disk ----------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.contract
 def test_full_disk_is_one_error_line(tmp_path):
     """Probe: ENOSPC writing checkpoint.npz gave an internal error and a ZipFile.__del__
@@ -219,6 +221,7 @@ def flat_modes():
             for p in ((5.0, 27.7), (3.0, 19.83))}
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("point", [(5.0, 27.7), (3.0, 19.83)])
 def test_flat_eigenvalue_is_a_vertical_mode_and_shear_modes_apart(flat_modes, point):

@@ -154,6 +154,7 @@ def _top_row(problem, name):
     return fem.locate_dofs_topological(problem.space.sub(problem.fields.index(name)), 0, facets)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("changes", MATERIALS, ids=["table1", "other"])
 @pytest.mark.parametrize("Mt, Qt", POINTS)
 def test_nonlinear_residual_vanishes_at_base_state(residual_problems, Mt, Qt, changes):

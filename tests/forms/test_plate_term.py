@@ -54,6 +54,7 @@ def test_base_balance_adds_up_with_a_new_plate_term(plate_term):
     assert abs(bal["relative_imbalance"]) < 1e-9 and state.as_dict()["warnings"] == []
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_evolve_budget_closes_with_a_new_plate_term(plate_term):
     from fem_granular.evolve import EvolveConfig, HISTORY, integrate, prepare

@@ -81,6 +81,7 @@ def test_early_rate_is_the_eigenvalue(growing_box):
     assert omega.real > 0 and abs(rate - omega.real) < 1e-3 * abs(omega.real)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_a_decaying_mode_decays_at_its_rate(growing_box):
     """The box's leading X-independent layer mode (its n = 0 harmonic, a decaying K_x = 0
@@ -109,6 +110,7 @@ def test_a_decaying_mode_decays_at_its_rate(growing_box):
     assert abs(rate - omega.real) < 1e-3 * abs(omega.real)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_integrator_is_second_order(growing_box):
     """Fixed steps dt, dt/2, dt/4 against a fine reference: the observed order of ARKIMEX
@@ -127,6 +129,7 @@ def test_integrator_is_second_order(growing_box):
     assert min(orders) > 1.8, orders
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_x_independent_data_is_the_1d_layer():
     """A temperature perturbation of the base state, X-independent: the box and the 1D layer in
@@ -178,6 +181,7 @@ def _cli(*argv, ranks=1, timeout=1200):
     return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_two_ranks_equal_serial(tmp_path):
     """mpirun -n 2 on a distributed box gives the serial history (to 1e-8 of each column's
@@ -210,6 +214,7 @@ def test_two_ranks_equal_serial(tmp_path):
         assert np.max(np.abs(h1[:, j] - h2[:, j])) <= 1e-8 * scale + 1e-300, name
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_cli_record_and_files(tmp_path):
     res = _cli("--Mt", "3", "--Qt", "51.31", "--K", "2.5", "--nx", "8", "--cells", "12",

@@ -43,6 +43,7 @@ def _image(path):
 
 
 # ---- vertical patterns on the 2D mesh ------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_pattern_function_is_the_mode_on_the_mesh(session):
     """The dolfinx Function holds Re{phi_e(Y) exp(i K X)} at its dof coordinates, over
@@ -89,6 +90,7 @@ def test_layer_mode_has_no_x_dependence(session):
     assert np.max(np.abs(f - f[:, :1])) <= 1e-14 * np.max(np.abs(f))
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @needs_renderer
 def test_images_are_written_and_not_blank(session, tmp_path):
@@ -149,6 +151,7 @@ def _periodic(material):
     return _PERIODIC[key]
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("material", MATERIALS, ids=MATERIAL_IDS)
 def test_periodic_2d_eigenvalue_equals_1d(material):
@@ -197,6 +200,7 @@ def _canonical(vals, n=4):
 # Measured over POINTS x MATERIALS: leading eigenvalue under rotation <= 8.6e-12 (asserted
 # 1e-10, was 1e-9); the first four, rounded to 7 digits, identical (asserted one rounding unit,
 # 2e-7, was 1e-6); in-plane within 3D <= 1.8e-12 (asserted 2e-11, was 1e-8).
+@pytest.mark.slow
 @pytest.mark.consistency
 @pytest.mark.parametrize("K", [0.4, 0.9, 2.0])
 def test_three_d_eigenvalues_depend_on_modulus_of_K_only(spectra_at, K):
@@ -278,6 +282,7 @@ def cli_pattern_run(tmp_path_factory):
                      "--cells", str(SMALL), "--nx", "40", "--ny", "30", "--json")
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @needs_renderer
 def test_cli_pattern(cli_pattern_run):
@@ -289,6 +294,7 @@ def test_cli_pattern(cli_pattern_run):
     assert png.stat().st_size > 10000 and xdmf.exists() and xdmf.with_suffix(".h5").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @needs_renderer
 def test_cli_pattern_moving_surface_draws_and_reports_eta(tmp_path_factory, cli_pattern_run):
@@ -323,6 +329,7 @@ def cli_surface_run(tmp_path_factory):
                      "--cells", str(SMALL), "--json")
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @needs_renderer
 def test_cli_surface_moving_draws_the_height(tmp_path_factory, cli_surface_run):

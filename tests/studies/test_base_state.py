@@ -29,6 +29,7 @@ def test_fig02_heights_on_a_continuation_path_equal_a_fresh_solve(tmp_path, sess
     assert row["H_over_dp"] == pytest.approx(fresh, rel=1e-8)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig03_the_point_on_both_paths_has_one_maximum(tmp_path, session):
     """(M_t, Q_t) = (3.5, 34.99) lies on both continuation paths, in Q_t and in M_t: its

@@ -21,6 +21,7 @@ def session():
     return Session()
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig09_chiefs_are_maxima_of_the_curves(tmp_path, session):
     """Every chief of fig09_chiefs.csv, refined between grid points, lies at or above the

@@ -20,6 +20,7 @@ def session():
 
 
 # ---- the scenes, run ---------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig15_scene_vector_meets_the_plate_condition(tmp_path, session):
     """V_e = 0 at the plate (no flux through it), whatever the physics."""

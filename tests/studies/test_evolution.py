@@ -36,6 +36,7 @@ def test_conjecture_holds_only_when_the_surface_empties():
     assert not any(v.holds for v in study.verdicts(_data(1e-5)) if "returns to" in v.claim)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_work_precision_error_falls_with_the_tolerance():
     wp = study.work_precision((1e-3, 1e-5), t_end=0.5, n_ref=100)

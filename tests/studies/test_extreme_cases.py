@@ -26,6 +26,7 @@ def rows():
     return dict(zip(wanted, study.compute(wanted)))
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 def test_every_case_converges_or_names_its_cause(rows):
     assert len(rows) >= 15
@@ -77,6 +78,7 @@ def test_verdicts_say_no_when_an_elastic_bed_converges_or_newton_leaves_the_rang
     assert [h for c, h in holds.items() if c.startswith("Newton")] == [False]
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_scene_point_A_row_is_a_direct_solve(tmp_path):
     """Quick scene: the CSV's H/d_p at point A is what a default solver computes there."""

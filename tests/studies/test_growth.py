@@ -36,6 +36,7 @@ def test_fig10_scene_curves_are_the_leading_eigenvalue_of_the_spectrum(tmp_path)
     assert row["error_estimate"] < 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig11_scene_events_are_roots(tmp_path):
     """The dominant Omega_r vanishes at the neutral M_t the study locates (to its xtol in

@@ -29,6 +29,7 @@ def test_fig13_scene_neutral_point_is_the_lower_of_the_two_zeros(tmp_path):
         assert r["set"] == ("L" if r["Qt_L_zero"] <= r["Qt_S_zero"] else "S")
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig14_scene_starts_where_the_S_chief_is_neutral(tmp_path):
     """The first point of figure 14 is Q_tc1, located as the S chief's zero: its growth rate

@@ -130,6 +130,7 @@ def eigen_small():
     return data["points"]["A"]["K"][0.5]
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_eigen_error_decreases_with_cells_for_degree_3(eigen_small):
     ser = study.series(eigen_small["rows"], 3)
@@ -146,6 +147,7 @@ def test_table5_within_one_percent_of_our_converged_value(eigen_small):
     assert 1e-4 < last["error"] < 1e-2 * abs(eigen_small["reference"])
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_work_precision_signed_errors_floors_and_spread():
     data = work_precision.work_precision(points={"B": POINT_B}, base_runs={2: (10, 20)},
@@ -162,6 +164,7 @@ def test_work_precision_signed_errors_floors_and_spread():
 
 
 # ---- the scenes -------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_table03_scene_reference_is_a_direct_solve(tmp_path):
     """The CSV's reference H (P3 on 320 cells) is what a solver built here computes."""
@@ -191,6 +194,7 @@ def test_table05_scene_finest_is_a_direct_solve(tmp_path):
     assert read_csv(tmp_path / "table06_eigen_B.csv", numeric=False)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_work_precision_scene_signed_errors_are_the_errors(tmp_path):
     """Quick scene: every base row's |signed error| is its error (H relative), eigen rows'

@@ -17,6 +17,7 @@ def session():
     return Session()
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig07_both_models_share_v_at_the_plate(tmp_path, session):
     """The zero-stress Q_t is found so that both models have the same v(0): the CSV's two

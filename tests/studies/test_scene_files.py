@@ -119,6 +119,7 @@ def _sections(report: str) -> list[str]:
     pytest.param("fig25_,fig22_", marks=pytest.mark.skipif(
         not have_renderer(), reason="pyvista/VTK or EGL missing: the pattern images are skipped")),
 ])
+@pytest.mark.slow
 def test_real_scenes_write_exactly_what_they_link(tmp_path, only):
     out = tmp_path / "results"
     reproduce.reproduce(out, only=only)     # raises if any scene fails, the file check included

@@ -16,6 +16,7 @@ SMALL = 16
 @pytest.mark.consistency
 @pytest.mark.skipif(not patterns.have_renderer(),
                     reason=patterns.renderer_missing_reason() or "no renderer")
+@pytest.mark.slow
 def test_fig22_24_scene_writes_the_three_patterns(tmp_path):
     text = load_demo("fig22_24_surface").scene(tmp_path, Session(), quick=True)
     for name in ("fig22_stripes.png", "fig23_squares.png", "fig24_hexagons.png"):
@@ -23,6 +24,7 @@ def test_fig22_24_scene_writes_the_three_patterns(tmp_path):
         assert name in text
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_squares_are_four_fold_and_hexagons_six_fold():
     data = sp.compute(cells=SMALL, session=Session())

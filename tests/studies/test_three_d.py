@@ -13,6 +13,7 @@ from fem_granular.studies import three_d as study
 from fem_granular.studies.report import load_demo
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_fig21_plane_is_symmetric_about_the_diagonal(tmp_path):
     """Omega depends on |K| only, so the plane's Omega_r at (K_x, K_z) and (K_z, K_x) agree
@@ -28,6 +29,7 @@ def test_fig21_plane_is_symmetric_about_the_diagonal(tmp_path):
     assert worst <= max(bound, 1e-10)
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 def test_rays_are_isotropic_and_contain_the_in_plane_mode():
     """On a tiny grid: along a ray |K| = 1 the leading 3D eigenvalue does not depend on the

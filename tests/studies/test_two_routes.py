@@ -11,6 +11,7 @@ from fem_granular.studies import two_routes
 @pytest.mark.consistency
 @pytest.mark.parametrize("point", [("A", 3.0, 19.83, 0.5), ("C", 3.0, 51.31, 2.5)],
                          ids=["A-complex-pair", "C-stationary"])
+@pytest.mark.slow
 def test_the_box_approaches_the_fourier_eigenvalue(point):
     r = two_routes.compare_point(*point, nx_values=(4, 8), resolution=Resolution(12, 3, 3.0),
                                  nev=1)

@@ -30,6 +30,7 @@ def _profiles(path, K):
 
 
 # ---- the scenes, run ---------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.consistency
 @needs_renderer
 def test_fig16_scene_standing_panels_have_real_profiles(tmp_path, session):
@@ -44,6 +45,7 @@ def test_fig16_scene_standing_panels_have_real_profiles(tmp_path, session):
         assert np.max(np.abs(v.imag)) < 1e-10 * np.max(np.abs(v))
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @needs_renderer
 def test_fig17_scene_periodic_2d_agrees_with_the_fourier_reduction(tmp_path, session):
@@ -55,6 +57,7 @@ def test_fig17_scene_periodic_2d_agrees_with_the_fourier_reduction(tmp_path, ses
     assert v[k].real > 0 and abs(v[k].imag) < 1e-12 * abs(v[k])
 
 
+@pytest.mark.slow
 @pytest.mark.consistency
 @needs_renderer
 def test_fig19_scene_draws_chiefs_of_the_scan(tmp_path, session):
@@ -72,6 +75,7 @@ def test_fig19_scene_draws_chiefs_of_the_scan(tmp_path, session):
         assert session.leading(4.75, 99.13, p["K"] + dK).re <= p["eigenvalue"].re + 1e-10
 
 
+@pytest.mark.slow
 @pytest.mark.contract
 @needs_renderer
 def test_fig25_and_fig22_scenes_share_the_eigenvector(tmp_path):
