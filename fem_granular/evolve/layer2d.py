@@ -36,7 +36,9 @@ from fem_granular.base import (BaseState, BaseStateSolver, quadrature_degree, so
                                temperature)
 from fem_granular.core import InputError, Material, Resolution, SolverError, compat
 from fem_granular.core.meshes import PLATE, TOP
-from fem_granular.eigen.periodic import RIGHT, periodic_constraint, plane_mesh
+from fem_granular.eigen.periodic import (RIGHT, periodic_constraint, plane_mesh,
+                                         real_pair_residual)
+from fem_granular.eigen.residual import TRUE_RESIDUAL_BOUND, verified
 from fem_granular.eigen.solver import make_eps, subspace_size
 
 FIELDS = ("U", "V", "a", "theta", "h")
@@ -238,13 +240,17 @@ class LayerProblem:
         eps.setDimensions(nev, subspace_size(LAYER_PREFIX, nev, max(3 * nev, 40)))
         eps.solve()
         out = []
+        norm_A = A.norm(PETSc.NormType.FROBENIUS)
         for i in range(eps.getConverged()):
             omega = complex(eps.getEigenvalue(i))
             if not (math.isfinite(omega.real) and math.isfinite(omega.imag)):
                 continue
+            raw = A.createVecRight(), A.createVecRight()
+            eps.getEigenpair(i, *raw)
+            # the pair must satisfy the assembled pencil, whatever options SLEPc ran under
+            if not verified(real_pair_residual(A, B, omega, *raw, norm_A)):
+                continue
             if vectors:
-                raw = A.createVecRight(), A.createVecRight()
-                eps.getEigenpair(i, *raw)
                 pair = []
                 for vec in raw:          # into a ghosted vector of the constraint's space
                     ghosted = self.new_vector()
@@ -260,7 +266,9 @@ class LayerProblem:
         A.destroy()
         B.destroy()
         if not out:
-            raise SolverError("SLEPc found no eigenvalue of the (X, Y) layer's linearisation")
+            raise SolverError("SLEPc found no verified eigenvalue of the (X, Y) layer's "
+                              "linearisation (none with a true residual within "
+                              f"{TRUE_RESIDUAL_BOUND:g})")
         value = (lambda e: e[0]) if vectors else (lambda w: w)
         if near is None:
             out.sort(key=lambda e: (-value(e).real, -value(e).imag))
@@ -270,9 +278,12 @@ class LayerProblem:
 
     # ---- the nonlinear problem -------------------------------------------------------------
     def new_vector(self) -> PETSc.Vec:
-        import dolfinx_mpc
-
-        return dolfinx_mpc.assemble_vector(self.F, self.mpc)
+        """A zero ghosted vector of the constraint's space (the layout of every vector the
+        solvers exchange), made without assembling anything."""
+        vec = compat.petsc_vec(self.u).duplicate()
+        vec.set(0.0)
+        vec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        return vec
 
     def new_matrix(self) -> PETSc.Mat:
         import dolfinx_mpc

@@ -43,11 +43,15 @@ def box_matrices(Mt, Qt, K, nx_values, resolution: Resolution, material: Materia
     """Assemble the box's linearisation for each nx into folder/box_NX.npz (real build)."""
     from fem_granular.evolve.layer2d import LayerProblem
 
-    out = {}
+    out, state = {}, None
     for nx in nx_values:
         t0 = time.perf_counter()
         P = LayerProblem(2 * math.pi / K, nx, resolution, material)
-        P.base(Mt, Qt)
+        # one 1D base state for every box: only the cells in X change
+        if state is None:
+            state = P.base(Mt, Qt)
+        else:
+            P.set_base(state)
         csr = P.linear_csr()
         path = Path(folder) / f"box_{nx}.npz"
         np.savez(path, **{f"{m}_{k}": v for m, arrays in csr.items()
@@ -77,6 +81,7 @@ def nearest_eigenvalues(path, targets, nev: int = 2) -> list[complex]:
     from petsc4py import PETSc
     from slepc4py import SLEPc
 
+    from fem_granular.eigen.residual import true_residual, verified
     from fem_granular.eigen.solver import make_eps
 
     d = np.load(path)
@@ -98,10 +103,16 @@ def nearest_eigenvalues(path, targets, nev: int = 2) -> list[complex]:
         eps.setTarget(complex(w))
         eps.setDimensions(nev, max(4 * nev, 24))
         eps.solve()
-        found = [complex(eps.getEigenvalue(i)) for i in range(eps.getConverged())]
+        found = []
+        x = mats[0].createVecRight()
+        for i in range(eps.getConverged()):
+            omega = complex(eps.getEigenpair(i, x))
+            # only pairs that satisfy the saved pencil itself
+            if verified(true_residual(*mats, omega, x)):
+                found.append(omega)
         eps.destroy()
         if not found:
-            raise SolverError(f"no eigenvalue of the box near {w:.6g}")
+            raise SolverError(f"no verified eigenvalue of the box near {w:.6g}")
         out.append(min(found, key=lambda z: abs(z - w)))
     for M in mats:
         M.destroy()
