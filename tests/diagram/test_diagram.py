@@ -34,7 +34,18 @@ OMEGA_TOL, K_TOL = 1e-11, 5e-9
 
 
 def _files(cache_dir):
-    return {p: p.stat().st_mtime_ns for p in Path(cache_dir).glob("point/*.json")}
+    """The cache's finished point files. A point is written to a hidden temporary file and
+    renamed into place, so a look while the sweep runs skips those (they may be gone by the
+    time they are stat'ed)."""
+    files = {}
+    for p in Path(cache_dir).glob("point/*.json"):
+        if p.name.startswith("."):
+            continue
+        try:
+            files[p] = p.stat().st_mtime_ns
+        except FileNotFoundError:
+            continue
+    return files
 
 
 def _assert_same_points(a, b):
@@ -165,8 +176,9 @@ def test_killed_sweep_resumes(tmp_path):
     proc.wait()
     done = len(_files(out / "cache"))
     assert 5 <= done < total         # interrupted, with some points cached
-    for p in (out / "cache" / "point").glob("*.json"):
-        json.loads(p.read_text())          # every cached file is whole
+    for p in _files(out / "cache"):
+        json.loads(p.read_text())          # every cached file is whole (a SIGKILL may leave a
+                                           # hidden temporary one, which no reader looks at)
     rerun = subprocess.run(argv, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     stats = json.loads(rerun.stdout)["stats"]
