@@ -14,14 +14,16 @@
 # moving`). Here the nonlinear $(X, Y)$ layer (`fem-granular evolve --dim 2`: the equations of
 # `forms/` on a box periodic in $X$, the surface moving with the layer) is integrated past the
 # onset: one critical wavelength in the box at several $Q_t$ above $Q_{tc}$, below it from a
-# small and a large perturbation, once on a finer mesh, and a box of six wavelengths from noise.
-# The report shows (a) the surface mode's amplitude in time, (b) its growth rate against its
-# amplitude squared (the Landau equation's test: a rate that rises with the amplitude is a
-# subcritical bifurcation), (c) the harmonics of the six-wavelength box, (d) the last state
-# of one run: $v$, $T^*$, the velocity and the surface.
+# small and a large perturbation (also on twice the cells in $s$ and $X$), and a box of four
+# wavelengths from noise. Then the paper's $(5.0, 80.0)$: a box of the wavelength the flat
+# lid's theory says grows fastest, from noise. The report shows (a) the surface mode's
+# amplitude in time, (b) its growth rate against its amplitude squared (the Landau equation's
+# test: a rate that rises with the amplitude is a subcritical bifurcation), (c) the harmonics
+# of the four-wavelength box, (d) the surface mode at $(5.0, 80.0)$ against the two linear
+# theories, and the last state of one run: $v$, $T^*$, the velocity and the surface.
 #
 # Run: `.venv/bin/python demos/fig29_layer_onset.py [--out results/]`. The runs take about two
-# hours on 2 cores the first time (`--quick`: four of them, about twenty minutes); they are
+# hours on 2 cores the first time (`--quick`: five of them, about twenty minutes); they are
 # kept in `OUT/cache/layer/` and resumed, so a repeated run takes seconds. Part of
 # `fem-granular reproduce`.
 
@@ -37,7 +39,7 @@ from fem_granular.core import SWEEP_RESOLUTION, Material, files
 from fem_granular.core.plotting import close, figure
 from fem_granular.diagram import make_search
 from fem_granular.studies import layer_onset as study
-from fem_granular.studies import run_scene
+from fem_granular.studies import Session, run_scene
 from fem_granular.studies.verdicts import claims, table
 # -
 
@@ -51,6 +53,7 @@ def onset():
 
 
 def plot(data, path):
+    K_c = data["K_c"]
     fig, ax = figure(nrows=2, ncols=2, width=5.4, height=4.0)
     (a, b), (c, d) = ax
     for name, r in data["runs"].items():
@@ -74,18 +77,33 @@ def plot(data, path):
     b.set_xlabel("$h_1^2$")
     b.set_ylabel(r"$d \ln h_1 / dt$")
     b.legend(fontsize=6)
-    box = data["runs"].get("box6_50")
+    box = data["runs"].get(study.BOX)
     if box:
-        h = box["history"]
+        h, w = box["history"], study.BOX_WAVES
         for n in range(1, 13):
-            c.semilogy(h["t"], np.maximum(h[f"h_{n}"], 1e-12), lw=2.0 if n == 6 else 0.7,
-                       label=f"n = {n}" if n in (5, 6, 7) else None)
+            c.semilogy(h["t"], np.maximum(h[f"h_{n}"], 1e-12), lw=2.0 if n == w else 0.7,
+                       label=f"n = {n} (K = {n * K_c / w:.2f})" if abs(n - w) <= 1 else None)
         c.set_xlabel("t")
-        c.set_ylabel("surface harmonic $h_n$ (box of 6 wavelengths)")
+        c.set_ylabel(f"$h_n$, box of {w} wavelengths")
         c.legend(fontsize=6)
     else:
         c.set_visible(False)
-    d.set_visible(False)
+    paper, chief = data["runs"].get("paper_5_80"), data.get("flat_chief")
+    if paper and chief:
+        h = paper["history"]
+        keep = h["t"] > 0
+        t, h1 = h["t"][keep], h["h_1"][keep]
+        d.semilogy(t, h1, label="the layer (moving surface)")
+        moving = paper["record"]["eigenvalue_2d_linear"]["re"]
+        for rate, style, name in ((chief["re"], "r--", "flat lid"), (moving, "k:", "moving")):
+            d.semilogy(t, h1[0] * np.exp(rate * (t - t[0])), style, lw=0.8,
+                       label=f"linear, {name}: {rate:+.3f}")
+        d.set_ylim(max(h1.min(), 1e-12) / 3, h1.max() * 30)
+        d.set_xlabel("t")
+        d.set_ylabel("$h_1$ at (5.0, 80.0)")
+        d.legend(fontsize=6)
+    else:
+        d.set_visible(False)
     fig.suptitle("Figure 29: the (X, Y) layer past the onset, M_t = 3, moving surface")
     fig.tight_layout()
     files.save_figure(fig, path)
@@ -94,7 +112,8 @@ def plot(data, path):
 
 def scene(out: Path, session=None, quick: bool = False) -> str:
     Qt_c, K_c = onset()
-    data = study.compute(out / "cache" / "layer", Qt_c, K_c, quick=quick)
+    chief = study.flat_chief(session if session is not None else Session())
+    data = study.compute(out / "cache" / "layer", Qt_c, K_c, quick=quick, flat_chief=chief)
     plot(data, out / "fig29_layer_onset.png")
     last = next((r for k, r in data["runs"].items() if k.startswith("above")), None)
     shutil.copyfile(Path(last["record"]["files"]["final_state"]), out / "fig29_last_state.png")

@@ -2,8 +2,8 @@
 
 The layer runs on the real PETSc build (Debian's dolfinx_mpc is real only); the command line
 starts on the complex one, so `main` hands a --dim 2 run to a fresh interpreter on the real
-build before PETSc starts (exec under mpirun, where every rank does the same; a subprocess
-when main() is called in a running Python). That process asks a complex one for the Fourier
+build before MPI starts (cli.launch: exec, under mpirun in every rank; a subprocess when
+main() is called in a running Python). That process asks a complex one for the Fourier
 route's eigenvalue at the box's K_x (fem_granular.eigen.fourier_point) and integrates.
 """
 
@@ -11,34 +11,15 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
-import subprocess
 import sys
 from pathlib import Path
 
 from fem_granular.cli.args import EXIT_NUMERICAL, emit_json, material_from, report_error, resolution_from
 from fem_granular.core import InputError, SolverError
 
-REAL = "real"
-
 
 def wants_real(args) -> bool:
     return getattr(args, "dim", 1) == 2
-
-
-def rerun_on_real_build(argv: list[str], in_process: bool) -> int:
-    """The same command line on the real PETSc build: exec (the console script, mpirun's
-    ranks) or, in a running Python (tests), a subprocess whose output is passed through."""
-    env = dict(os.environ, FEM_GRANULAR_SCALAR=REAL)
-    cmd = [sys.executable, "-m", "fem_granular.cli", *argv]
-    if not in_process:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os.execve(sys.executable, cmd, env)
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    sys.stdout.write(proc.stdout)
-    sys.stderr.write(proc.stderr)
-    return proc.returncode
 
 
 def box_from(args) -> tuple[float, float]:

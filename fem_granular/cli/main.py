@@ -20,12 +20,12 @@ import os
 import sys
 import warnings
 
-from fem_granular.cli.args import EXIT_INPUT, EXIT_NUMERICAL, ArgumentParser, report_error
-from fem_granular.core import InputError, SolverError
+from fem_granular.cli import launch
 
 
 def build_parser():
     from fem_granular.cli import commands
+    from fem_granular.cli.args import ArgumentParser
 
     parser = ArgumentParser(prog="fem-granular",
                             description="Kinetic-theory base state and linear stability of a "
@@ -113,8 +113,15 @@ def _run(args):
 
 
 def main(argv=None):
+    raw = sys.argv[1:] if argv is None else list(argv)
+    if not launch.on_real_build() and launch.needs_real_build(raw):
+        # before anything imports dolfinx, which starts MPI (cli.launch)
+        return launch.rerun_on_real_build(raw, in_process=argv is not None)
     # PETSc's own signal handler turns a closed pipe (| head) into an MPI_ABORT banner.
     os.environ.setdefault("PETSC_OPTIONS", "-no_signal_handler")
+    from fem_granular.cli.args import EXIT_INPUT, EXIT_NUMERICAL, report_error
+    from fem_granular.core import InputError, SolverError
+
     # Form compilation logs through the root logger; keep stdout/stderr for results.
     logging.basicConfig(level=logging.WARNING)
     logging.getLogger().setLevel(logging.WARNING)
@@ -122,11 +129,13 @@ def main(argv=None):
         argv_list = joined_petsc_options(sys.argv[1:] if argv is None else list(argv))
         args = build_parser().parse_args(argv_list)
         real = getattr(args, "real_petsc", None)
-        if real is not None and real(args) and os.environ.get("FEM_GRANULAR_SCALAR") != "real":
-            # before PETSc starts: this process holds the complex build (cli.evolve2d)
-            from fem_granular.cli.evolve2d import rerun_on_real_build
-
-            return rerun_on_real_build(argv_list, in_process=argv is not None)
+        if real is not None and real(args) and not launch.on_real_build():
+            # the flags spelt so that needs_real_build missed them (e.g. abbreviated)
+            if launch.mpi_started() and launch.under_launcher():
+                raise InputError("under mpirun, give the layer's flag as --dim 2 in full (or "
+                                 "set FEM_GRANULAR_SCALAR=real): a rank that has started MPI "
+                                 "cannot hand itself to the real PETSc build")
+            return launch.rerun_on_real_build(argv_list, in_process=argv is not None)
         return _run(args)
     except InputError as exc:
         report_error(str(exc))

@@ -107,7 +107,28 @@ class TimeStepper:
             defaults["pc_factor_mat_solver_type"] = "mumps"
         self.ts = make_ts(comm, self._ifunction, self.f, self._ijacobian, self.A, defaults,
                           fixed_dt)
+        self._exclude_slaves_from_error()
         self.evaluations = 0
+
+    def _exclude_slaves_from_error(self):
+        """The step's error norm over the unknowns only. A slave of the periodic constraint is
+        no unknown: its row drives it toward its master, one Newton iteration behind, so the
+        two embedded solutions differ there by the last update, not by the truncation error
+        (under mpirun, where masters sit on other ranks, by enough that every step was
+        rejected at t = 0). The tolerances stay those the options set (the user's win)."""
+        rtol, atol = (float(np.max(np.atleast_1d(v))) for v in self.ts.getTolerances())
+        self.rtol, self.atol = rtol, atol
+        slaves = getattr(self.problem, "slaves", None)
+        if slaves is None:
+            return
+        vectors = []
+        for value in (rtol, atol):
+            v = self.x.duplicate()
+            v.set(value)
+            n = v.getLocalSize()
+            v.array[slaves[slaves < n]] = 1e300      # a weight of zero in the error norm
+            vectors.append(v)
+        self.ts.setTolerances(rtol=vectors[0], atol=vectors[1])
 
     def _ifunction(self, ts, t, x, xdot, f):
         self.evaluations += 1
@@ -139,12 +160,10 @@ class TimeStepper:
 
     def tolerances(self) -> dict:
         """What the TS actually uses, after the user's options."""
-        rtol, atol = self.ts.getTolerances()
         kind = self.ts.getType()
         if kind == "arkimex":
             kind += " " + self.ts.getARKIMEXType()
-        return {"type": kind, "rtol": float(np.max(np.atleast_1d(rtol))),
-                "atol": float(np.max(np.atleast_1d(atol)))}
+        return {"type": kind, "rtol": self.rtol, "atol": self.atol}
 
 
 # ---- initial states ---------------------------------------------------------------------

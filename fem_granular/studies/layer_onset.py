@@ -4,7 +4,8 @@ onset of the moving-surface stationary mode along M_t = 3 (issue 24's science).
 Runs (`fem-granular evolve --dim 2`, on the real PETSc build, each resumed from its own
 directory when it exists): one critical wavelength 2 pi / K_c in the box at several Q_t above
 the onset Q_tc (from the mode, small amplitude); below the onset from a small and from a large
-amplitude; one case on a finer mesh; a box of six critical wavelengths from smooth random noise.
+amplitude, on the mesh of the other runs and on twice its cells in s and X; a box of four
+critical wavelengths from smooth random noise.
 
 What is measured from each history (never from the linear theory):
 - the growth rate of the surface's leading harmonic h_1 as its amplitude grows: a fit of
@@ -15,7 +16,7 @@ What is measured from each history (never from the linear theory):
   g < 0 a supercritical one, the state saturating at h_1 ~ sqrt(-sigma / g);
 - how the run ends: a steady or periodic state (its amplitude), or a named limit of the model
   (close packing or emptying somewhere in the layer: fem_granular.evolve.layer2d.DensityCheck);
-- in the box of six wavelengths, the harmonic n that dominates the surface: the selected
+- in the box of BOX_WAVES wavelengths, the harmonic n that dominates the surface: the selected
   wavelength L / n against 2 pi / K_c.
 """
 
@@ -41,6 +42,8 @@ MT = 3.0
 NX_PER_WAVE = 8
 CELLS = 12
 WINDOW = (3e-3, 0.1)          # h_1 range of the Landau fit (past the start, weakly nonlinear)
+BOX_WAVES = 4                 # the issue asks for 4 to 8; the cost grows with the box
+BOX = f"box{BOX_WAVES}_50"
 
 
 def cases(Qt_c: float, K_c: float, quick: bool = False) -> dict:
@@ -55,13 +58,52 @@ def cases(Qt_c: float, K_c: float, quick: bool = False) -> dict:
     out[f"below_{below:g}_large"] = one + ["--Qt", repr(below), "--amplitude", "0.42",
                                             "--t-end", "200"]
     if not quick:
-        out["above_46_fine"] = (common[:-4] + ["--cells", str(2 * CELLS), "--tol", "1e-5",
-                                               "--nx", str(2 * NX_PER_WAVE), "--Qt", "46.0",
-                                               "--amplitude", "1e-3", "--t-end", "400"])
-        out["box6_50"] = common + ["--waves", "6", "--nx", str(6 * NX_PER_WAVE), "--Qt", "50.0",
-                                   "--amplitude", "1e-3", "--perturb", "random", "--seed", "1",
-                                   "--t-end", "300"]
+        # the resolution check on the two runs below onset: there the outcome (decay or growth)
+        # hangs on the rates, and the runs are short enough for four times the cells
+        fine = common[:-4] + ["--cells", str(2 * CELLS), "--tol", "1e-5",
+                              "--nx", str(2 * NX_PER_WAVE)]
+        for size in ("small", "large"):
+            name = f"below_{below:g}_{size}"
+            out[f"{name}_fine"] = fine + out[name][len(one):]
+        out[BOX] = common + ["--waves", str(BOX_WAVES), "--nx", str(BOX_WAVES * NX_PER_WAVE),
+                             "--Qt", "50.0", "--amplitude", "1e-3", "--perturb", "random",
+                             "--seed", "1", "--t-end", "300"]
     return out
+
+
+PAPER_POINT = (5.0, 80.0)     # the paper's conjecture point (section 3)
+
+
+def flat_chief(session) -> dict:
+    """The flat lid's S chief at PAPER_POINT (the default resolution): K and Omega_r."""
+    from fem_granular.chiefs import dispersion
+
+    spectrum = session.spectrum()
+    spectrum.set_point(*PAPER_POINT)
+    d = dispersion(spectrum, np.arange(0.0, 4.0001, 0.1))
+    S = next((c for c in d.chiefs if c.set == "S"), None)
+    if S is None:
+        raise SolverError(f"no S chief at {PAPER_POINT} on K_x in [0, 4] (flat lid)")
+    return {"K": float(S.K), "re": float(S.re), "im": float(S.im)}
+
+
+def paper_case(K_flat: float) -> list[str]:
+    """At the paper's (5.0, 80.0): a box of the wavelength the flat lid's theory says grows
+    fastest (its S chief), from smooth random noise of a finite amplitude."""
+    return ["--Mt", repr(PAPER_POINT[0]), "--Qt", repr(PAPER_POINT[1]), "--K", repr(K_flat),
+            "--cells", str(CELLS), "--tol", "1e-5", "--nx", str(NX_PER_WAVE), "--amplitude",
+            "0.05", "--perturb", "random", "--seed", "1", "--t-end", "60"]
+
+
+def decay_of_surface(history: dict) -> dict:
+    """The surface harmonic h_1 at its largest and at the end, and the rate of a line through
+    ln h_1 over the second half of the run."""
+    t, h = history["t"], history["h_1"]
+    i = int(np.argmax(h))
+    half = t >= t[i] + 0.5 * (t[-1] - t[i])
+    rate = float(np.polyfit(t[half], np.log(np.maximum(h[half], 1e-300)), 1)[0])
+    return {"peak": float(h[i]), "t_peak": float(t[i]), "end": float(h[-1]),
+            "t_end": float(t[-1]), "rate": rate}
 
 
 def run_case(argv: list[str], out: Path, timeout: float = 6 * 3600) -> dict:
@@ -149,19 +191,38 @@ def verdicts(data: dict) -> list[Verdict]:
                            f"{'grows' if grow_large else 'decays'}",
                            (not grow_small) and grow_large,
                            "h_1 at the end against at the start, each run", "29c"))
-    box = data["runs"].get("box6_50")
+    box = data["runs"].get(BOX)
     if box:
         sel = dominant_harmonic(box["history"])
         L = box["record"]["L"]
         lam, lam_c = L / sel["n"], 2 * math.pi / data["K_c"]
-        out.append(Verdict("from noise, the box of six critical wavelengths selects the critical "
-                           "wavelength", lam_c, lam, sel["n"] == 6,
-                           "the dominant surface harmonic is n = 6", "29d"))
-    fine, coarse = data["runs"].get("above_46_fine"), data["runs"].get("above_46")
-    if fine and coarse and fine.get("fit") and coarse.get("fit"):
-        a, b = coarse["fit"]["g"], fine["fit"]["g"]
-        out.append(Verdict("the Landau coefficient on twice the cells in s and in X", a, b,
-                           abs(b - a) <= 0.2 * abs(b), "within 20 %", "29b"))
+        out.append(Verdict(f"from noise, the box of {BOX_WAVES} critical wavelengths selects the "
+                           "critical wavelength", lam_c, lam, sel["n"] == BOX_WAVES,
+                           f"the dominant surface harmonic is n = {BOX_WAVES}", "29c"))
+    paper = data["runs"].get("paper_5_80")
+    chief = data.get("flat_chief")
+    if paper and chief:
+        d = decay_of_surface(paper["history"])
+        moving = paper["record"]["eigenvalue_2d_linear"]
+        out.append(Verdict(
+            f"at the paper's (5.0, 80.0), in a box of the flat lid's fastest wavelength (its S "
+            f"chief grows at {chief['re']:+.4f} at K_x = {chief['K']:.4f}), the layer with its "
+            f"surface moving (leading Omega there {moving['re']:+.4f} {moving['im']:+.4f}i) "
+            "lets the surface mode die out", None,
+            f"h_1 {d['peak']:.2e} at t = {d['t_peak']:.3g} -> {d['end']:.2e} at t = "
+            f"{d['t_end']:.3g}, rate {d['rate']:+.3f}", d["end"] < 1e-3 * d["peak"],
+            "h_1 at the end below 1e-3 of its largest", "29d"))
+    for name in data.get("below", ()):
+        coarse, fine = data["runs"].get(name), data["runs"].get(f"{name}_fine")
+        if not (coarse and fine):
+            continue
+        a, b = coarse["record"]["growth_rate_fit"], fine["record"]["growth_rate_fit"]
+        if a is None or b is None:
+            continue
+        same = _rises(coarse["history"]) == _rises(fine["history"])
+        out.append(Verdict(f"{name}: the fitted rate on twice the cells in s and in X, and the "
+                           "same outcome", a, b, same and abs(b - a) <= 0.2 * abs(b),
+                           "within 20 %, both grow or both decay", "29a"))
     return out
 
 
@@ -170,13 +231,18 @@ def _rises(history: dict) -> bool:
     return bool(h[-1] > h[0])
 
 
-def compute(root: Path, Qt_c: float, K_c: float, quick: bool = False) -> dict:
-    """Every run of `cases` under root/<name>, their Landau fits and the selection."""
+def compute(root: Path, Qt_c: float, K_c: float, quick: bool = False,
+            flat_chief: dict | None = None) -> dict:
+    """Every run of `cases` under root/<name>, their Landau fits and the selection; with
+    `flat_chief` (the flat lid's S chief at PAPER_POINT: K, re) also the run of `paper_case`."""
     runs = {}
-    for name, argv in cases(Qt_c, K_c, quick).items():
+    todo = dict(cases(Qt_c, K_c, quick))
+    if flat_chief is not None:
+        todo["paper_5_80"] = paper_case(flat_chief["K"])
+    for name, argv in todo.items():
         r = run_case(argv, Path(root) / name)
         r["fit"] = landau_fit(r["history"])
         r["argv"] = argv
         runs[name] = r
-    below = tuple(k for k in runs if k.startswith("below"))
-    return {"runs": runs, "Qt_c": Qt_c, "K_c": K_c, "below": below}
+    below = tuple(k for k in runs if k.startswith("below") and not k.endswith("_fine"))
+    return {"runs": runs, "Qt_c": Qt_c, "K_c": K_c, "below": below, "flat_chief": flat_chief}

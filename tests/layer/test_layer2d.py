@@ -215,6 +215,32 @@ def test_two_ranks_equal_serial(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.consistency
+def test_mpirun_from_the_complex_start_with_adaptive_steps(tmp_path):
+    """What a user types: `mpirun -n 2 fem-granular evolve --dim 2 ...` without choosing the
+    build (every rank hands itself to the real one before MPI starts) and with the adaptive
+    step (its error norm over the unknowns: the periodic constraint's slaves, whose masters
+    sit on the other rank, once had every step rejected at t = 0). The end state is the
+    serial one to the integration tolerance."""
+    env = {k: v for k, v in os.environ.items() if k != "FEM_GRANULAR_SCALAR"}
+    env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    cli = [sys.executable, "-m", "fem_granular.cli", "evolve", "--dim", "2", "--Mt", "3",
+           "--Qt", "50", "--K", "2.27", "--nx", "8", "--cells", "12", "--amplitude", "1e-3",
+           "--t-end", "0.3", "--tol", "1e-5", "--no-images", "--json"]
+    runs = {}
+    for n in (1, 2):
+        cmd = ["mpirun", "-n", str(n), *cli, "--out", str(tmp_path / str(n))]
+        res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stderr[-2000:]
+        runs[n] = json.loads(res.stdout)
+        h = np.loadtxt(tmp_path / str(n) / "history.csv", delimiter=",", skiprows=1)
+        runs[n]["h_1"] = h[-1, HISTORY.index("h_1")]
+    assert (runs[1]["ranks"], runs[2]["ranks"]) == (1, 2)
+    assert runs[2]["steps"] > 0 and runs[2]["integrator"]["rtol"] == 1e-5
+    assert abs(runs[2]["h_1"] - runs[1]["h_1"]) <= 1e-5 * abs(runs[1]["h_1"])
+
+
+@pytest.mark.slow
 @pytest.mark.contract
 def test_cli_record_and_files(tmp_path):
     res = _cli("--Mt", "3", "--Qt", "51.31", "--K", "2.5", "--nx", "8", "--cells", "12",

@@ -13,7 +13,8 @@ def _landau_history(sigma, g, h0, t_end, n=400):
     t) - g/sigma."""
     t = np.linspace(0.0, t_end, n)
     inv = (1 / h0**2 + g / sigma) * np.exp(-2 * sigma * t) - g / sigma
-    return {"t": t, "h_1": 1 / np.sqrt(inv)}
+    # past the blow-up (g > 0) there is no solution: NaN, cut by the caller
+    return {"t": t, "h_1": 1 / np.sqrt(np.where(inv > 0, inv, np.nan))}
 
 
 @pytest.mark.consistency
@@ -65,3 +66,27 @@ def test_a_cached_run_is_reused_only_for_its_own_command_line(tmp_path, monkeypa
     assert len(calls) == 2 and "--resume" not in calls[1]
     assert first["record"] == again["record"] != other["record"]
     assert list(first["history"]) == ["t", "h_1"]
+
+
+@pytest.mark.consistency
+def test_decay_of_the_surface_mode_from_its_peak():
+    t = np.linspace(0, 60, 601)
+    h = np.where(t < 1, 1e-3 * t, 1e-3 * np.exp(-0.4 * (t - 1)))
+    d = layer_onset.decay_of_surface({"t": t, "h_1": h})
+    assert d["t_peak"] == pytest.approx(1.0) and d["peak"] == pytest.approx(1e-3)
+    assert d["rate"] == pytest.approx(-0.4, rel=1e-9)
+    assert d["end"] == pytest.approx(h[-1])
+
+
+@pytest.mark.contract
+def test_cases_hold_the_fine_pair_and_the_box():
+    c = layer_onset.cases(45.14, 2.27)
+    small, fine = c["below_44.5_small"], c["below_44.5_small_fine"]
+    arg = lambda argv, flag: argv[argv.index(flag) + 1]       # noqa: E731
+    assert int(arg(fine, "--cells")) == 2 * int(arg(small, "--cells"))
+    assert int(arg(fine, "--nx")) == 2 * int(arg(small, "--nx"))
+    assert arg(fine, "--amplitude") == arg(small, "--amplitude")
+    box = c[layer_onset.BOX]
+    assert int(arg(box, "--waves")) == layer_onset.BOX_WAVES
+    assert int(arg(box, "--nx")) == layer_onset.BOX_WAVES * int(arg(small, "--nx"))
+    assert set(layer_onset.cases(45.14, 2.27, quick=True)) < set(c)
