@@ -26,7 +26,7 @@ from petsc4py import PETSc
 
 from fem_granular.core import InputError, Material, Resolution, SolverError, compat
 from fem_granular.core.provenance import forms_hash, package_version, result_options
-from fem_granular.evolve.integrate import CHECKPOINT, TS_OPTIONS, make_ts
+from fem_granular.evolve.ts import CHECKPOINT, TS_OPTIONS, SteppedTS, make_ts
 from fem_granular.evolve.layer2d import DensityCheck, LayerProblem
 from fem_granular.evolve.layer2d_sample import BoxSampler
 
@@ -92,7 +92,7 @@ def check_config(cfg: LayerConfig):
         raise InputError(f"--t-end must be a positive number, got {cfg.t_end!r}")
 
 
-class TimeStepper:
+class TimeStepper(SteppedTS):
     """PETSc TS on a problem with residual(x, xdot, f) and jacobian(A, x, xdot, shift)
     methods and vectors of its own (new_vector, new_matrix)."""
 
@@ -142,28 +142,11 @@ class TimeStepper:
 
     def restart(self, t: float, x: PETSc.Vec, dt: float, step: int):
         x.copy(self.x)
-        self.ts.setTime(t)
-        self.ts.setTimeStep(dt)
-        self.ts.setStepNumber(step)
-        self.ts.setSolution(self.x)
-        self.ts.setUp()
-        self.ts.restartStep()
-
-    def step(self, dt_max: float) -> tuple[float, float]:
-        if self.ts.getTimeStep() > dt_max:
-            self.ts.setTimeStep(dt_max)
-        self.ts.step()
-        if self.ts.getConvergedReason() < 0:
-            raise SolverError(f"the time integrator failed at t = {self.ts.getTime():.6g} "
-                              f"(PETSc TS reason {self.ts.getConvergedReason()})")
-        return self.ts.getTime(), self.ts.getTimeStep()
+        self._restart_at(t, dt, step)
 
     def tolerances(self) -> dict:
         """What the TS actually uses, after the user's options."""
-        kind = self.ts.getType()
-        if kind == "arkimex":
-            kind += " " + self.ts.getARKIMEXType()
-        return {"type": kind, "rtol": self.rtol, "atol": self.atol}
+        return {"type": self.kind(), "rtol": self.rtol, "atol": self.atol}
 
 
 # ---- initial states ---------------------------------------------------------------------
