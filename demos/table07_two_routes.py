@@ -32,7 +32,7 @@ from fem_granular.studies import two_routes as study
 from fem_granular.studies.verdicts import markdown, summary
 # -
 
-COLUMNS = ["point", "Mt", "Qt", "K", "Omega_re", "Omega_im", "fourier_error_estimate", "nx",
+COLUMNS = ["point", "Mt", "Qt", "K", "cells", "Omega_re", "Omega_im", "fourier_error_estimate", "nx",
            "dofs", "box_re", "box_im", "difference"]
 
 
@@ -42,7 +42,8 @@ def rows(data):
         for j, f in enumerate(pt["fourier"]):
             for row in pt["rows"]:
                 z = row["eigenvalues"][j]
-                out.append([pt["name"], pt["Mt"], pt["Qt"], pt["K"], f["omega"].real,
+                out.append([pt["name"], pt["Mt"], pt["Qt"], pt["K"], pt["resolution"]["cells"],
+                            f["omega"].real,
                             f["omega"].imag, f["error_estimate"], row["nx"], row["dofs"],
                             z.real, z.imag, row["differences"][j]])
     return out
@@ -50,15 +51,15 @@ def rows(data):
 
 def table(data) -> list[str]:
     nxs = data["nx"]
-    lines = ["| point | Omega (Fourier) | error estimate (s) | "
+    lines = ["| point | cells in s | Omega (Fourier) | error estimate (s) | "
              + " | ".join(f"nx = {n}" for n in nxs) + " |",
-             "|---|---|---|" + "---|" * len(nxs)]
+             "|---|---|---|---|" + "---|" * len(nxs)]
     for pt in data["points"]:
         for j, f in enumerate(pt["fourier"]):
             w = f["omega"]
             cells = " | ".join(f"{row['differences'][j]:.2e}" for row in pt["rows"])
             lines.append(f"| {pt['name']} ({pt['Mt']:g}, {pt['Qt']:g}), K_x = {pt['K']:g} | "
-                         f"{w.real:+.8f} {w.imag:+.8f}i | {f['error_estimate']:.1e} | {cells} |")
+                         f"{pt['resolution']['cells']} | {w.real:+.8f} {w.imag:+.8f}i | {f['error_estimate']:.1e} | {cells} |")
     return lines
 
 
@@ -69,9 +70,10 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
     verdicts = study.verdicts(data)
     return "\n".join([
         "## Beyond the paper: two routes to the moving-surface eigenvalues", "",
-        f"|difference| between each Fourier eigenvalue (P{res['degree']} on {res['cells']} "
-        "cells in s) and the nearest eigenvalue of the (X, Y) box's linearisation (the same "
-        "s mesh; Q cells in X over one wavelength), per box:", "", *table(data), "",
+        f"|difference| between each Fourier eigenvalue (P{res['degree']} in s, {res['cells']} "
+        "cells unless the table says more) and the nearest eigenvalue of the (X, Y) box's "
+        "linearisation (the same s mesh; nx cells in X over one wavelength), per box:", "",
+        *table(data), "",
         "Data: `table07_two_routes.csv`. " + summary(verdicts) + ":", "", markdown(verdicts),
         "", f"Study run time {data['runtime_s']:.1f} s."])
 
