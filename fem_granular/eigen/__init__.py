@@ -12,7 +12,8 @@ from fem_granular.eigen.moving_surface import (SURFACES, MovingSurface, check_su
 from fem_granular.eigen.problem import DEFAULT_TARGET, StabilityProblem, bind_base
 from fem_granular.eigen.sensitivities import MATERIAL_FIELDS, PARAMS, sensitivity
 from fem_granular.eigen.residual import TRUE_RESIDUAL_BOUND, UnverifiedEigenpairs, true_residual
-from fem_granular.eigen.solver import EPS_PREFIX, GeneralisedEigenSolver
+from fem_granular.eigen.eps import EPS_PREFIX
+from fem_granular.eigen.solver import GeneralisedEigenSolver
 from fem_granular.eigen.spectrum import (DEFAULT_ATOL, DEFAULT_RTOL, SOLVER_FLOOR, VERDICTS,
                                          Eigenvalue, ShiftError, Spectrum, verdict)
 

@@ -36,7 +36,7 @@ from fem_granular.base import (BaseState, BaseStateSolver, quadrature_degree, so
                                temperature)
 from fem_granular.core import compat
 from fem_granular.eigen.residual import check_pairs, transformation_cause, verified
-from fem_granular.eigen.solver import make_eps, subspace_size
+from fem_granular.eigen.eps import make_eps, subspace_size
 from fem_granular.core import InputError, SolverError
 from fem_granular.core.meshes import PLATE, TOP, graded_nodes
 from fem_granular.core import Material, Resolution

@@ -39,7 +39,7 @@ from fem_granular.core.meshes import PLATE, TOP
 from fem_granular.eigen.periodic import (RIGHT, periodic_constraint, plane_mesh,
                                          real_pair_residual)
 from fem_granular.eigen.residual import TRUE_RESIDUAL_BOUND, verified
-from fem_granular.eigen.solver import make_eps, subspace_size
+from fem_granular.eigen.eps import make_eps, subspace_size
 
 FIELDS = ("U", "V", "a", "theta", "h")
 LAYER_PREFIX = "fem_granular_layer_"

@@ -86,7 +86,7 @@ def nearest_eigenvalues(path, targets, nev: int = 2) -> list[complex]:
     from slepc4py import SLEPc
 
     from fem_granular.eigen.residual import true_residual, verified
-    from fem_granular.eigen.solver import make_eps
+    from fem_granular.eigen.eps import make_eps
 
     d = np.load(path)
     mats = []

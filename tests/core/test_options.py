@@ -6,7 +6,7 @@ from petsc4py import PETSc
 
 from fem_granular.cli.main import joined_petsc_options, main
 from fem_granular.eigen import EPS_PREFIX
-from fem_granular.eigen.solver import make_eps, subspace_size
+from fem_granular.eigen.eps import make_eps, subspace_size
 from fem_granular.core.options import apply_user_options, parse_user_options, remove_options
 
 pytestmark = pytest.mark.contract
