@@ -18,7 +18,7 @@
 # energy to reach the least-stable state and enlarges the range of the stationary mode;
 # $e_p$ acts the same way.
 #
-# Method (fem_granular.chiefs.crossings.neutral_curve): on each $M_t$ the zeros of the L chief and of
+# Method (fem_granular.chiefs.contour.neutral_curve): on each $M_t$ the zeros of the L chief and of
 # the S chief along $Q_t$ are located by brentq, each followed from the previous $M_t$'s
 # (bracketed by doubling steps; $K_x$ of the S chief maximised by Brent at every evaluation,
 # starting from the previous $K_x$); the neutral $Q_t$ is the lower of the two. The dividing

@@ -14,7 +14,7 @@
 # appear) and $Q_{tc2}$ (the layer mode takes over: they disappear) (paper, section 4,
 # figure 14). The paper: $\lambda_x$ rises slowly above $Q_{tc1} = 51.31$ and sharply near
 # $Q_{tc2} = 126.45$. Both critical values are ours, located by root finding
-# (fem_granular.chiefs.crossings.neutral); the S chief's wavelength is continued past $Q_{tc2}$
+# (fem_granular.chiefs.neutral_line.neutral); the S chief's wavelength is continued past $Q_{tc2}$
 # (dashed) to where that chief vanishes. Left: $\lambda_x$ in units of the bed height $H$
 # (the paper's scaling); right: in millimetres for $d_p = 0.5$ mm, using each base
 # state's $H$.

@@ -6,12 +6,12 @@ points and lines along Q_t and M_t (`neutral`, `neutral_curve`, `follow_zero`)."
 from fem_granular.chiefs.contour import follow_zero, neutral_curve
 from fem_granular.chiefs.convergence import UnconvergedChiefs, unconverged_events
 from fem_granular.chiefs.crossings import (CHIEF_PARAMS, CRITICAL_PARAMS, Crossing, ModeChange,
-                                           NeutralResult, QtLine, Vanished, crossing_at, neutral,
-                                           onset_derivatives)
+                                           QtLine, Vanished, crossing_at, onset_derivatives)
 from fem_granular.chiefs.definitions import (DELTA, METHODS, Chief, Chiefs, KSearch, L_is_chief,
                                              brent_max, dominant, interior_maxima,
                                              maximum_brackets)
 from fem_granular.chiefs.dispersion_relation import Dispersion, dispersion, find_chiefs, k_grid
+from fem_granular.chiefs.neutral_line import NeutralResult, neutral
 from fem_granular.chiefs.search import ChiefSearch
 
 __all__ = [

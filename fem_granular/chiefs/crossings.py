@@ -3,8 +3,8 @@ neutral contours across M_t (paper section 4, figs 8, 10, 12-14).
 
 The chiefs at one operating point (the L chief's curvature test, the S chief as the
 largest interior maximum, the dominant eigenvalue) are defined once, in
-fem_granular.chiefs.definitions (ChiefSearch.at); KSearch, Chief(Value), Chiefs and ChiefSearch are
-re-exported here for the diagram and older callers.
+fem_granular.chiefs.definitions (ChiefSearch.at). One line's result, `neutral`, is in
+fem_granular.chiefs.neutral_line.
 
 Along Q_t at fixed M_t (`QtLine`): the base state is continued from the previous Q_t, the S
 search starts from the nearest evaluated K_S, and on a coarse Q_t scan we bracket
@@ -34,13 +34,11 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 from scipy.optimize import brentq
 
-from fem_granular.chiefs.convergence import check_converged, unconverged
 from fem_granular.chiefs.definitions import Chief, Chiefs
 from fem_granular.chiefs.search import ChiefSearch
-from fem_granular.core import InputError, SolverError
+from fem_granular.core import SolverError
 from fem_granular.core import Material
 from fem_granular.eigen import MATERIAL_FIELDS
 
@@ -379,55 +377,6 @@ def crossing_at(search: ChiefSearch, c: Chiefs, chief: Chief, Qt: float,
 
 class Vanished(Exception):
     """A chief vanished inside a bracket of the Omega_L - Omega_S root finder."""
-
-
-@dataclasses.dataclass
-class NeutralResult:
-    Mt: float
-    scan: list[Chiefs]
-    crossings: list[Crossing]
-    set_crossings: dict[str, list[Crossing]]
-    mode_changes: list[ModeChange]
-    solves: int
-    notes: list[str]
-
-    def as_dict(self) -> dict:
-        return {"Mt": self.Mt,
-                "crossings": [c.as_dict() for c in self.crossings],
-                "mode_changes": [m.as_dict() for m in self.mode_changes],
-                "set_crossings": {k: [c.as_dict() for c in v] for k, v in self.set_crossings.items()},
-                "scan": [{"Qt": c.Qt, "L": c.L.re if c.L else None,
-                          "S": c.S.re if c.S else None, "K_S": c.S.K if c.S else None,
-                          "dominant": c.dominant.set if c.dominant else None,
-                          "verdict": c.dominant.verdict if c.dominant else None}
-                         for c in self.scan],
-                "eigen_solves": self.solves, "notes": self.notes,
-                "unconverged": self.unconverged()}
-
-    def unconverged(self) -> list[str]:
-        """Where this line's result rests on an unconverged chief (`convergence.unconverged`)."""
-        return unconverged(self)
-
-    def check_converged(self, resolution, accuracy: str):
-        """Raise UnconvergedChiefs if it does (`convergence.check_converged`)."""
-        check_converged(self, resolution, accuracy)
-
-
-def neutral(search: ChiefSearch, Mt: float, Qt_values, material: Material | None = None,
-            xtol: float = 1e-4) -> NeutralResult:
-    """Crossings of zero and mode changes along Q_t at fixed M_t, bracketed on Qt_values."""
-    Qt_values = np.asarray(Qt_values, dtype=float)
-    if Qt_values.size < 2 or np.any(np.diff(Qt_values) <= 0):
-        raise InputError("the Q_t scan needs at least two increasing values")
-    start = search.solves
-    line = QtLine(search, Mt, material)
-    scan = line.scan(Qt_values)
-    crossings = line.crossings(Qt_values, "dominant", xtol)
-    sets = {w: line.crossings(Qt_values, w, xtol) for w in ("L", "S")}
-    changes = line.mode_changes(Qt_values, xtol)
-    return NeutralResult(Mt=float(Mt), scan=scan, crossings=crossings, set_crossings=sets,
-                         mode_changes=changes, solves=search.solves - start,
-                         notes=line.notes)
 
 
 # Following one chief's zero across M_t (fig 13) lives in fem_granular.chiefs.contour.

@@ -1,7 +1,7 @@
 """The flat and the moving free surface side by side (figure 27, demos/fig27_moving_surface.py).
 
 On the same operating points, for both surfaces: figure 8's diagram (fem_granular.diagram.sweep,
-`surface=`), the neutral points along lines of constant M_t (fem_granular.chiefs.crossings.neutral),
+`surface=`), the neutral points along lines of constant M_t (fem_granular.chiefs.neutral_line.neutral),
 figure 9's dispersion relations at points A and B (Session.dispersion), the column mass
 balance of the leading eigenvectors there (fem_granular.eigen.moving_surface.mass_balance), the
 dominant mode's profile at B, and checks of the moving surface's chiefs against a finer
