@@ -14,7 +14,8 @@
 # moving`). Here the nonlinear $(X, Y)$ layer (`fem-granular evolve --dim 2`: the equations of
 # `forms/` on a box periodic in $X$, the surface moving with the layer) is integrated past the
 # onset: one critical wavelength in the box at several $Q_t$ above $Q_{tc}$, below it from a
-# small and a large perturbation (also on twice the cells in $s$ and $X$), and a box of four
+# small and a large perturbation (also on twice the cells in $s$ and $X$) and from two either side
+# of the threshold the Landau fit predicts there, and a box of four
 # wavelengths from noise. Then the paper's $(5.0, 80.0)$: a box of the wavelength the flat
 # lid's theory says grows fastest, from noise. The report shows (a) the surface mode's
 # amplitude in time, (b) its growth rate against its amplitude squared (the Landau equation's
@@ -58,7 +59,7 @@ def plot(data, path):
     (a, b), (c, d) = ax
     for name, r in data["runs"].items():
         h = r["history"]
-        if name.startswith(("above", "below")):
+        if name.startswith(("above", "below", "edge")) and not name.endswith("_fine"):
             # how the run ended, in its own words: "close packing" rather than "failed"
             end = (r["record"].get("cause") or r["record"]["outcome"]).split(" at ")[0]
             a.semilogy(h["t"], h["h_1"], label=f"{name} ({end})")

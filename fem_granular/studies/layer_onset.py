@@ -58,6 +58,11 @@ def cases(Qt_c: float, K_c: float, quick: bool = False) -> dict:
     out[f"below_{below:g}_large"] = one + ["--Qt", repr(below), "--amplitude", "0.42",
                                             "--t-end", "200"]
     if not quick:
+        # two starts either side of the threshold sqrt(-sigma / g) the Landau fit predicts
+        # there (the small start's h_1 is about 0.26 of its amplitude): the subcritical test
+        for side, amplitude in (("lo", "0.174"), ("hi", "0.271")):
+            out[f"edge_{below:g}_{side}"] = one + ["--Qt", repr(below), "--amplitude",
+                                                   amplitude, "--t-end", "200"]
         # the resolution check on the two runs below onset: there the outcome (decay or growth)
         # hangs on the rates, and the runs are short enough for four times the cells
         fine = common[:-4] + ["--cells", str(2 * CELLS), "--tol", "1e-5",
@@ -199,6 +204,7 @@ def verdicts(data: dict) -> list[Verdict]:
         out.append(Verdict(f"from noise, the box of {BOX_WAVES} critical wavelengths selects the "
                            "critical wavelength", lam_c, lam, sel["n"] == BOX_WAVES,
                            f"the dominant surface harmonic is n = {BOX_WAVES}", "29c"))
+    out += threshold_verdicts(data)
     paper = data["runs"].get("paper_5_80")
     chief = data.get("flat_chief")
     if paper and chief:
@@ -224,6 +230,38 @@ def verdicts(data: dict) -> list[Verdict]:
                            "same outcome", a, b, same and abs(b - a) <= 0.2 * abs(b),
                            "within 20 %, both grow or both decay", "29a"))
     return out
+
+
+def landau_threshold(data: dict) -> dict | None:
+    """h_1* = sqrt(-sigma / g) below onset: sigma the small start's fitted rate there, g the
+    Landau fit at the lowest Q_t above onset (the nearest one measured)."""
+    small = data["runs"].get((data.get("below") or (None,))[0])
+    above = sorted(((r["record"]["Qt"], r["fit"]) for k, r in data["runs"].items()
+                    if k.startswith("above") and r.get("fit")), key=lambda x: x[0])
+    if not (small and above) or small["record"]["growth_rate_fit"] is None:
+        return None
+    sigma, (Qt_g, fit) = small["record"]["growth_rate_fit"], above[0]
+    if sigma >= 0 or fit["g"] <= 0:
+        return None
+    return {"h": math.sqrt(-sigma / fit["g"]), "sigma": sigma, "g": fit["g"], "Qt_g": Qt_g}
+
+
+def threshold_verdicts(data: dict) -> list[Verdict]:
+    """Every coarse run below onset: starts under the Landau threshold decay, above it grow."""
+    th = landau_threshold(data)
+    runs = {k: r for k, r in data["runs"].items()
+            if k.startswith(("below", "edge")) and not k.endswith("_fine")}
+    if th is None or len(runs) < 3:
+        return []
+    starts = sorted((r["history"]["h_1"][0], _rises(r["history"]), k) for k, r in runs.items())
+    holds = all(grows == (h0 > th["h"]) for h0, grows, _ in starts)
+    ours = "; ".join(f"h_1(0) = {h0:.3g} {'grows' if grows else 'decays'}"
+                     for h0, grows, _ in starts)
+    return [Verdict(f"below onset the Landau threshold h_1* = sqrt(-sigma / g) = {th['h']:.3g} "
+                    f"(sigma = {th['sigma']:.4g} from the small start, g = {th['g']:.3g} fitted "
+                    f"at Q_t = {th['Qt_g']:g}) separates the starts that decay from those that "
+                    "grow", None, ours, holds, "every start below h_1* decays, above it grows",
+                    "29a")]
 
 
 def _rises(history: dict) -> bool:

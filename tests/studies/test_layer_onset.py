@@ -90,3 +90,23 @@ def test_cases_hold_the_fine_pair_and_the_box():
     assert int(arg(box, "--waves")) == layer_onset.BOX_WAVES
     assert int(arg(box, "--nx")) == layer_onset.BOX_WAVES * int(arg(small, "--nx"))
     assert set(layer_onset.cases(45.14, 2.27, quick=True)) < set(c)
+
+
+def _run(Qt, h0, h_end, rate=None, fit=None):
+    return {"record": {"Qt": Qt, "growth_rate_fit": rate},
+            "history": {"t": np.array([0.0, 1.0]), "h_1": np.array([h0, h_end])}, "fit": fit}
+
+
+@pytest.mark.consistency
+def test_the_landau_threshold_separates_decay_from_growth():
+    fit = {"sigma": 0.02, "g": 4.0, "sigma_err": 0.0, "g_err": 0.0}
+    runs = {"above_46": _run(46.0, 1e-3, 0.2, fit=fit),
+            "below_44.5_small": _run(44.5, 0.03, 0.01, rate=-0.0125),
+            "below_44.5_large": _run(44.5, 0.11, 0.2),
+            "edge_44.5_lo": _run(44.5, 0.045, 0.04), "edge_44.5_hi": _run(44.5, 0.07, 0.1)}
+    data = {"runs": runs, "below": ("below_44.5_small", "below_44.5_large")}
+    th = layer_onset.landau_threshold(data)
+    assert th["h"] == pytest.approx(math.sqrt(0.0125 / 4.0))
+    assert [v.holds for v in layer_onset.threshold_verdicts(data)] == [True]
+    runs["edge_44.5_lo"] = _run(44.5, 0.045, 0.05)          # grows below the threshold
+    assert [v.holds for v in layer_onset.threshold_verdicts(data)] == [False]
