@@ -13,11 +13,11 @@
 # stationary short-wave mode (onset $Q_{tc}$, wavenumber $K_c$, from `neutral --surface
 # moving`). Here the nonlinear $(X, Y)$ layer (`fem-granular evolve --dim 2`: the equations of
 # `forms/` on a box periodic in $X$, the surface moving with the layer) is integrated past the
-# onset: one critical wavelength in the box at several $Q_t$ above $Q_{tc}$, below it from a
-# small and a large perturbation (also on twice the cells in $s$ and $X$) and from two either side
-# of the threshold the Landau fit predicts there, and a box of four
-# wavelengths from noise. Then the paper's $(5.0, 80.0)$: a box of the wavelength the flat
-# lid's theory says grows fastest, from noise. The report shows (a) the surface mode's
+# onset: one critical wavelength in the box at several $Q_t$ above $Q_{tc}$; below it from a
+# small and a large perturbation (also on twice the cells in $s$ and $X$) and from two either
+# side of the threshold the Landau fit predicts there; a box of four wavelengths from noise.
+# Then the paper's $(5.0, 80.0)$: a box of the wavelength the flat lid's theory says grows
+# fastest, from noise. The report shows (a) the surface mode's
 # amplitude in time, (b) its growth rate against its amplitude squared (the Landau equation's
 # test: a rate that rises with the amplitude is a subcritical bifurcation), (c) the harmonics
 # of the four-wavelength box, (d) the surface mode at $(5.0, 80.0)$ against the two linear
