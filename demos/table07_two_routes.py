@@ -70,9 +70,9 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
     verdicts = study.verdicts(data)
     return "\n".join([
         "## Beyond the paper: two routes to the moving-surface eigenvalues", "",
-        f"|difference| between each Fourier eigenvalue (P{res['degree']} in s, {res['cells']} "
-        "cells unless the table says more) and the nearest eigenvalue of the (X, Y) box's "
-        "linearisation (the same s mesh; nx cells in X over one wavelength), per box:", "",
+        f"|difference| between each Fourier eigenvalue (P{res['degree']} in s) and the nearest "
+        "eigenvalue of the (X, Y) box's linearisation (the same s mesh; nx cells in X over one "
+        "wavelength), per box:", "",
         *table(data), "",
         "Data: `table07_two_routes.csv`. " + summary(verdicts) + ":", "", markdown(verdicts),
         "", f"Study run time {data['runtime_s']:.1f} s."])

@@ -17,7 +17,6 @@ each Fourier eigenvalue are found here, on the complex build, by shift-and-inver
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -34,9 +33,6 @@ from fem_granular.core.petsc_build import serial_environment
 # The issue's points: A at K_x = 0.5, B at 2.2, and two unstable stationary points at 2.5.
 POINTS = (("A", 3.0, 19.83, 0.5), ("B", 4.75, 51.31, 2.2), ("C", 3.0, 51.31, 2.5),
           ("D", 4.75, 120.0, 2.5))
-# Cells in s where the default leaves the two routes' s discretisations further apart than
-# the agreement asked for: at D the difference levels at about 2e-6 on 24 cells, whatever nx.
-CELLS = {"D": 48}
 NX = (4, 8, 16, 32)
 AGREEMENT = 1e-6
 TWO_ROUTES_PREFIX = "fem_granular_two_routes_"
@@ -183,9 +179,7 @@ def compute(nx_values=NX, resolution=Resolution(), material=Material(), points=P
     """compare_point at every point of `points` (quick: the two finest nx left out)."""
     nx_values = tuple(nx_values[:2] if quick else nx_values)
     t0 = time.perf_counter()
-    rows = [compare_point(name, Mt, Qt, K, nx_values,
-                          dataclasses.replace(resolution, cells=CELLS.get(name, resolution.cells)),
-                          material)
+    rows = [compare_point(name, Mt, Qt, K, nx_values, resolution, material)
             for name, Mt, Qt, K in points]
     return {"points": rows, "nx": nx_values, "resolution": resolution.as_dict(),
             "runtime_s": time.perf_counter() - t0}
