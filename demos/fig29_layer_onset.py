@@ -60,8 +60,11 @@ def plot(data, path):
     for name, r in data["runs"].items():
         h = r["history"]
         if name.startswith(("above", "below", "edge")) and not name.endswith("_fine"):
-            # how the run ended, in its own words: "close packing" rather than "failed"
+            # how the run ended, in its own words: "close packing" rather than "failed", and
+            # "decays" where the record's criteria leave the outcome undecided
             end = (r["record"].get("cause") or r["record"]["outcome"]).split(" at ")[0]
+            if r["record"]["outcome"] != "failed":
+                end = "grows" if study.rises(h) else "decays"
             a.semilogy(h["t"], h["h_1"], label=f"{name} ({end})")
         f = r.get("fit")
         if f and name.startswith("above"):
@@ -77,7 +80,8 @@ def plot(data, path):
     a.legend(fontsize=6)
     b.set_xlabel("$h_1^2$")
     b.set_ylabel(r"$d \ln h_1 / dt$")
-    b.legend(fontsize=6)
+    if b.lines:
+        b.legend(fontsize=6)
     box = data["runs"].get(study.BOX)
     if box:
         h, w = box["history"], study.BOX_WAVES
@@ -95,11 +99,18 @@ def plot(data, path):
         keep = h["t"] > 0
         t, h1 = h["t"][keep], h["h_1"][keep]
         d.semilogy(t, h1, label="the layer (moving surface)")
+        # both linear theories from the surface mode's peak (the noise starts it at zero)
+        peak = study.decay_of_surface(h)
         moving = paper["record"]["eigenvalue_2d_linear"]["re"]
+        tt = np.linspace(peak["t_peak"], t[-1], 100)
         for rate, style, name in ((chief["re"], "r--", "flat lid"), (moving, "k:", "moving")):
-            d.semilogy(t, h1[0] * np.exp(rate * (t - t[0])), style, lw=0.8,
+            line = peak["peak"] * np.exp(rate * (tt - peak["t_peak"]))
+            inside = line < 1.0
+            d.semilogy(tt[inside], line[inside], style, lw=0.8,
                        label=f"linear, {name}: {rate:+.3f}")
-        d.set_ylim(max(h1.min(), 1e-12) / 3, h1.max() * 30)
+        floor = 10 * paper["record"]["integrator"]["atol"]
+        d.axhline(floor, color="0.5", lw=0.6, label="10 x the absolute tolerance")
+        d.set_ylim(max(h1.min(), 1e-12) / 3, 3.0)
         d.set_xlabel("t")
         d.set_ylabel("$h_1$ at (5.0, 80.0)")
         d.legend(fontsize=6)

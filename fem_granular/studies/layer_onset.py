@@ -100,15 +100,23 @@ def paper_case(K_flat: float) -> list[str]:
             "0.05", "--perturb", "random", "--seed", "1", "--t-end", "60"]
 
 
-def decay_of_surface(history: dict) -> dict:
-    """The surface harmonic h_1 at its largest and at the end, and the rate of a line through
-    ln h_1 over the second half of the run."""
+def decay_of_surface(history: dict, floor: float = 0.0) -> dict:
+    """The surface harmonic h_1 at its largest and at the end, and its decay rate from the
+    peak until it falls below `floor` (ten times the run's absolute tolerance: below that the
+    step control does not resolve it): a line through ln h_1 at its local maxima (a damped
+    oscillation's envelope), or through every sample where there are fewer than three."""
     t, h = history["t"], history["h_1"]
-    i = int(np.argmax(h))
-    half = t >= t[i] + 0.5 * (t[-1] - t[i])
-    rate = float(np.polyfit(t[half], np.log(np.maximum(h[half], 1e-300)), 1)[0])
-    return {"peak": float(h[i]), "t_peak": float(t[i]), "end": float(h[-1]),
-            "t_end": float(t[-1]), "rate": rate}
+    i0 = int(np.argmax(h))
+    after = np.flatnonzero((np.arange(h.size) >= i0) & (h > floor))
+    last = int(after[-1]) if after.size else i0
+    if last - i0 < 2:
+        raise SolverError("the surface mode never decays above the resolved floor: no rate")
+    peaks = [i for i in range(max(i0, 1), last) if h[i] > h[i - 1] and h[i] >= h[i + 1]]
+    use = np.array(peaks if len(peaks) >= 3 else range(i0, last + 1))
+    rate = float(np.polyfit(t[use], np.log(h[use]), 1)[0])
+    return {"peak": float(h[i0]), "t_peak": float(t[i0]), "end": float(h[-1]),
+            "t_end": float(t[-1]), "rate": rate, "t_floor": float(t[last]),
+            "envelope": len(peaks) >= 3}
 
 
 def run_case(argv: list[str], out: Path, timeout: float = 6 * 3600) -> dict:
@@ -189,7 +197,7 @@ def verdicts(data: dict) -> list[Verdict]:
                            "g above 3 standard errors of its fit at every run", "29b"))
     small, large = (data["runs"].get(k) for k in data.get("below", (None, None)))
     if small and large:
-        grow_small, grow_large = _rises(small["history"]), _rises(large["history"])
+        grow_small, grow_large = rises(small["history"]), rises(large["history"])
         out.append(Verdict("below onset a small perturbation decays and a large one grows "
                            "(the finite-amplitude instability of a subcritical bifurcation)",
                            None, f"small: {'grows' if grow_small else 'decays'}, large: "
@@ -208,16 +216,23 @@ def verdicts(data: dict) -> list[Verdict]:
     paper = data["runs"].get("paper_5_80")
     chief = data.get("flat_chief")
     if paper and chief:
-        d = decay_of_surface(paper["history"])
+        floor = 10 * paper["record"]["integrator"]["atol"]
+        d = decay_of_surface(paper["history"], floor)
         moving = paper["record"]["eigenvalue_2d_linear"]
         out.append(Verdict(
             f"at the paper's (5.0, 80.0), in a box of the flat lid's fastest wavelength (its S "
             f"chief grows at {chief['re']:+.4f} at K_x = {chief['K']:.4f}), the layer with its "
-            f"surface moving (leading Omega there {moving['re']:+.4f} {moving['im']:+.4f}i) "
-            "lets the surface mode die out", None,
+            "surface moving lets the surface mode die out", None,
             f"h_1 {d['peak']:.2e} at t = {d['t_peak']:.3g} -> {d['end']:.2e} at t = "
-            f"{d['t_end']:.3g}, rate {d['rate']:+.3f}", d["end"] < 1e-3 * d["peak"],
+            f"{d['t_end']:.3g}", d["end"] < 1e-3 * d["peak"],
             "h_1 at the end below 1e-3 of its largest", "29d"))
+        out.append(Verdict(
+            "there it decays at the moving-surface theory's rate (leading Omega "
+            f"{moving['re']:+.4f} {moving['im']:+.4f}i), not grows at the flat lid's",
+            moving["re"], d["rate"], abs(d["rate"] - moving["re"]) <= 0.02 * abs(moving["re"]),
+            f"{'envelope' if d['envelope'] else 'line'} of ln h_1 from its peak to t = "
+            f"{d['t_floor']:.3g} (h_1 above ten times the absolute tolerance, {floor:.1e}), "
+            "within 2 %", "29d"))
     for name in data.get("below", ()):
         coarse, fine = data["runs"].get(name), data["runs"].get(f"{name}_fine")
         if not (coarse and fine):
@@ -225,7 +240,7 @@ def verdicts(data: dict) -> list[Verdict]:
         a, b = coarse["record"]["growth_rate_fit"], fine["record"]["growth_rate_fit"]
         if a is None or b is None:
             continue
-        same = _rises(coarse["history"]) == _rises(fine["history"])
+        same = rises(coarse["history"]) == rises(fine["history"])
         out.append(Verdict(f"{name}: the fitted rate on twice the cells in s and in X, and the "
                            "same outcome", a, b, same and abs(b - a) <= 0.2 * abs(b),
                            "within 20 %, both grow or both decay", "29a"))
@@ -253,7 +268,7 @@ def threshold_verdicts(data: dict) -> list[Verdict]:
             if k.startswith(("below", "edge")) and not k.endswith("_fine")}
     if th is None or len(runs) < 3:
         return []
-    starts = sorted((r["history"]["h_1"][0], _rises(r["history"]), k) for k, r in runs.items())
+    starts = sorted((r["history"]["h_1"][0], rises(r["history"]), k) for k, r in runs.items())
     holds = all(grows == (h0 > th["h"]) for h0, grows, _ in starts)
     ours = "; ".join(f"h_1(0) = {h0:.3g} {'grows' if grows else 'decays'}"
                      for h0, grows, _ in starts)
@@ -264,7 +279,8 @@ def threshold_verdicts(data: dict) -> list[Verdict]:
                     "29a")]
 
 
-def _rises(history: dict) -> bool:
+def rises(history: dict) -> bool:
+    """The surface mode ends larger than it started."""
     h = history["h_1"]
     return bool(h[-1] > h[0])
 

@@ -74,8 +74,14 @@ def test_decay_of_the_surface_mode_from_its_peak():
     h = np.where(t < 1, 1e-3 * t, 1e-3 * np.exp(-0.4 * (t - 1)))
     d = layer_onset.decay_of_surface({"t": t, "h_1": h})
     assert d["t_peak"] == pytest.approx(1.0) and d["peak"] == pytest.approx(1e-3)
-    assert d["rate"] == pytest.approx(-0.4, rel=1e-9)
+    assert d["rate"] == pytest.approx(-0.4, rel=1e-9) and not d["envelope"]
     assert d["end"] == pytest.approx(h[-1])
+    # a damped oscillation, and below the floor a tail the rate must not see
+    osc = 1e-3 * np.exp(-0.3 * t) * np.abs(np.cos(1.2 * t)) + 1e-12
+    tail = np.where(t > 40, 1e-9 * np.exp(-0.01 * (t - 40)), osc)
+    d = layer_onset.decay_of_surface({"t": t, "h_1": tail}, floor=1e-8)
+    assert d["envelope"] and d["t_floor"] < 40
+    assert d["rate"] == pytest.approx(-0.3, rel=2e-2)
 
 
 @pytest.mark.contract
