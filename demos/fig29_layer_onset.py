@@ -124,8 +124,11 @@ def plot(data, path):
 
 def scene(out: Path, session=None, quick: bool = False) -> str:
     Qt_c, K_c = onset()
-    chief = study.flat_chief(session if session is not None else Session())
-    data = study.compute(out / "cache" / "layer", Qt_c, K_c, quick=quick, flat_chief=chief)
+    session = session if session is not None else Session()
+    chief = study.flat_chief(session)
+    rates = study.box_linear_rates(session, K_c)
+    data = study.compute(out / "cache" / "layer", Qt_c, K_c, quick=quick, flat_chief=chief,
+                         box_rates=rates)
     plot(data, out / "fig29_layer_onset.png")
     last = next((r for k, r in data["runs"].items() if k.startswith("above")), None)
     shutil.copyfile(Path(last["record"]["files"]["final_state"]), out / "fig29_last_state.png")

@@ -92,6 +92,13 @@ def flat_chief(session) -> dict:
     return {"K": float(S.K), "re": float(S.re), "im": float(S.im)}
 
 
+def box_linear_rates(session, K_c: float, Qt: float = 50.0) -> dict:
+    """The moving surface's leading Omega_r at each harmonic n K_c / BOX_WAVES the box holds
+    (n = 1 .. 2 BOX_WAVES): what linear theory says the box of noise selects."""
+    return {n: float(session.leading(MT, Qt, n * K_c / BOX_WAVES, surface="moving").re)
+            for n in range(1, 2 * BOX_WAVES + 1)}
+
+
 def paper_case(K_flat: float) -> list[str]:
     """At the paper's (5.0, 80.0): a box of the wavelength the flat lid's theory says grows
     fastest (its S chief), from smooth random noise of a finite amplitude."""
@@ -212,6 +219,14 @@ def verdicts(data: dict) -> list[Verdict]:
         out.append(Verdict(f"from noise, the box of {BOX_WAVES} critical wavelengths selects the "
                            "critical wavelength", lam_c, lam, sel["n"] == BOX_WAVES,
                            f"the dominant surface harmonic is n = {BOX_WAVES}", "29c"))
+        rates = data.get("box_rates")
+        if rates:
+            fastest = max(rates, key=rates.get)
+            out.append(Verdict(
+                "the box selects the harmonic that grows fastest by the moving-surface linear "
+                "theory (" + ", ".join(f"n = {n}: {r:+.4f}" for n, r in sorted(rates.items())
+                                       if abs(n - fastest) <= 1) + ")",
+                fastest, sel["n"], sel["n"] == fastest, "the same n", "29c"))
     out += threshold_verdicts(data)
     paper = data["runs"].get("paper_5_80")
     chief = data.get("flat_chief")
@@ -286,7 +301,7 @@ def rises(history: dict) -> bool:
 
 
 def compute(root: Path, Qt_c: float, K_c: float, quick: bool = False,
-            flat_chief: dict | None = None) -> dict:
+            flat_chief: dict | None = None, box_rates: dict | None = None) -> dict:
     """Every run of `cases` under root/<name>, their Landau fits and the selection; with
     `flat_chief` (the flat lid's S chief at PAPER_POINT: K, re) also the run of `paper_case`."""
     runs = {}
@@ -299,4 +314,5 @@ def compute(root: Path, Qt_c: float, K_c: float, quick: bool = False,
         r["argv"] = argv
         runs[name] = r
     below = tuple(k for k in runs if k.startswith("below") and not k.endswith("_fine"))
-    return {"runs": runs, "Qt_c": Qt_c, "K_c": K_c, "below": below, "flat_chief": flat_chief}
+    return {"runs": runs, "Qt_c": Qt_c, "K_c": K_c, "below": below, "flat_chief": flat_chief,
+            "box_rates": box_rates}

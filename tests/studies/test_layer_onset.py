@@ -116,3 +116,16 @@ def test_the_landau_threshold_separates_decay_from_growth():
     assert [v.holds for v in layer_onset.threshold_verdicts(data)] == [True]
     runs["edge_44.5_lo"] = _run(44.5, 0.045, 0.05)          # grows below the threshold
     assert [v.holds for v in layer_onset.threshold_verdicts(data)] == [False]
+
+
+@pytest.mark.consistency
+def test_the_box_verdicts_name_the_selected_and_the_fastest_harmonic():
+    t = np.linspace(0, 10, 101)
+    w = layer_onset.BOX_WAVES
+    hist = {"t": t, **{f"h_{n}": 1e-4 * np.exp((0.5 if n == w else 0.1) * t) for n in (1, w, 2 * w)}}
+    box = {"record": {"L": w * 2 * math.pi / 2.0}, "history": hist}
+    data = {"runs": {layer_onset.BOX: box}, "K_c": 2.0,
+            "box_rates": {1: -0.1, w: 0.11, w + 1: 0.08}}
+    assert [v.holds for v in layer_onset.verdicts(data)] == [True, True]
+    data["box_rates"][w + 1] = 0.2            # linear theory would pick another harmonic
+    assert [v.holds for v in layer_onset.verdicts(data)] == [True, False]
