@@ -50,3 +50,23 @@ def serial_environment(scalar: str) -> dict:
     if scalar == "real":
         env["FEM_GRANULAR_SCALAR"] = "real"
     return env
+
+
+def run_child(argv: list[str], scalar: str, what: str, timeout: float) -> dict:
+    """`argv` (a python -m command printing one JSON object) in a fresh serial interpreter
+    on the `scalar` build; its JSON, or SolverError naming `what` and the child's last
+    `error:` line (else its last line of stderr)."""
+    import json
+    import subprocess
+
+    try:
+        proc = subprocess.run(argv, env=serial_environment(scalar), capture_output=True,
+                              text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise SolverError(f"{what} did not finish in {timeout:g} s") from None
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("error:")]
+        cause = lines[-1] if lines else (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        raise SolverError(f"{what} failed ({scalar} PETSc subprocess): {cause}")
+    return json.loads(proc.stdout)
+

@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 
 from fem_granular.core import Material, Resolution, SolverError
-from fem_granular.core.petsc_build import serial_environment
+from fem_granular.core.petsc_build import run_child
 
 
 def compute(Mt, Qt, K, resolution: Resolution, material: Material, surface="moving", nev=6):
@@ -32,20 +31,11 @@ def compute(Mt, Qt, K, resolution: Resolution, material: Material, surface="movi
 def fourier_spectrum(Mt, Qt, K, resolution: Resolution, material: Material, surface="moving",
                      nev=6, timeout=600) -> dict:
     """`compute` in a fresh interpreter on the complex PETSc build (this one may be real)."""
-    env = serial_environment("complex")
     argv = [sys.executable, "-m", "fem_granular.eigen.fourier_point", "--Mt", repr(Mt),
             "--Qt", repr(Qt), "--K", repr(K), "--cells", str(resolution.cells),
             "--degree", str(resolution.degree), "--grading", repr(resolution.grading),
             "--surface", surface, "--nev", str(nev), "--material", material.to_json()]
-    try:
-        proc = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        raise SolverError(f"the Fourier eigenproblem did not finish in {timeout} s") from None
-    if proc.returncode != 0:
-        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("error:")]
-        cause = lines[-1] if lines else (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise SolverError(f"the Fourier eigenproblem failed (complex PETSc subprocess): {cause}")
-    return json.loads(proc.stdout)
+    return run_child(argv, "complex", "the Fourier eigenproblem", timeout)
 
 
 def main(argv=None) -> int:

@@ -29,7 +29,7 @@ import numpy as np
 
 from fem_granular.core import Resolution, SolverError
 from fem_granular.core.numerics import richardson
-from fem_granular.core.petsc_build import serial_environment
+from fem_granular.core.petsc_build import run_child
 from fem_granular.studies.verdicts import Verdict
 
 POINT = (3.0, 50.0)
@@ -84,12 +84,7 @@ def compute(quick: bool = False, timeout: float = 3600) -> dict:
     argv = [sys.executable, "-m", "fem_granular.studies.layer_work_precision"]
     if quick:
         argv.append("--quick")
-    proc = subprocess.run(argv, env=serial_environment("real"), capture_output=True, text=True,
-                          timeout=timeout)
-    if proc.returncode != 0:
-        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise SolverError(f"the layer's work-precision study failed (real PETSc child): {tail}")
-    data = json.loads(proc.stdout)
+    data = run_child(argv, "real", "the layer's work-precision study", timeout)
     data["ranks"] = ranks(t_end=1.0 if quick else 4.0)
     return data
 

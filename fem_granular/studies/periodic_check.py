@@ -30,7 +30,6 @@ import argparse
 import dataclasses
 import json
 import math
-import subprocess
 import sys
 import time
 
@@ -38,7 +37,7 @@ import numpy as np
 
 from fem_granular.core import InputError, SolverError
 from fem_granular.core import Material, Resolution
-from fem_granular.core.petsc_build import serial_environment
+from fem_granular.core.petsc_build import run_child
 
 DEFAULT_CELLS = 24
 DEFAULT_DEGREE = Resolution().degree
@@ -69,21 +68,12 @@ def solve_plane(Mt, Qt, K, nx_values, cells, degree, grading, material: Material
 def run_plane_subprocess(Mt, Qt, K, nx_values, cells, degree, grading, material: Material,
                          nev=12, timeout=600) -> dict:
     """solve_plane in a fresh interpreter on the real PETSc build; returns its JSON."""
-    env = serial_environment("real")
     argv = [sys.executable, "-m", "fem_granular.studies.periodic_check", "--plane",
             "--Mt", repr(Mt), "--Qt", repr(Qt), "--K", repr(K),
             "--nx", ",".join(str(int(n)) for n in nx_values), "--cells", str(cells),
             "--degree", str(degree), "--grading", repr(grading), "--nev", str(nev),
             "--material", json.dumps(material.as_dict())]
-    try:
-        proc = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        raise SolverError(f"the periodic 2D eigenproblem did not finish in {timeout} s") from None
-    if proc.returncode != 0:
-        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("error:")]
-        cause = lines[-1] if lines else (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise SolverError(f"the periodic 2D eigenproblem failed (real PETSc subprocess): {cause}")
-    return json.loads(proc.stdout)
+    return run_child(argv, "real", "the periodic 2D eigenproblem", timeout)
 
 
 # ---- the comparison (complex PETSc process) ------------------------------------------------

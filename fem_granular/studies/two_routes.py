@@ -20,7 +20,6 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_granular.core import Material, Resolution, SolverError
-from fem_granular.core.petsc_build import serial_environment
+from fem_granular.core.petsc_build import run_child
 
 # The points: A at K_x = 0.5, B at 2.2, and two unstable stationary points at 2.5.
 POINTS = (("A", 3.0, 19.83, 0.5), ("B", 4.75, 51.31, 2.2), ("C", 3.0, 51.31, 2.5),
@@ -61,17 +60,12 @@ def box_matrices(Mt, Qt, K, nx_values, resolution: Resolution, material: Materia
 
 
 def run_box_subprocess(Mt, Qt, K, nx_values, resolution, material, folder, timeout=3600) -> dict:
-    env = serial_environment("real")
     argv = [sys.executable, "-m", "fem_granular.studies.two_routes", "--Mt", repr(Mt),
             "--Qt", repr(Qt), "--K", repr(K), "--nx", ",".join(map(str, nx_values)),
             "--cells", str(resolution.cells), "--degree", str(resolution.degree),
             "--grading", repr(resolution.grading), "--material", material.to_json(),
             "--folder", str(folder)]
-    proc = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout)
-    if proc.returncode != 0:
-        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise SolverError(f"the (X, Y) box's linearisation failed (real PETSc subprocess): {tail}")
-    return json.loads(proc.stdout)
+    return run_child(argv, "real", "the (X, Y) box's linearisation", timeout)
 
 
 # ---- the comparison on the complex build ----------------------------------------------------

@@ -18,3 +18,24 @@ def test_launcher_variables_are_dropped_and_the_build_chosen(monkeypatch):
     assert serial_environment("real")["FEM_GRANULAR_SCALAR"] == "real"
     with pytest.raises(ValueError):
         serial_environment("quad")
+
+
+@pytest.mark.contract
+def test_a_child_gives_its_json_or_its_error_line():
+    import sys
+
+    from fem_granular.core import SolverError
+    from fem_granular.core.petsc_build import run_child
+
+    ok = [sys.executable, "-c", "import json, os; print(json.dumps("
+          "{'scalar': os.environ.get('FEM_GRANULAR_SCALAR')}))"]
+    assert run_child(ok, "real", "the probe", 60) == {"scalar": "real"}
+    assert run_child(ok, "complex", "the probe", 60) == {"scalar": None}
+    bad = [sys.executable, "-c", "import sys; print('noise', file=sys.stderr); "
+           "print('error: the cause', file=sys.stderr); sys.exit(1)"]
+    with pytest.raises(SolverError, match="the probe failed \\(real PETSc subprocess\\): "
+                                          "error: the cause"):
+        run_child(bad, "real", "the probe", 60)
+    slow = [sys.executable, "-c", "import time; time.sleep(5)"]
+    with pytest.raises(SolverError, match="did not finish in 0.5 s"):
+        run_child(slow, "real", "the probe", 0.5)
