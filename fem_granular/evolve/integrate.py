@@ -34,7 +34,8 @@ from fem_granular.core import InputError, OutputError, SolverError
 from fem_granular.evolve import checkpoint
 from fem_granular.evolve.checkpoint import Run
 from fem_granular.evolve.lagrangian import DensityProbe, LagrangianProblem, check_physical, leading_mode
-from fem_granular.evolve.ts import CHECKPOINT, TS_OPTIONS, TS_PREFIX, SteppedTS, make_ts
+from fem_granular.evolve.ts import (CHECKPOINT, TS_OPTIONS, TS_PREFIX, SteppedTS, check_run,
+                                    make_ts)
 from fem_granular.core import Material, Resolution
 
 FRAMES = 400                 # profiles kept for the images, XDMF and GIF
@@ -80,14 +81,7 @@ class EvolveConfig:
 def check_config(cfg: EvolveConfig):
     from fem_granular.core.budget import check_evolution
 
-    if not (math.isfinite(cfg.amplitude) and 0.0 <= cfg.amplitude <= 1.0):
-        raise InputError(f"--amplitude must lie in [0, 1], got {float(cfg.amplitude)!r}")
-    if cfg.perturb not in ("mode", "random", "none"):
-        raise InputError(f"--perturb must be mode or random, got {cfg.perturb!r}")
-    if not (math.isfinite(cfg.tol) and 1e-12 <= cfg.tol <= 1e-1):
-        raise InputError(f"--tol must lie in [1e-12, 0.1], got {float(cfg.tol)!r}")
-    if cfg.t_end is not None and not (math.isfinite(cfg.t_end) and cfg.t_end > 0):
-        raise InputError(f"--t-end must be a positive number, got {float(cfg.t_end)!r}")
+    check_run(cfg.amplitude, cfg.perturb, cfg.tol, cfg.t_end)
     for name in ("dt0", "fixed_dt"):
         x = getattr(cfg, name)
         if x is not None and not (math.isfinite(x) and x > 0):

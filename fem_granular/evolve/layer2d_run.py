@@ -26,7 +26,7 @@ from petsc4py import PETSc
 
 from fem_granular.core import InputError, Material, Resolution, SolverError, compat
 from fem_granular.core.provenance import forms_hash, package_version, result_options
-from fem_granular.evolve.ts import CHECKPOINT, TS_OPTIONS, SteppedTS, make_ts
+from fem_granular.evolve.ts import CHECKPOINT, TS_OPTIONS, SteppedTS, check_run, make_ts
 from fem_granular.evolve.layer2d import DensityCheck, LayerProblem
 from fem_granular.evolve.layer2d_sample import BoxSampler
 
@@ -82,14 +82,7 @@ def check_config(cfg: LayerConfig):
         raise InputError(f"the period L must be a positive number, got {cfg.length!r}")
     if not (isinstance(cfg.nx, int) and 2 <= cfg.nx <= 4096):
         raise InputError(f"--nx must be an integer from 2 to 4096, got {cfg.nx!r}")
-    if not (math.isfinite(cfg.amplitude) and 0.0 <= cfg.amplitude <= 1.0):
-        raise InputError(f"--amplitude must lie in [0, 1], got {cfg.amplitude!r}")
-    if cfg.perturb not in ("mode", "random", "none"):
-        raise InputError(f"--perturb must be mode or random, got {cfg.perturb!r}")
-    if not (math.isfinite(cfg.tol) and 1e-12 <= cfg.tol <= 1e-1):
-        raise InputError(f"--tol must lie in [1e-12, 0.1], got {cfg.tol!r}")
-    if not (math.isfinite(cfg.t_end) and cfg.t_end > 0):
-        raise InputError(f"--t-end must be a positive number, got {cfg.t_end!r}")
+    check_run(cfg.amplitude, cfg.perturb, cfg.tol, cfg.t_end)
 
 
 class TimeStepper(SteppedTS):

@@ -5,9 +5,11 @@ one-step driver that restarts it from a whole state (t, x, next dt).
 
 from __future__ import annotations
 
+import math
+
 from petsc4py import PETSc
 
-from fem_granular.core import SolverError
+from fem_granular.core import InputError, SolverError
 from fem_granular.core.options import set_defaults
 
 TS_PREFIX = "fem_granular_evolve_"
@@ -84,3 +86,15 @@ class SteppedTS:
         if t == "arkimex":
             t += " " + self.ts.getARKIMEXType()
         return t
+
+
+def check_run(amplitude: float, perturb: str, tol: float, t_end: float | None):
+    """The inputs both evolutions share: one InputError naming the flag."""
+    if not (math.isfinite(amplitude) and 0.0 <= amplitude <= 1.0):
+        raise InputError(f"--amplitude must lie in [0, 1], got {float(amplitude)!r}")
+    if perturb not in ("mode", "random", "none"):
+        raise InputError(f"--perturb must be mode or random, got {perturb!r}")
+    if not (math.isfinite(tol) and 1e-12 <= tol <= 1e-1):
+        raise InputError(f"--tol must lie in [1e-12, 0.1], got {float(tol)!r}")
+    if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
+        raise InputError(f"--t-end must be a positive number, got {float(t_end)!r}")
