@@ -77,7 +77,9 @@ def plot(data, path):
                    label=None if not first else r"Landau fit $\sigma + g h_1^2$")
     a.set_xlabel("t")
     a.set_ylabel("surface mode $h_1$")
-    a.legend(fontsize=6)
+    # room below the curves (they start near 2.5e-4) for a legend that hides none of them
+    a.set_ylim(1e-6, 1.0)
+    a.legend(fontsize=5.5, ncol=2, loc="lower right")
     b.set_xlabel("$h_1^2$")
     b.set_ylabel(r"$d \ln h_1 / dt$")
     if b.lines:
@@ -85,9 +87,12 @@ def plot(data, path):
     box = data["runs"].get(study.BOX)
     if box:
         h, w = box["history"], study.BOX_WAVES
+        others = [n for n in range(1, 13) if abs(n - w) > 1]
         for n in range(1, 13):
+            label = (f"n = {n} (K = {n * K_c / w:.2f})" if abs(n - w) <= 1 else
+                     f"n = {others[0]}-{w - 2}, {w + 2}-12" if n == others[0] else None)
             c.semilogy(h["t"], np.maximum(h[f"h_{n}"], 1e-12), lw=2.0 if n == w else 0.7,
-                       label=f"n = {n} (K = {n * K_c / w:.2f})" if abs(n - w) <= 1 else None)
+                       label=label)
         c.set_xlabel("t")
         c.set_ylabel(f"$h_n$, box of {w} wavelengths")
         c.legend(fontsize=6)
@@ -132,10 +137,12 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
     plot(data, out / "fig29_layer_onset.png")
     last = next((r for k, r in data["runs"].items() if k.startswith("above")), None)
     shutil.copyfile(Path(last["record"]["files"]["final_state"]), out / "fig29_last_state.png")
-    rows = [[k, r["record"]["Qt"], r["record"]["L"], r["record"]["nx"], r["record"]["dofs"],
-             r["record"]["eigenvalue_2d_linear"]["re"],
+    # the Landau fit only where it is used: one critical wavelength growing from the mode
+    rows = [[k, r["record"]["Qt"], r["record"]["L"], str(r["record"]["nx"]),
+             str(r["record"]["dofs"]), r["record"]["eigenvalue_2d_linear"]["re"],
              r["record"]["growth_rate_fit"] if r["record"]["growth_rate_fit"] is not None else "-",
-             r["fit"]["g"] if r.get("fit") else "-",
+             f"{r['fit']['g']:.4g} +- {r['fit']['g_err']:.1g}"
+             if r.get("fit") and k.startswith("above") else "-",
              r["record"]["outcome"] + (f": {r['record']['cause']}" if r["record"].get("cause") else ""),
              r["record"]["steps"], r["record"]["runtime_s"]]
             for k, r in data["runs"].items()]
@@ -149,6 +156,10 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
         f"K_c = {K_c:.4f} (box L = {2 * math.pi / K_c:.4f}). Runs: P3 on {study.CELLS} cells "
         f"in s, {study.NX_PER_WAVE} cells in X per wavelength (data: `fig29_layer_onset.csv`):",
         "", table(header, rows), "",
+        "Outcome `undecided`: the record's criteria call a run decayed only once its norm has "
+        "fallen below 1e-3 of its start (docs/reliability.md); figure 29a says which way each "
+        "went. `Omega (2D linear)`: the box's eigenvalue nearest the Fourier route's at the "
+        "box's fundamental K_x = 2 pi / L (for the box of four wavelengths, K_c / 4).", "",
         *claims("Checked from the histories:", study.verdicts(data))])
 
 
