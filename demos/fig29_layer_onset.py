@@ -23,10 +23,10 @@
 # of the four-wavelength box, (d) the surface mode at $(5.0, 80.0)$ against the two linear
 # theories, and the last state of one run: $v$, $T^*$, the velocity and the surface.
 #
-# Run: `.venv/bin/python demos/fig29_layer_onset.py [--out results/]`. The runs take about two
-# hours on 2 cores the first time (`--quick`: five of them, about twenty minutes); they are
-# kept in `OUT/cache/layer/` and resumed, so a repeated run takes seconds. Part of
-# `fem-granular reproduce`.
+# Run: `.venv/bin/python demos/fig29_layer_onset.py [--out results/]`. The runs take two to
+# three hours one after the other the first time (the box of four wavelengths alone over an
+# hour; `--quick`: five runs, about twenty minutes); they are kept in `OUT/cache/layer/` and
+# resumed, so a repeated run takes seconds. Part of `fem-granular reproduce`.
 
 # +
 import math
