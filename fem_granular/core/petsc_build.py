@@ -52,6 +52,14 @@ def serial_environment(scalar: str) -> dict:
     return env
 
 
+def mpirun_environment() -> dict:
+    """This process's environment for an `mpirun` child: Open MPI refuses to start as root
+    without its two consent variables (the machine's batch jobs run as root)."""
+    import os
+
+    return {**os.environ, **{k: "1" for k in _KEPT}}
+
+
 def run_child(argv: list[str], scalar: str, what: str, timeout: float) -> dict:
     """`argv` (a python -m command printing one JSON object) in a fresh serial interpreter
     on the `scalar` build; its JSON, or SolverError naming `what` and the child's last

@@ -290,7 +290,6 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
     also locates the curves of fig 8 (fem_granular.diagram.curves), in parallel. The whole Material is forwarded (--material-json: every field, flag or not, and
     its class, which the child must be able to import). None when mpirun is missing or the
     run fails, so the caller can fall back to `sweep`."""
-    import os
     import shutil
     import subprocess
 
@@ -298,8 +297,9 @@ def sweep_mpirun(Mt_values, Qt_values, material: Material = Material(),
         return None
     if type(material).__module__ == "__main__":
         return None     # a class the child cannot import
-    # Open MPI refuses to start as root without these (the machine's batch jobs run as root).
-    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    from fem_granular.core.petsc_build import mpirun_environment
+
+    env = mpirun_environment()
     argv = ["mpirun", "-n", str(int(ranks)), sys.executable, "-m", "fem_granular.cli.main", "diagram",
             "--Mt", ",".join(repr(float(x)) for x in Mt_values),
             "--Qt", ",".join(repr(float(x)) for x in Qt_values),

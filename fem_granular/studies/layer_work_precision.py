@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -29,7 +28,7 @@ import numpy as np
 
 from fem_granular.core import Resolution, SolverError
 from fem_granular.core.numerics import richardson
-from fem_granular.core.petsc_build import run_child
+from fem_granular.core.petsc_build import mpirun_environment, run_child
 from fem_granular.studies.verdicts import Verdict
 
 POINT = (3.0, 50.0)
@@ -95,8 +94,7 @@ def ranks(t_end: float = 4.0, rank_counts=(1, 2)) -> list[dict]:
     mpirun is missing."""
     if shutil.which("mpirun") is None:
         return []
-    # Open MPI refuses to start as root without these (the machine's batch jobs run as root).
-    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    env = mpirun_environment()
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in rank_counts:
