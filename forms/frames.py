@@ -26,6 +26,7 @@ it in conservation form, so the discrete mass of the moving layer is conserved t
 """
 
 import ufl
+from ufl.algorithms import extract_arguments
 
 
 def _is_zero(expr):
@@ -99,28 +100,72 @@ class ALEFrame(PlaneFrame):
     det F = dY/ds, carries gradients (grad f = F^-T grad_ref f) and volumes (dX dY =
     det F dX ds); the plate (s = 0) stays at Y = 0. The mesh moves with velocity
     w = (0, h_t Y0, 0), so a rate at a fixed reference point is the physical rate plus w.grad:
-    `eulerian_rate` converts. The surface s = 1 has normal n dGamma = (-h_X, 1) dX, along
-    which the top's force balance acts (`top_traction`). Mass is balanced in conservation
-    form (`continuity`): d/dt (det F v) + div_ref(det F F^-1 v (u - w)) = 0, tested against
-    zeta, with no flux through plate or surface (the kinematic condition of forms.layer2d
-    keeps the surface a material one), so zeta = 1 gives d/dt of the mass = 0 exactly."""
+    `eulerian_rate` converts. The surface s = 1 has normal n dGamma = (-h_X, 1, -h_Z) dX dZ,
+    along which the top's force balance acts (`top_traction`). Mass is balanced in
+    conservation form (`continuity`): d/dt (det F v) + div_ref(det F F^-1 v (u - w)) = 0,
+    tested against zeta, with no flux through plate or surface (the kinematic condition of
+    forms.layer2d keeps the surface a material one), so zeta = 1 gives d/dt of the mass = 0
+    exactly.
+
+    The derivatives along the reference coordinates are `ref_dX`, `ref_dZ`, `ref_ds`: here
+    the mesh's (no Z); forms.harmonics.FourierALEFrame takes X and Z as the variables of
+    Fourier phases on the 1D mesh, so the same map serves the weakly nonlinear expansion."""
+
+    S_AXIS = 1
 
     def __init__(self, h, h_t, Y0, dY0_ds, dx, ds_plate, ds_top):
         self.h, self.h_t, self.Y0 = h, h_t, Y0
-        self.dY_dX = h.dx(0) * Y0
-        self.dY_ds = h * dY0_ds + Y0 * h.dx(1)
-        self.dY_ds_t = h_t * dY0_ds + Y0 * h_t.dx(1)     # d(det F)/dt
+        self.dY_dX = self.ref_dX(h) * Y0
+        self.dY_dZ = self.ref_dZ(h) * Y0
+        self.dY_ds = h * dY0_ds + Y0 * self.ref_ds(h)
+        self.dY_ds_t = h_t * dY0_ds + Y0 * self.ref_ds(h_t)     # d(det F)/dt
         self.velocity = ufl.as_vector([0.0, h_t * Y0, 0.0])
-        super().__init__(J=1 / self.dY_ds, dx=dx, ds_plate=ds_plate, ds_top=ds_top)
+        FourierFrame.__init__(self, K=None, Kz=None, J=1 / self.dY_ds, dx=dx,
+                              ds_plate=ds_plate, ds_top=ds_top, s_axis=self.S_AXIS)
+
+    # derivatives along the reference coordinates (X, Z, s)
+    def ref_dX(self, f):
+        return ufl.zero(*f.ufl_shape) if _is_zero(f) else f.dx(0)
+
+    def ref_dZ(self, f):
+        return ufl.zero()
+
+    def ref_ds(self, f):
+        return ufl.zero(*f.ufl_shape) if _is_zero(f) else f.dx(self.S_AXIS)
+
+    @staticmethod
+    def _factor(pert, factor):
+        """The map's `factor` (a function of the state) as it multiplies a derivative of
+        `pert`: conjugated when pert is a test function, so that the conjugation ufl.inner
+        applies to its second argument (the Galerkin projection's, for complex waves) acts on
+        the test function alone. On the real build, conj is the identity."""
+        return ufl.conj(factor) if extract_arguments(pert) else factor
+
+    def dY(self, expr):
+        if _is_zero(expr):
+            return ufl.zero()
+        return self._factor(expr, self.J) * self.ref_ds(expr)
+
+    def _along(self, ref, slope, pert):
+        """The physical derivative along X or Z: the reference one less the map's tilt."""
+        d = ref(pert)
+        if _is_zero(slope):
+            return d
+        return d - self._factor(pert, slope * self.J) * self.ref_ds(pert)
 
     def dX(self, pert):
         if _is_zero(pert):
             return ufl.zero()
-        return pert.dx(0) - self.dY_dX * self.J * pert.dx(1)
+        return self._along(self.ref_dX, self.dY_dX, pert)
+
+    def dZ(self, pert):
+        if _is_zero(pert) or _is_zero(self.ref_dZ(pert)) and _is_zero(self.dY_dZ):
+            return ufl.zero()
+        return self._along(self.ref_dZ, self.dY_dZ, pert)
 
     def grad(self, base, pert):
         total = base + pert
-        return ufl.as_vector([self.dX(total), self.dY(total), ufl.zero()])
+        return ufl.as_vector([self.dX(total), self.dY(total), self.dZ(total)])
 
     def volume(self, integrand):
         return integrand * self.dY_ds * self.dx
@@ -131,7 +176,12 @@ class ALEFrame(PlaneFrame):
         return rate - ufl.dot(grad, self.velocity)
 
     def top_traction(self, pressure, xi):
-        return ufl.inner(pressure, xi[1] - self.h.dx(0) * xi[0])
+        # n dGamma = (-h_X, 1, -h_Z): the tilt multiplies the pressure (the state), not xi
+        out = ufl.inner(pressure, xi[1]) - ufl.inner(pressure * self.ref_dX(self.h), xi[0])
+        h_Z = self.ref_dZ(self.h)
+        if not _is_zero(h_Z):
+            out = out - ufl.inner(pressure * h_Z, xi[2])
+        return out
 
     def continuity(self, v, u, grad_u, grad_v, v_t, zeta):
         # d(det F v)/dt / det F at a fixed reference point

@@ -68,9 +68,14 @@ def residual(fr, p, C, Qt, state, rates, tests, top=law.DEFAULT_TOP):
 
 def surface_terms(fr, u, h, h_t, psi):
     """h constant in s (h_s tested against psi_s over the layer) and the kinematic condition
-    h_t + U h_X = V at the surface (module docstring)."""
-    return (ufl.inner(h.dx(1), psi.dx(1)) * fr.dx
-            + ufl.inner(h_t + u[0] * h.dx(0) - u[1], psi) * fr.ds_top)
+    h_t + U h_X (+ W h_Z) = V at the surface (module docstring), in the frame's reference
+    derivatives (the mesh's, or Fourier phases: forms.harmonics)."""
+    slope = u[0] * fr.ref_dX(h)
+    h_Z = fr.ref_dZ(h)
+    if not isinstance(h_Z, ufl.constantvalue.Zero):
+        slope = slope + u[2] * h_Z
+    return (ufl.inner(fr.ref_ds(h), fr.ref_ds(psi)) * fr.dx
+            + ufl.inner(h_t + slope - u[1], psi) * fr.ds_top)
 
 
 def mass(fr, v):

@@ -12,12 +12,12 @@ from fem_granular.chiefs.definitions import (DELTA, METHODS, Chief, Chiefs, KSea
                                              maximum_brackets)
 from fem_granular.chiefs.dispersion_relation import Dispersion, dispersion, find_chiefs, k_grid
 from fem_granular.chiefs.neutral_line import NeutralResult, neutral
-from fem_granular.chiefs.search import ChiefSearch
+from fem_granular.chiefs.search import ChiefSearch, search_for
 
 __all__ = [
     "CHIEF_PARAMS", "CRITICAL_PARAMS", "DELTA", "METHODS", "Chief", "ChiefSearch", "Chiefs",
     "Crossing", "Dispersion", "KSearch", "L_is_chief", "ModeChange", "NeutralResult", "QtLine",
     "UnconvergedChiefs", "Vanished", "brent_max", "crossing_at", "dispersion", "dominant",
     "find_chiefs", "follow_zero", "interior_maxima", "k_grid", "maximum_brackets", "neutral",
-    "neutral_curve", "onset_derivatives", "unconverged_events",
+    "neutral_curve", "onset_derivatives", "search_for", "unconverged_events",
 ]

@@ -4,6 +4,8 @@ fem_granular.chiefs.definitions."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from fem_granular.chiefs.definitions import (TURN_DEPTH, Chief, Chiefs, KSearch, L_is_chief,
@@ -165,3 +167,11 @@ class ChiefSearch:
         self.solves += 2
         best = min(vals, key=lambda e: abs(e.omega - omega))
         return Chief.of(which, K, best)
+
+
+def search_for(search: KSearch, surface: str) -> KSearch:
+    """The K search a surface can use: the Newton chief search (fem_granular.chiefs.newton)
+    does not take the moving surface's bordered eigenproblem, so that one scans."""
+    if surface != "flat" and search.method == "newton":
+        return dataclasses.replace(search, method="scan")
+    return search

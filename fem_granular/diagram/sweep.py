@@ -18,21 +18,13 @@ import numpy as np
 
 from fem_granular.core import SolverError
 from fem_granular.core import parse_grid
-from fem_granular.chiefs import ChiefSearch, Chiefs, KSearch, QtLine
+from fem_granular.chiefs import ChiefSearch, Chiefs, KSearch, QtLine, search_for
 from fem_granular.core import Material, Resolution
 from fem_granular.diagram.provenance import ACCURACY, code_version
 
 # The keys of diagram.json's "curves" (fem_granular.diagram.curves locates them).
 CURVE_NAMES = ("L_zero", "S_zero", "divide", "S_boundary", "only_S")
 
-
-
-def search_for(search: KSearch, surface: str) -> KSearch:
-    """The K search a surface can use: the Newton chief search (fem_granular.chiefs.newton)
-    does not take the moving surface's bordered eigenproblem, so that one scans."""
-    if surface != "flat" and search.method == "newton":
-        return dataclasses.replace(search, method="scan")
-    return search
 
 
 def make_search(resolution: Resolution, material: Material, search: KSearch = KSearch(),
