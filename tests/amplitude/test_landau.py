@@ -105,6 +105,8 @@ def test_growing_stripe_at_the_onset_is_the_adjoint_solvability(onset, coefficie
     L, c = coefficients_by_cells[48]
     at = growing_landau(L.E, MT, Qt_c, K_c)
     assert abs(at["sigma"]) <= 1e-6          # the onset of another mesh
-    assert at["g"] == pytest.approx(c["g"], rel=1e-6)
+    # the two agree as the onset's Omega -> 0 (measured: 3e-9 relative where |Omega| = 2e-11,
+    # 1e-5 where 2e-7): Omega of this mesh is sigma here, zero in the adjoint formula
+    assert abs(at["g"] - c["g"]) <= (1e-7 + 300 * abs(at["sigma"])) * abs(c["g"])
     past = growing_landau(L.E, MT, Qt_c + 1.0, K_c)
     assert past["sigma"] > 0 and past["g"] < at["g"]
