@@ -35,22 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular.chiefs import KSearch, neutral
-from fem_granular.core import SWEEP_RESOLUTION, Material, files
+from fem_granular.core import files
 from fem_granular.core.plotting import close, figure
-from fem_granular.diagram import make_search
 from fem_granular.studies import layer_onset as study
 from fem_granular.studies import Session, run_scene
 from fem_granular.studies.verdicts import claims, table
 # -
-
-
-def onset():
-    """Q_tc and K_c of the moving-surface stationary mode along M_t = 3."""
-    search = make_search(SWEEP_RESOLUTION, Material(), KSearch(K_max=9.0, K_limit=9.0),
-                         surface="moving")
-    c = neutral(search, study.MT, np.arange(40.0, 50.01, 1.0)).crossings[0]
-    return c.Qt, c.K
 
 
 def plot(data, path):
@@ -128,7 +118,7 @@ def plot(data, path):
 
 
 def scene(out: Path, session=None, quick: bool = False) -> str:
-    Qt_c, K_c = onset()
+    Qt_c, K_c = study.onset()
     session = session if session is not None else Session()
     chief = study.flat_chief(session)
     rates = study.box_linear_rates(session, K_c)

@@ -29,7 +29,7 @@ import ufl
 from ufl.algorithms import extract_arguments
 
 
-def _is_zero(expr):
+def is_zero(expr):
     return isinstance(expr, ufl.constantvalue.Zero) or (isinstance(expr, (int, float)) and expr == 0)
 
 
@@ -46,7 +46,7 @@ class FourierFrame:
         return 1j * self.Kz * pert
 
     def dY(self, expr):
-        if _is_zero(expr):  # an absent component, e.g. W of an in-plane perturbation
+        if is_zero(expr):  # an absent component, e.g. W of an in-plane perturbation
             return ufl.zero()
         return self.J * expr.dx(self.s_axis)
 
@@ -79,7 +79,7 @@ class PlaneFrame(FourierFrame):
         super().__init__(K=None, Kz=None, J=J, dx=dx, ds_plate=ds_plate, ds_top=ds_top, s_axis=1)
 
     def dX(self, pert):
-        return ufl.zero() if _is_zero(pert) else pert.dx(0)
+        return ufl.zero() if is_zero(pert) else pert.dx(0)
 
     def dZ(self, pert):
         return ufl.zero()
@@ -125,13 +125,13 @@ class ALEFrame(PlaneFrame):
 
     # derivatives along the reference coordinates (X, Z, s)
     def ref_dX(self, f):
-        return ufl.zero(*f.ufl_shape) if _is_zero(f) else f.dx(0)
+        return ufl.zero(*f.ufl_shape) if is_zero(f) else f.dx(0)
 
     def ref_dZ(self, f):
         return ufl.zero()
 
     def ref_ds(self, f):
-        return ufl.zero(*f.ufl_shape) if _is_zero(f) else f.dx(self.S_AXIS)
+        return ufl.zero(*f.ufl_shape) if is_zero(f) else f.dx(self.S_AXIS)
 
     @staticmethod
     def _factor(pert, factor):
@@ -142,24 +142,24 @@ class ALEFrame(PlaneFrame):
         return ufl.conj(factor) if extract_arguments(pert) else factor
 
     def dY(self, expr):
-        if _is_zero(expr):
+        if is_zero(expr):
             return ufl.zero()
         return self._factor(expr, self.J) * self.ref_ds(expr)
 
     def _along(self, ref, slope, pert):
         """The physical derivative along X or Z: the reference one less the map's tilt."""
         d = ref(pert)
-        if _is_zero(slope):
+        if is_zero(slope):
             return d
         return d - self._factor(pert, slope * self.J) * self.ref_ds(pert)
 
     def dX(self, pert):
-        if _is_zero(pert):
+        if is_zero(pert):
             return ufl.zero()
         return self._along(self.ref_dX, self.dY_dX, pert)
 
     def dZ(self, pert):
-        if _is_zero(pert) or _is_zero(self.ref_dZ(pert)) and _is_zero(self.dY_dZ):
+        if is_zero(pert) or is_zero(self.ref_dZ(pert)) and is_zero(self.dY_dZ):
             return ufl.zero()
         return self._along(self.ref_dZ, self.dY_dZ, pert)
 
@@ -179,7 +179,7 @@ class ALEFrame(PlaneFrame):
         # n dGamma = (-h_X, 1, -h_Z): the tilt multiplies the pressure (the state), not xi
         out = ufl.inner(pressure, xi[1]) - ufl.inner(pressure * self.ref_dX(self.h), xi[0])
         h_Z = self.ref_dZ(self.h)
-        if not _is_zero(h_Z):
+        if not is_zero(h_Z):
             out = out - ufl.inner(pressure * h_Z, xi[2])
         return out
 

@@ -26,7 +26,7 @@ import ufl
 
 from . import layer2d as layer_forms
 from . import perturbation as pert_forms
-from .frames import ALEFrame, FourierFrame, _is_zero
+from .frames import ALEFrame, FourierFrame, is_zero
 
 
 class Phases:
@@ -48,10 +48,10 @@ class Phases:
         return total
 
     def dX(self, expr):
-        return ufl.zero(*expr.ufl_shape) if _is_zero(expr) else ufl.diff(expr, self.X)
+        return ufl.zero(*expr.ufl_shape) if is_zero(expr) else ufl.diff(expr, self.X)
 
     def dZ(self, expr):
-        return ufl.zero(*expr.ufl_shape) if _is_zero(expr) else ufl.diff(expr, self.Z)
+        return ufl.zero(*expr.ufl_shape) if is_zero(expr) else ufl.diff(expr, self.Z)
 
 
 class PhaseFrame(FourierFrame):

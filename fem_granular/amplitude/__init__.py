@@ -6,11 +6,12 @@ computation with mesh-convergence estimates (`compute`), and the independent rou
 
 from fem_granular.amplitude.expansion import WNL_PREFIX, Expansion
 from fem_granular.amplitude.landau import KSP_PREFIX, Landau
-from fem_granular.amplitude.onset import THETAS, MeshCoefficients, coefficients, compute, find_onset
+from fem_granular.amplitude.onset import (RESOLUTION, THETAS, MeshCoefficients, coefficients, compute,
+                                         find_onset)
 from fem_granular.amplitude.plane import PlaneDerivatives
 from fem_granular.amplitude.selection import amplitude_slope, predict
 
 __all__ = [
-    "KSP_PREFIX", "THETAS", "WNL_PREFIX", "Expansion", "Landau", "MeshCoefficients",
+    "KSP_PREFIX", "RESOLUTION", "THETAS", "WNL_PREFIX", "Expansion", "Landau", "MeshCoefficients",
     "PlaneDerivatives", "amplitude_slope", "coefficients", "compute", "find_onset", "predict",
 ]

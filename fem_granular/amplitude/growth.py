@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem_granular.amplitude.landau import Landau, _csr, _petsc, _solve
+from fem_granular.amplitude.landau import Landau, csr, petsc_matrix, solve_linear
 
 
 def growing_landau(expansion, Mt: float, Qt: float, K: float, material=None) -> dict:
@@ -43,14 +43,14 @@ def growing_landau(expansion, Mt: float, Qt: float, K: float, material=None) -> 
         S = E.second(d1, d2) * half
         S = S + sigma * (E.mixed(d1, rate(d2, 1.0)) if half != 1 else
                          E.mixed(d1, rate(d2, 1.0)) + E.mixed(d2, rate(d1, 1.0)))
-        J = _csr(E.jacobian(k)) + 2 * sigma * B
+        J = csr(E.jacobian(k)) + 2 * sigma * B
         if k == (0.0, 0.0) and E.surface == "moving":
             # the mass fixes the mean flow's neutral part at any sigma (landau.harmonic)
             border = np.zeros(E.size, complex)
             border[E.index("nu")] = 1.0
-            psi, _ = L._bordered(J, border, E.mass_vector(), -S, -E.mass_second(d1, d2))
+            psi, _ = L.bordered(J, border, E.mass_vector(), -S, -E.mass_second(d1, d2))
             return psi
-        return _solve(_petsc(J), -S)
+        return solve_linear(petsc_matrix(J), -S)
 
     zero, two_k = (0.0, 0.0), (2 * K, 0.0)
     psi0 = harmonic(one, bar, 1, zero)
@@ -60,8 +60,8 @@ def growing_landau(expansion, Mt: float, Qt: float, K: float, material=None) -> 
     N = N + (E.mixed(one, rate(mean, 2 * sigma)) + E.mixed(bar, rate(second, 2 * sigma))
              + E.mixed(mean, rate(one, sigma)) + E.mixed(second, rate(bar, sigma))
              + E.mixed2(one, bar, rate(one, sigma)) + E.mixed2(one, one, rate(bar, sigma)) / 2)
-    J = _csr(E.jacobian((K, 0.0))) + 3 * sigma * B
-    q3, g = L._bordered(J, B @ phi, L.gauge, -N)
+    J = csr(E.jacobian((K, 0.0))) + 3 * sigma * B
+    q3, g = L.bordered(J, B @ phi, L.gauge, -N)
     residual = np.linalg.norm(J @ q3 + g * (B @ phi) + N) / np.linalg.norm(N)
     return {"sigma": sigma, "g": g.real, "g_h": g.real / 4, "imag": g.imag,
             "residual": float(residual), "omega": L.crit.omega}

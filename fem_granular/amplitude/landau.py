@@ -53,12 +53,12 @@ ONSET_TOL = 1e-3
 RESONANT_TOL = 1e-9
 
 
-def _csr(M) -> scipy.sparse.csr_matrix:
+def csr(M) -> scipy.sparse.csr_matrix:
     indptr, indices, values = M.getValuesCSR()
     return scipy.sparse.csr_matrix((values, indices, indptr), shape=M.getSize())
 
 
-def _petsc(S) -> PETSc.Mat:
+def petsc_matrix(S) -> PETSc.Mat:
     S = S.tocsr()
     S.sort_indices()
     return PETSc.Mat().createAIJ(S.shape, csr=(S.indptr.astype(PETSc.IntType),
@@ -67,7 +67,7 @@ def _petsc(S) -> PETSc.Mat:
                                  comm=PETSc.COMM_SELF)
 
 
-def _solve(M: PETSc.Mat, rhs: np.ndarray) -> np.ndarray:
+def solve_linear(M: PETSc.Mat, rhs: np.ndarray) -> np.ndarray:
     ksp = PETSc.KSP().create(PETSc.COMM_SELF)
     ksp.setOperators(M)
     set_defaults(ksp, KSP_PREFIX, KSP_OPTIONS)
@@ -102,7 +102,7 @@ class Landau:
         self.Mt, self.Qt_c, self.K_c = float(Mt), float(Qt_c), float(K_c)
         self.onset = onset          # False: any point (fem_granular.amplitude.growth)
         E.base(Mt, Qt_c, material)
-        self.B = _csr(self._mass_matrix())
+        self.B = csr(self._mass_matrix())
         self.crit = self._critical()
         self.residuals: dict[str, float] = {}
         self.rates: dict[str, complex] = {}      # the bordered solves' multipliers
@@ -172,7 +172,7 @@ class Landau:
         half = d1[1] == d2[1] and np.array_equal(d1[0], d2[0])
         if half:
             S = S / 2
-        J = _csr(E.jacobian(k))
+        J = csr(E.jacobian(k))
         rhs = -S
         length = math.hypot(*k)
         border = np.zeros(E.size, complex)
@@ -184,14 +184,14 @@ class Landau:
             # with the expansion's factor when d1 = d2).
             border[E.index("nu")] = 1.0                 # the continuity rows' sum
             held = E.mass_second(d1, d2) * (0.5 if half else 1.0)
-            psi, lam = self._bordered(J, border, E.mass_vector(), rhs, -held)
+            psi, lam = self.bordered(J, border, E.mass_vector(), rhs, -held)
             self.residuals[f"{name}: rows' sum of the right-hand side"] = abs(lam)
         elif abs(length - self.K_c) <= RESONANT_TOL * self.K_c:
             theta = math.atan2(k[1], k[0])
             border = self.B @ self.rotated(self.crit.phi, theta)
-            psi, lam = self._bordered(J, border, self.gauge, rhs)
+            psi, lam = self.bordered(J, border, self.gauge, rhs)
         else:
-            psi = _solve(_petsc(J), rhs)
+            psi = solve_linear(petsc_matrix(J), rhs)
         res = np.linalg.norm(J @ psi + lam * border - rhs) / max(np.linalg.norm(rhs), 1e-300)
         self.residuals[name] = float(res)
         self.rates[name] = lam
@@ -205,12 +205,12 @@ class Landau:
         theta = math.atan2(k[1], k[0])
         return self.rates[name] * self.rotated(self.crit.phi, theta), k
 
-    def _bordered(self, J, c, m, rhs, value: complex = 0.0):
+    def bordered(self, J, c, m, rhs, value: complex = 0.0):
         """(psi, lam) of J psi + lam c = rhs, m^T psi = value."""
         n = J.shape[0]
         M = scipy.sparse.bmat([[J, scipy.sparse.csr_matrix(c.reshape(-1, 1))],
                                [scipy.sparse.csr_matrix(m.reshape(1, -1)), None]], format="csr")
-        x = _solve(_petsc(M), np.concatenate([rhs, [value]]))
+        x = solve_linear(petsc_matrix(M), np.concatenate([rhs, [value]]))
         return x[:n], complex(x[n])
 
     # ---- the coefficients ------------------------------------------------------------------

@@ -27,6 +27,9 @@ from fem_granular.amplitude.landau import Landau
 from fem_granular.amplitude.selection import amplitude_slope, predict
 
 THETAS = tuple(range(15, 180, 15))          # degrees: the cross-coupling table
+# the command's default mesh: the onset search and the coefficients; the estimates come from
+# half its cells, which must still resolve the layer (16 cells of P4 do, 8 do not)
+RESOLUTION = Resolution(cells=32, degree=4)
 # a harmonic solve's relative residual, or the rows' sum of the mean flow's right-hand
 # side, above this fails the coefficients' own check
 CHECK_TOL = 1e-8

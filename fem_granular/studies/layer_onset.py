@@ -31,8 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_granular.core import SolverError
+from fem_granular.chiefs import KSearch, neutral
+from fem_granular.core import SWEEP_RESOLUTION, Material, SolverError
 from fem_granular.core.files import write_json
+from fem_granular.diagram import make_search
 from fem_granular.studies.verdicts import Verdict
 
 MT = 3.0
@@ -46,9 +48,23 @@ BOX_WAVES = 4                 # the issue asks for 4 to 8; the cost grows with t
 BOX = f"box{BOX_WAVES}_50"
 
 
+def onset() -> tuple[float, float]:
+    """Q_tc and K_c of the moving-surface stationary mode along M_t = 3 (the neutral search
+    of `fem-granular neutral --surface moving`)."""
+    search = make_search(SWEEP_RESOLUTION, Material(), KSearch(K_max=9.0, K_limit=9.0),
+                         surface="moving")
+    c = neutral(search, MT, np.arange(40.0, 50.01, 1.0)).crossings[0]
+    return c.Qt, c.K
+
+
+def common_argv(K_c: float) -> list[str]:
+    """The command line every run here shares (M_t, the box's K, cells in s, tolerance)."""
+    return ["--Mt", repr(MT), "--K", repr(K_c), "--cells", str(CELLS), "--tol", "1e-5"]
+
+
 def cases(Qt_c: float, K_c: float, quick: bool = False) -> dict:
     """name -> the command line of each run (after `evolve --dim 2`)."""
-    common = ["--Mt", repr(MT), "--K", repr(K_c), "--cells", str(CELLS), "--tol", "1e-5"]
+    common = common_argv(K_c)
     one = common + ["--nx", str(NX_PER_WAVE)]
     out = {f"above_{Qt:g}": one + ["--Qt", repr(Qt), "--amplitude", "1e-3", "--t-end", "400"]
            for Qt in ((47.5, 50.0) if quick else (46.0, 47.5, 50.0, 55.0))}

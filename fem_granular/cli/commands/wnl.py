@@ -13,7 +13,7 @@ ORDER = 35
 
 
 def register(sub):
-    from fem_granular.core import SWEEP_RESOLUTION as r
+    from fem_granular.amplitude import RESOLUTION as r
 
     p = sub.add_parser("wnl", help="weakly nonlinear coefficients at the stationary onset along "
                                    "M_t: which pattern (stripes, squares, hexagons) near onset")
