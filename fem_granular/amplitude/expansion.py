@@ -163,7 +163,7 @@ class Expansion:
 
     def index(self, field: str) -> np.ndarray:
         """The dofs of one field in the mixed space's vectors."""
-        return np.asarray(self.space.sub(self.fields.index(field)).collapse()[1], dtype=np.int64)
+        return np.asarray(self.space.sub(self.fields.index(field)).collapse()[1], dtype=np.int64).ravel()
 
     @property
     def size(self) -> int:

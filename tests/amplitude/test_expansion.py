@@ -63,7 +63,8 @@ def test_moving_pencil_converges_to_the_transfer_problem(point, material):
         ours = E.pairs((K, 0.0))[0][0]
         theirs = P.solve(K, nev=1, target=0.5)[0].omega
         gaps.append(abs(ours - theirs))
-    assert gaps[1] <= gaps[0] / 3.0, gaps
+    # (both at round-off: the leading mode is one the two share exactly, e.g. a shear mode)
+    assert gaps[1] <= max(gaps[0] / 3.0, 1e-12), gaps
 
 
 @pytest.mark.parametrize("surface", ["flat", "moving"])
@@ -92,11 +93,18 @@ def test_mass_rows_sum_to_zero(expansions):
 
 
 def _directions(E):
-    """Smooth fields of three wave vectors: the pencil's leading vectors at k, 0 and 2k."""
+    """Smooth fields of three wave vectors: the pencil's leading in-plane vectors at k, 0 and
+    2k (W = 0: the 2D layer has no Z; a W-shear mode, which leads under some physics, would
+    have no 2D counterpart)."""
     out = {}
+    iW = E.index("W")
     for name, k in (("one", (K, 0.0)), ("mean", (0.0, 0.0)), ("two", (2 * K, 0.0))):
-        pairs = E.pairs(k)
-        v = np.array(pairs[0][2].array, dtype=complex)
+        for pair in E.pairs(k, nev=6):
+            v = np.array(pair[2].array, dtype=complex)
+            if np.max(np.abs(v[iW])) <= 1e-8 * np.max(np.abs(v)):
+                break
+        else:
+            raise AssertionError(f"no in-plane mode among the leading six at k = {k}")
         out[name] = (v / np.max(np.abs(v)), k)
     return out
 

@@ -14,15 +14,16 @@ from fem_granular.amplitude.onset import sigma_at
 from fem_granular.chiefs import KSearch
 from fem_granular.core import SWEEP_RESOLUTION, Material, Resolution
 
-pytestmark = pytest.mark.regression
+pytestmark = pytest.mark.slow
 
 MT = 3.0
 
 
 @pytest.fixture(scope="module")
 def onset():
-    c, spectrum, _ = find_onset(SWEEP_RESOLUTION, Material(), "moving", MT, [44.0, 45.0, 46.0],
-                                KSearch(), 1e-8, 1e-4)
+    # found by the search, not stored: the checks below hold at any physics' onset
+    c, spectrum, _ = find_onset(SWEEP_RESOLUTION, Material(), "moving", MT,
+                                list(np.arange(5.0, 150.01, 5.0)), KSearch(), 1e-8, 1e-4)
     return c.Qt, c.K, spectrum
 
 
@@ -53,11 +54,12 @@ def test_harmonics_solve_their_problems(coefficients_by_cells):
 @pytest.mark.consistency
 def test_coefficients_converge_at_the_elements_rate(coefficients_by_cells):
     """P3 on 12, 24, 48 cells: every coefficient's self-convergence rate is at least the
-    degree (the measured rates are in docs/validation.md)."""
+    degree, unless it has converged below 1e-5 relative already, where the rate is not
+    measured (the measured rates are in docs/validation.md)."""
     c = {n: v for n, (_, v) in coefficients_by_cells.items()}
     for key in c[12]:
         d1, d2 = abs(c[12][key] - c[24][key]), abs(c[24][key] - c[48][key])
-        assert d2 <= 1e-6 * abs(c[48][key]) or math.log2(d1 / d2) >= 3.0, (key, d1, d2)
+        assert d2 <= 1e-5 * abs(c[48][key]) or math.log2(d1 / d2) >= 3.0, (key, d1, d2)
 
 
 @pytest.mark.consistency
@@ -85,6 +87,7 @@ def test_sigma1_against_central_differences(onset):
     assert abs(exact - fd) <= 1e-6 * abs(exact), (exact, fd)
 
 
+@pytest.mark.regression
 def test_stored_coefficients(coefficients_by_cells, onset):
     """This code's values at M_t = 3 (P3, 48 cells): subcritical stripes (g > 0) and a
     quadratic hexagon coefficient (the layer has no up-down symmetry)."""

@@ -113,7 +113,13 @@ def copy(cached, tmp_path):
 
 
 def _entry(out):
-    return sorted((out / "cache" / "point").glob("*.json"))[0]
+    """The entry of the grid's first point in row order (Q_t = 20): no point computed after
+    it in the sweep, so recomputing it alone repeats the first run's arithmetic. (By file
+    name the choice followed the keys' hash, which an edit of forms/ reorders.)"""
+    for path in sorted((out / "cache" / "point").glob("*.json")):
+        if json.loads(path.read_text())["Qt"] == 20.0:
+            return path
+    raise AssertionError("no cache entry of the point Q_t = 20")
 
 
 def test_every_entry_carries_its_checksum(cached):
