@@ -69,13 +69,7 @@ def register(sub):
 
     p = sub.add_parser("neutral", help="Q_t where the dominant eigenvalue crosses zero and "
                                        "where L and S exchange dominance, at fixed M_t")
-    p.add_argument("--Mt", type=finite_float, required=True, help="mass holdup M_t > 0")
-    p.add_argument("--Qt-range", dest="Qt_range", default="5:150",
-                   help="Q_t interval LOW:HIGH scanned for brackets (5:150)")
-    p.add_argument("--Qt-step", dest="Qt_step", type=finite_float, default=5.0,
-                   help="bracketing scan step in Q_t (5)")
-    p.add_argument("--xtol", type=finite_float, default=1e-4,
-                   help="root-finding tolerance in Q_t (1e-4)")
+    add_qt_line_args(p, 1e-4)
     add_material_args(p)
     add_resolution_args(p, r)
     add_search_args(p)
@@ -131,10 +125,23 @@ def _only_rank0_reports(fn):
     return wrapped
 
 
-def cmd_neutral(args):
+def add_qt_line_args(p, xtol: float):
+    """--Mt and the Q_t line searched along it (`qt_line_from` reads them)."""
+    p.add_argument("--Mt", type=finite_float, required=True, help="mass holdup M_t > 0")
+    p.add_argument("--Qt-range", dest="Qt_range", default="5:150",
+                   help="Q_t interval LOW:HIGH scanned for brackets (5:150)")
+    p.add_argument("--Qt-step", dest="Qt_step", type=finite_float, default=5.0,
+                   help="bracketing scan step in Q_t (5)")
+    p.add_argument("--xtol", type=finite_float, default=xtol,
+                   help=f"root-finding tolerance in Q_t ({xtol:g})")
+
+
+def qt_line_from(args) -> tuple:
+    """(LOW, HIGH, the bracketing Q_t values) of --Mt, --Qt-range, --Qt-step and --xtol, checked:
+    the Q_t line `neutral` and `wnl` search."""
     import numpy as np
 
-    if args.Mt <= 0:
+    if not args.Mt > 0:
         raise InputError(f"--Mt must be positive, got {float(args.Mt)!r}")
     lo, hi = qt_range(args.Qt_range)
     if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 1000:
@@ -142,6 +149,15 @@ def cmd_neutral(args):
                          f"{float(args.Qt_step)!r}")
     if not 0 < args.xtol < args.Qt_step:
         raise InputError("--xtol must lie between 0 and --Qt-step")
+    n = int(np.floor((hi - lo) / args.Qt_step + 1e-9))
+    Qts = list(lo + args.Qt_step * np.arange(n + 1))
+    if Qts[-1] < hi - 1e-9:
+        Qts.append(hi)
+    return lo, hi, Qts
+
+
+def cmd_neutral(args):
+    lo, hi, Qts = qt_line_from(args)
     material = material_from(args)
     top_from(args, stability=True)   # the force balance only (the linear theory needs a top)
     resolution = resolution_from(args, eigen=True)
@@ -149,10 +165,6 @@ def cmd_neutral(args):
     from fem_granular.diagram import make_search
     from fem_granular.chiefs import neutral
 
-    n = int(np.floor((hi - lo) / args.Qt_step + 1e-9))
-    Qts = list(lo + args.Qt_step * np.arange(n + 1))
-    if Qts[-1] < hi - 1e-9:
-        Qts.append(hi)
     t0 = time.perf_counter()
     chief_search = make_search(resolution, material, search, surface=args.surface)
     result = neutral(chief_search, args.Mt, Qts, material, xtol=args.xtol)

@@ -5,8 +5,8 @@ import math
 
 from fem_granular.cli.args import (add_material_args, add_resolution_args, emit_json, material_from,
                                    resolution_from, top_from)
-from fem_granular.cli.commands.diagram import add_search_args, qt_range, search_from
-from fem_granular.core.argtypes import finite_float
+from fem_granular.cli.commands.diagram import (add_qt_line_args, add_search_args, qt_line_from,
+                                               search_from)
 from fem_granular.core import InputError
 
 ORDER = 35
@@ -17,16 +17,10 @@ def register(sub):
 
     p = sub.add_parser("wnl", help="weakly nonlinear coefficients at the stationary onset along "
                                    "M_t: which pattern (stripes, squares, hexagons) near onset")
-    p.add_argument("--Mt", type=finite_float, required=True, help="mass holdup M_t > 0")
+    add_qt_line_args(p, 1e-7)
     p.add_argument("--surface", choices=("moving", "flat"), default="moving",
                    help="free surface moving with the layer (the closed layer; default) or the "
                         "paper's lid held flat")
-    p.add_argument("--Qt-range", dest="Qt_range", default="5:150",
-                   help="Q_t interval LOW:HIGH searched for the onset (5:150)")
-    p.add_argument("--Qt-step", dest="Qt_step", type=finite_float, default=5.0,
-                   help="bracketing scan step in Q_t (5)")
-    p.add_argument("--xtol", type=finite_float, default=1e-7,
-                   help="root-finding tolerance of the onset in Q_t (1e-7)")
     p.add_argument("--theta", default="15:165:15",
                    help="angles (degrees) of the cross-coupling table, start:stop:step or a "
                         "comma list in (0, 180); 90 and 120 are always added (15:165:15)")
@@ -50,16 +44,7 @@ def thetas_from(text: str) -> tuple:
 
 
 def cmd_wnl(args):
-    import numpy as np
-
-    if not args.Mt > 0:
-        raise InputError(f"--Mt must be positive, got {float(args.Mt)!r}")
-    lo, hi = qt_range(args.Qt_range)
-    if args.Qt_step <= 0 or (hi - lo) / args.Qt_step > 1000:
-        raise InputError(f"--Qt-step must be positive and give at most 1000 steps, got "
-                         f"{float(args.Qt_step)!r}")
-    if not 0 < args.xtol < args.Qt_step:
-        raise InputError("--xtol must lie between 0 and --Qt-step")
+    lo, hi, Qts = qt_line_from(args)
     thetas = thetas_from(args.theta)
     material = material_from(args)
     top_from(args, stability=True)
@@ -68,10 +53,6 @@ def cmd_wnl(args):
     from fem_granular.amplitude import compute
     from fem_granular.diagram import ACCURACY
 
-    n = int(np.floor((hi - lo) / args.Qt_step + 1e-9))
-    Qts = list(lo + args.Qt_step * np.arange(n + 1))
-    if Qts[-1] < hi - 1e-9:
-        Qts.append(hi)
     record = compute(args.Mt, args.surface, resolution, material, Qts, search, args.xtol, thetas,
                      ACCURACY)
     record.update({"Qt_range": [lo, hi], "Qt_step": args.Qt_step, "search": search.as_dict()})
