@@ -110,7 +110,7 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
         cc = dict((th, g) for th, g in t["cross_coupling"])
         cv = t["convergence"]
         ccv = dict((th, e) for th, e in cv["cross_coupling"])
-        rows.append([f"{Mt:g}", t["Qt_c"], t["K_c"],
+        rows.append([f"{Mt:g}", f"{t['Qt_c']:.6f}", f"{t['K_c']:.6f}",
                      f"{t['sigma1']:.6g} +- {cv['sigma1']:.1g}",
                      f"{t['landau_stripes']:.6g} +- {cv['landau_stripes']:.1g}",
                      f"{t['quadratic_hexagons']:.6g} +- {cv['quadratic_hexagons']:.1g}",
