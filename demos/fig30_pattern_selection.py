@@ -136,7 +136,18 @@ def scene(out: Path, session=None, quick: bool = False) -> str:
         f"{layer['g_h']:.4g} and sigma1 = {layer['sigma1']:.5g}:", "",
         table(["Q_t", "fitted sigma", "fitted g_h", "growing stripe g_h", "fitted g5"], fit_rows),
         "",
-        *claims("Checked from the coefficients and the runs:", study.verdicts(data))])
+        *claims("Checked from the coefficients and the runs:", study.verdicts(data)), "",
+        figures_22_24(data["tables"])])
+
+
+def figures_22_24(tables) -> str:
+    """What the coefficients say of the paper's stripes, squares and hexagons (figures 22-24),
+    from the predictions of this run."""
+    parts = [f"at M_t = {Mt:g}: {t['prediction']}, {t['bifurcation']} ("
+             + "; ".join(t["reasons"]) + ")" for Mt, t in tables.items()]
+    return ("What this says about figures 22-24, where the paper superposes the dominant mode in "
+            "one, two and three directions without choosing among them: " + "; ".join(parts)
+            + ".")
 
 
 if __name__ == "__main__":

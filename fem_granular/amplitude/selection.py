@@ -53,8 +53,11 @@ def predict(sigma1: float, g: float, g90: float, g120: float, mu: float) -> dict
         pattern, bifurcation = "hexagons", "transcritical (saturating at cubic order)"
     elif hexagons:
         pattern = "hexagons"
-        bifurcation = ("subcritical (the cubic order does not saturate)" if g > 0 or g + 2 * g120 >= 0
-                       else "transcritical")
+        saturates = g < 0 and g + 2 * g120 < 0
+        bifurcation = "transcritical" if saturates else "subcritical (the cubic order does not saturate)"
+        if not saturates:
+            reasons.append(f"g + 2 g(120) = {g + 2 * g120:.4g}: the hexagons' cubic coefficient "
+                           f"{'is not negative' if g + 2 * g120 >= 0 else 'is negative, but g > 0'}")
     elif g < 0:
         ratio = g90 / g
         if ratio > 1:
