@@ -115,7 +115,9 @@ class Expansion:
         mixed2 = residual(2, with_rate=True, rate_k=self.k[2])
         for s, d in zip(self.slots[:2], self.dirs[:2]):
             mixed2 = ufl.derivative(mixed2, s, d)
-        self.mixed2_form = fem.form(cf.compilable(ufl.derivative(mixed2, rate, self.dirs[2])))
+        # used by the growing stripe alone: compiled on first use
+        self._mixed2_ufl = cf.compilable(ufl.derivative(mixed2, rate, self.dirs[2]))
+        self._mixed2_form = None
         D3 = residual(3)
         for s, d in zip(self.slots, self.dirs):
             D3 = ufl.derivative(D3, s, d)
@@ -237,7 +239,9 @@ class Expansion:
 
     def mixed2(self, s1, s2, rate) -> np.ndarray:
         """d^2/dq^2 (B(q) q_t)[s1, s2, rate] tested at k1 + k2 + k_rate."""
-        return self._vector(self.mixed2_form, [s1, s2, rate])
+        if self._mixed2_form is None:
+            self._mixed2_form = fem.form(self._mixed2_ufl)
+        return self._vector(self._mixed2_form, [s1, s2, rate])
 
     def third(self, d1, d2, d3) -> np.ndarray:
         """D^3 R[d1, d2, d3] tested at k1 + k2 + k3."""

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem_granular.amplitude.landau import Landau, csr, petsc_matrix, solve_linear
+from fem_granular.amplitude.landau import Landau, csr
 
 
 def growing_landau(expansion, Mt: float, Qt: float, K: float, material=None) -> dict:
@@ -34,27 +34,17 @@ def growing_landau(expansion, Mt: float, Qt: float, K: float, material=None) -> 
     sigma = L.crit.omega.real
     one = L.wave(0.0)
     bar = L.conj(one)
-    phi, phib = one[0], bar[0]
+    phi = one[0]
 
     def rate(d, factor):
         return factor * d[0], d[1]
 
-    def harmonic(d1, d2, half, k):
-        S = E.second(d1, d2) * half
-        S = S + sigma * (E.mixed(d1, rate(d2, 1.0)) if half != 1 else
-                         E.mixed(d1, rate(d2, 1.0)) + E.mixed(d2, rate(d1, 1.0)))
-        J = csr(E.jacobian(k)) + 2 * sigma * B
-        if k == (0.0, 0.0) and E.surface == "moving":
-            # the mass fixes the mean flow's neutral part at any sigma (landau.harmonic)
-            border = np.zeros(E.size, complex)
-            border[E.index("nu")] = 1.0
-            psi, _ = L.bordered(J, border, E.mass_vector(), -S, -E.mass_second(d1, d2))
-            return psi
-        return solve_linear(petsc_matrix(J), -S)
-
+    # the harmonics grow at 2 sigma, and the rate terms' state dependence drives them too
     zero, two_k = (0.0, 0.0), (2 * K, 0.0)
-    psi0 = harmonic(one, bar, 1, zero)
-    psi2 = harmonic(one, one, 0.5, two_k)
+    psi0, _ = L.harmonic(one, bar, "mean flow (k = 0)", 2 * sigma,
+                         sigma * (E.mixed(one, rate(bar, 1.0)) + E.mixed(bar, rate(one, 1.0))))
+    psi2, _ = L.harmonic(one, one, "second harmonic (2 k1)", 2 * sigma,
+                         sigma * E.mixed(one, rate(one, 1.0)))
     mean, second = (psi0, zero), (psi2, two_k)
     N = E.second(one, mean) + E.second(bar, second) + E.third(one, one, bar) / 2
     N = N + (E.mixed(one, rate(mean, 2 * sigma)) + E.mixed(bar, rate(second, 2 * sigma))

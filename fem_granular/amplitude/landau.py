@@ -97,11 +97,14 @@ class Landau:
     """The coefficients at the onset (Mt, Qt_c, K_c) of one Expansion."""
 
     def __init__(self, expansion, Mt: float, Qt_c: float, K_c: float, material=None,
-                 onset: bool = True):
+                 onset: bool = True, state=None):
         self.E = E = expansion
         self.Mt, self.Qt_c, self.K_c = float(Mt), float(Qt_c), float(K_c)
         self.onset = onset          # False: any point (fem_granular.amplitude.growth)
-        E.base(Mt, Qt_c, material)
+        if state is not None:       # a base state solved already on this mesh
+            E.set_base(state)
+        else:
+            E.base(Mt, Qt_c, material)
         self.B = csr(self._mass_matrix())
         self.crit = self._critical()
         self.residuals: dict[str, float] = {}
@@ -164,15 +167,21 @@ class Landau:
         return np.conj(q), (-k[0], -k[1])
 
     # ---- the harmonics ---------------------------------------------------------------------
-    def harmonic(self, d1, d2, name: str):
-        """(psi, k): J_k psi = -S for the product of d1, d2 (halved when they are one)."""
+    def harmonic(self, d1, d2, name: str, shift: float = 0.0, extra=None):
+        """(psi, k): J_k psi = -S for the product of d1, d2 (halved when they are one); with
+        `shift` (J_k + shift B) psi = -S - extra, the harmonic of a mode that grows
+        (fem_granular.amplitude.growth)."""
         E = self.E
         k = (d1[1][0] + d2[1][0], d1[1][1] + d2[1][1])
         S = E.second(d1, d2)
         half = d1[1] == d2[1] and np.array_equal(d1[0], d2[0])
         if half:
             S = S / 2
+        if extra is not None:
+            S = S + extra
         J = csr(E.jacobian(k))
+        if shift:
+            J = J + shift * self.B
         rhs = -S
         length = math.hypot(*k)
         border = np.zeros(E.size, complex)

@@ -65,9 +65,10 @@ def sigma_at(problem, Mt: float, Qt: float, K: float, material) -> float:
 
 
 def coefficients(expansion: Expansion, Mt: float, Qt_c: float, K_c: float, sigma1: float,
-                 thetas=THETAS, material=None) -> MeshCoefficients:
+                 thetas=THETAS, material=None, state=None) -> MeshCoefficients:
+    """`state`: the base state at (Mt, Qt_c) on the expansion's mesh, if solved already."""
     t0 = time.perf_counter()
-    L = Landau(expansion, Mt, Qt_c, K_c, material)
+    L = Landau(expansion, Mt, Qt_c, K_c, material, state=state)
     g = _real("g", L.stripes())
     mu = _real("mu", L.hexagons())
     cross = [[float(th), _real(f"g({th:g})", L.cross(math.radians(th)))] for th in thetas]
@@ -115,8 +116,9 @@ def compute(Mt: float, surface: str, resolution: Resolution, material: Material,
     for problem in (spectrum.fine, spectrum.coarse):
         r = problem.resolution
         s1 = sigma_at(problem, Mt, Qt_c, K_c, material)
+        # the eigenproblem's base state at the onset serves the expansion (the same mesh)
         meshes.append(coefficients(Expansion(surface, r, material), Mt, Qt_c, K_c, s1, thetas,
-                                   material))
+                                   material, state=problem.state))
     fine, coarse = meshes
     slope = amplitude_slope(fine.sigma1, fine.landau_stripes)
     slope_coarse = amplitude_slope(coarse.sigma1, coarse.landau_stripes)
